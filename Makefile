@@ -1,0 +1,44 @@
+# Quick start (see README): `make serve` serves the app, `make test` runs every test.
+# Both set everything up first on a fresh Debian machine with Python >= 3.11.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+SUDO   := $(shell [ "$$(id -u)" = "0" ] || echo sudo)
+PORT   ?= 5006
+
+.PHONY: setup chromium serve test reproduce bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test,dev]'
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+# Debian's chromium for the Playwright UI tests (Playwright cannot download its own browser here).
+chromium:
+	@[ -x /usr/bin/chromium ] || { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq chromium; }
+
+serve: $(STAMP)
+	$(BIN)/panel serve app/app.py --address 0.0.0.0 --port $(PORT) --allow-websocket-origin='*' --num-procs 1
+
+reproduce: $(STAMP)
+	$(BIN)/python -m wetgran reproduce
+
+# pytest exit code 5 (no tests collected) is a failure, never a pass.
+test: $(STAMP) chromium
+	@$(BIN)/python -m pytest -q; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests"; exit 1; fi; \
+	[ $$rc -eq 0 ] || exit $$rc; \
+	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -m kernels -p no:cacheprovider; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
+	exit $$rc
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_eos.py
+	$(BIN)/python benchmarks/bench_md.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache build dist *.egg-info
