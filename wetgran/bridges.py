@@ -1,0 +1,237 @@
+"""The hysteretic capillary-bridge system (section "The Pair Correlation under the
+Hysteretic Interaction"), D = 2, units d = 1, E_cb = 1.
+
+Paper equations: the 6x6 system ``HystereticSystem`` (rows E2, E4, E5, E10, E6, E3),
+``BondStretch`` (gamma_b = gamma_u exp(-beta E_cb s/s_crit)), ``BridgeCoordination``,
+the forceless limit ``KZwischenFormel``/``Elimgbc``/``ExactContactLimit`` (K_sites),
+``TightBindingRatio`` (K/K_sites = 1/(1 + X/Y)), ``LowTempExpansion`` and ``ExpliciteCC``
+(g_c^wet).  gamma functions in the matrix are evaluated at s = s_crit; gamma_vol(s) = 1 + s,
+gamma_pass = s_crit/(1 + s_crit).
+
+Errata applied (theory notes): the determinant is 2 gamma_b gamma_vol (2 + gamma_pass),
+twice the printed value (note 4); in ExactContactLimit the integrand is gamma_u(s)
+gamma_vol(s), not evaluated at s_crit (note 5).
+
+``beta`` is the inverse temperature that enters Boltzmann factors: 1/T for the
+``literal`` convention, D/T for ``per-dof`` (theory notes 7; see :func:`boltzmann_beta`).
+Validity: leading order in s_crit/d; K_sites is finite only where the denominator
+1 - gamma_u gamma_vol/(1 + gamma_pass) > 0, i.e. roughly phi g_c > s_crit/2 (note 8).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import expit
+
+from .constants import D
+from .contact import contact_value, merge_weight
+from .domain import check_convention, check_phi, check_s_crit, check_temperature
+from .quadrature import exp_mapped_nodes
+from .tolerances import KSITES_DENOMINATOR_MIN, QUAD_ORDER
+
+LOG8 = np.log(8.0)
+
+
+def boltzmann_beta(temperature, convention="literal"):
+    """Inverse temperature [1/E_cb] used in Boltzmann factors.
+
+    ``literal``: beta = 1/T (one temperature everywhere, as printed).
+    ``per-dof``: beta = D/T, i.e. T = <m v.v> is the summed kinetic temperature and the
+    Boltzmann factors use the temperature per degree of freedom T/D (theory notes 7).
+    """
+    check_convention(convention)
+    t = np.asarray(temperature, dtype=float)
+    return (D / t) if convention == "per-dof" else (1.0 / t)
+
+
+def gamma_vol(s):
+    """Shell-size ratio (1 + s/d)^(D-1) [-] (after frupt)."""
+    return 1.0 + np.asarray(s, dtype=float)
+
+
+def gamma_pass(s_crit):
+    """Fraction of spectator pairs 1/(1 + d/s_crit) [-] (after E6)."""
+    s_crit = np.asarray(s_crit, dtype=float)
+    return s_crit / (1.0 + s_crit)
+
+
+@dataclass(frozen=True)
+class BridgeGeometry:
+    """Athermal ingredients at (phi, s_crit): arrays broadcast together.
+
+    Attributes: phi [-], s_crit [d], g_c [-] (merged dry contact value), merge [-],
+    log_gamma_u [-] (log gamma_u(s_crit)), gamma_vol [-], gamma_pass [-],
+    I_u [d] (int_0^s_crit gamma_u gamma_vol ds), denominator [-] of ExactContactLimit,
+    K_sites [-].
+    """
+
+    phi: np.ndarray
+    s_crit: np.ndarray
+    g_c: np.ndarray
+    merge: np.ndarray
+    log_gamma_u: np.ndarray
+    gamma_vol: np.ndarray
+    gamma_pass: np.ndarray
+    I_u: np.ndarray
+    denominator: np.ndarray
+    K_sites: np.ndarray
+    order: int
+
+
+def _h(s, pg, m):
+    """Smooth factor of the bridge integrands: exp(-phi g s^2)(1 + m (phi g s)^2)(1 + s)."""
+    return np.exp(-pg * s * s) * (1.0 + m * (pg * s) ** 2) * (1.0 + s)
+
+
+def bond_integral(phi_g, merge, kappa, s_crit, order=QUAD_ORDER):
+    """int_0^s_crit exp(-kappa s) exp(-phi g s^2)(1 + m (phi g s)^2)(1 + s) ds [d].
+
+    With kappa = 2 phi g_c this is I^u; with kappa = 2 phi g_c + beta/s_crit it is I^b
+    (= I(T) of LowTempExpansion).  Exponentially mapped Gauss-Legendre (quadrature.py).
+    """
+    s, w = exp_mapped_nodes(kappa, s_crit, order)
+    pg = np.asarray(phi_g, dtype=float)[..., None]
+    m = np.asarray(merge, dtype=float)[..., None]
+    return np.sum(w * _h(s, pg, m), axis=-1)
+
+
+def ksites_denominator(phi, s_crit, g_c=None):
+    """1 - gamma_u(s_crit) gamma_vol(s_crit)/(1 + gamma_pass) [-] (ExactContactLimit)."""
+    phi = np.asarray(phi, dtype=float)
+    s_crit = np.asarray(s_crit, dtype=float)
+    g_c = contact_value(phi) if g_c is None else g_c
+    pg = phi * g_c
+    log_gu = -pg * s_crit * (2.0 + s_crit) + np.log1p(merge_weight(phi) * (pg * s_crit) ** 2)
+    # gamma_vol/(1+gamma_pass) = (1+s)^2/(1+2s)
+    log_ratio = 2.0 * np.log1p(s_crit) - np.log1p(2.0 * s_crit)
+    return -np.expm1(log_gu + log_ratio)
+
+
+def geometry(phi, s_crit, order=QUAD_ORDER, check=True):
+    """Compute the athermal :class:`BridgeGeometry`; raises ValueError where K_sites diverges."""
+    phi = check_phi(phi)
+    s_crit = check_s_crit(s_crit)
+    phi, s_crit = np.broadcast_arrays(phi, s_crit)
+    g_c = contact_value(phi)
+    m = merge_weight(phi)
+    pg = phi * g_c
+    log_gu = -pg * s_crit * (2.0 + s_crit) + np.log1p(m * (pg * s_crit) ** 2)
+    gv = gamma_vol(s_crit)
+    gp = gamma_pass(s_crit)
+    I_u = bond_integral(pg, m, 2.0 * pg, s_crit, order)
+    den = ksites_denominator(phi, s_crit, g_c)
+    if check and np.any(den <= KSITES_DENOMINATOR_MIN):
+        from .limits import phi_min
+
+        bad = np.asarray(s_crit)[den <= KSITES_DENOMINATOR_MIN]
+        lo = float(np.max(phi_min(bad)))
+        raise ValueError(
+            f"phi must be in ({lo:.4f}, phi_J) for s_crit = {float(np.max(bad)):g}: below that the "
+            f"leading-order theory breaks down (K_sites diverges when phi g_c ~ s_crit/2)"
+        )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k_sites = 8.0 * pg * I_u / den
+    return BridgeGeometry(phi, s_crit, g_c, m, log_gu, gv, gp, I_u, den, k_sites, order)
+
+
+def k_sites(phi, s_crit, order=QUAD_ORDER):
+    """Number of docking sites K_sites(phi, s_crit) [-] (ExactContactLimit); -> 4 as s_crit -> 0."""
+    return geometry(phi, s_crit, order).K_sites
+
+
+@dataclass(frozen=True)
+class BridgeState:
+    """Solution of the hysteretic system at (phi, T, s_crit).
+
+    K [-] (BridgeCoordination), K_sites [-], g_c_wet [-] (ExpliciteCC), I_b [d],
+    log_gamma_b [-] (log gamma_b(s_crit)), x_over_y [-] (TightBindingRatio's X/Y),
+    g_unc [-] (approaching unbridged pairs at contact, per unit source).
+    """
+
+    geometry: BridgeGeometry
+    beta: np.ndarray
+    I_b: np.ndarray
+    log_gamma_b: np.ndarray
+    x_over_y: np.ndarray
+    K: np.ndarray
+    g_c_wet: np.ndarray
+
+    @property
+    def K_sites(self):
+        return self.geometry.K_sites
+
+
+def solve_bridges(geom: BridgeGeometry, beta):
+    """Closed-form solution of the hysteretic system (TightBindingRatio, ExpliciteCC).
+
+    Works in log space: gamma_b(s_crit) ~ exp(-beta) underflows for T -> 0 while K/K_sites
+    = expit(-log(X/Y)) stays exact.
+    """
+    beta = np.asarray(beta, dtype=float)
+    pg = geom.phi * geom.g_c
+    kappa_b = 2.0 * pg + beta / geom.s_crit
+    I_b = bond_integral(pg, geom.merge, kappa_b, geom.s_crit, geom.order)
+    log_gb = geom.log_gamma_u - beta
+    gp, gv = geom.gamma_pass, geom.gamma_vol
+    # X = gamma_b K_sites (gp + 2) gv ;  Y = 8 I_b phi g_c (gp + 1)
+    log_x_over_y = (
+        log_gb + np.log(geom.K_sites) + np.log(gp + 2.0) + np.log(gv)
+        - LOG8 - np.log(I_b) - np.log(pg) - np.log1p(gp)
+    )
+    ratio = expit(-log_x_over_y)
+    K = geom.K_sites * ratio
+    gb = np.exp(log_gb)
+    gu = np.exp(geom.log_gamma_u)
+    num = (1.0 + gp) * (1.0 + gb * gv) * geom.I_u
+    den = (1.0 + gp - gu * gv) * I_b + (2.0 + gp) * gb * gv * geom.I_u
+    g_wet = geom.g_c * num / den
+    return BridgeState(geom, beta, I_b, log_gb, np.exp(np.minimum(log_x_over_y, 700.0)), K, g_wet)
+
+
+# ---------------------------------------------------------------------------------------
+# The 6x6 system itself, solved numerically (used to check the closed forms).
+# Unknown order: (g_unc, g_bnc, g_bpc, g_upr, g_bpr, g_unr) =
+# (unbridged approaching @contact, bridged approaching @contact, bridged leaving @contact,
+#  unbridged leaving @rupture, bridged leaving @rupture, unbridged approaching @rupture).
+# ---------------------------------------------------------------------------------------
+
+def hysteretic_matrix(gamma_u_c, gamma_b_c, gamma_vol_c, gamma_pass_c):
+    """The 6x6 matrix of HystereticSystem (rows: collision, with bridge, unconnected,
+    stationarity, spectators, source), gammas evaluated at s_crit."""
+    gu, gb, gv, gp = (float(x) for x in (gamma_u_c, gamma_b_c, gamma_vol_c, gamma_pass_c))
+    return np.array(
+        [
+            [1.0, 1.0, -1.0, 0.0, 0.0, 0.0],
+            [0.0, gb, gb, 0.0, -1.0, 0.0],
+            [gu, 0.0, 0.0, -1.0, 0.0, -1.0],
+            [-1.0, 0.0, 0.0, 0.0, gv, 0.0],
+            [0.0, 0.0, 0.0, -1.0, 0.0, gp],
+            [1.0, 0.0, 0.0, 0.0, 0.0, 1.0 / gu],
+        ]
+    )
+
+
+def hysteretic_determinant(gamma_b_c, gamma_vol_c, gamma_pass_c):
+    """det of HystereticSystem = 2 gamma_b gamma_vol (2 + gamma_pass) (theory notes 4)."""
+    return 2.0 * gamma_b_c * gamma_vol_c * (2.0 + gamma_pass_c)
+
+
+def solve_hysteretic_numeric(gamma_u_c, gamma_b_c, gamma_vol_c, gamma_pass_c, source):
+    """Solve HystereticSystem by LU for the six correlation coefficients [-]."""
+    a = hysteretic_matrix(gamma_u_c, gamma_b_c, gamma_vol_c, gamma_pass_c)
+    rhs = np.zeros(6)
+    rhs[5] = float(source)
+    return np.linalg.solve(a, rhs)
+
+
+def k_from_coefficients(coeffs, phi, I_b):
+    """K = 2^D D phi g^b_c I_b with g^b_c = g_bnc + g_bpc (BridgeCoordination)."""
+    return 8.0 * phi * (coeffs[1] + coeffs[2]) * I_b
+
+
+def scalar_state(phi, temperature, s_crit, convention="literal", order=QUAD_ORDER):
+    """Convenience: :class:`BridgeState` for validated inputs (arrays broadcast)."""
+    temperature = check_temperature(temperature)
+    geom = geometry(*np.broadcast_arrays(check_phi(phi), check_s_crit(s_crit), temperature)[:2], order=order)
+    return solve_bridges(geom, boltzmann_beta(temperature, convention))
