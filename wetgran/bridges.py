@@ -24,10 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import expit
 
-from .constants import D
+from .constants import D, PHI_J, VORONOI_NEIGHBOURS
 from .contact import contact_value, merge_weight
 from .domain import check_convention, check_phi, check_s_crit, check_temperature
-from .quadrature import exp_mapped_nodes
+from ._kernels import bond_integral_nb
+from .quadrature import exp_mapped_nodes, gauss_legendre01
 from .tolerances import KSITES_DENOMINATOR_MIN, QUAD_ORDER
 
 LOG8 = np.log(8.0)
@@ -84,16 +85,20 @@ def _h(s, pg, m):
     return np.exp(-pg * s * s) * (1.0 + m * (pg * s) ** 2) * (1.0 + s)
 
 
-def bond_integral(phi_g, merge, kappa, s_crit, order=QUAD_ORDER):
+def bond_integral(phi_g, merge, kappa, s_crit, order=QUAD_ORDER, backend="numba"):
     """int_0^s_crit exp(-kappa s) exp(-phi g s^2)(1 + m (phi g s)^2)(1 + s) ds [d].
 
     With kappa = 2 phi g_c this is I^u; with kappa = 2 phi g_c + beta/s_crit it is I^b
-    (= I(T) of LowTempExpansion).  Exponentially mapped Gauss-Legendre (quadrature.py).
+    (= I(T) of LowTempExpansion).  Exponentially mapped Gauss-Legendre (quadrature.py);
+    ``backend`` 'numba' (fused kernel, _kernels.py) or 'numpy' (reference expression).
     """
-    s, w = exp_mapped_nodes(kappa, s_crit, order)
-    pg = np.asarray(phi_g, dtype=float)[..., None]
-    m = np.asarray(merge, dtype=float)[..., None]
-    return np.sum(w * _h(s, pg, m), axis=-1)
+    if backend == "numpy":
+        s, w = exp_mapped_nodes(kappa, s_crit, order)
+        pg = np.asarray(phi_g, dtype=float)[..., None]
+        m = np.asarray(merge, dtype=float)[..., None]
+        return np.sum(w * _h(s, pg, m), axis=-1)
+    x, w = gauss_legendre01(order)
+    return bond_integral_nb(phi_g, merge, kappa, s_crit, x, w)
 
 
 def ksites_denominator(phi, s_crit, g_c=None):
@@ -121,17 +126,19 @@ def geometry(phi, s_crit, order=QUAD_ORDER, check=True):
     gp = gamma_pass(s_crit)
     I_u = bond_integral(pg, m, 2.0 * pg, s_crit, order)
     den = ksites_denominator(phi, s_crit, g_c)
-    if check and np.any(den <= KSITES_DENOMINATOR_MIN):
-        from .limits import phi_min
-
-        bad = np.asarray(s_crit)[den <= KSITES_DENOMINATOR_MIN]
-        lo = float(np.max(phi_min(bad)))
-        raise ValueError(
-            f"phi must be in ({lo:.4f}, phi_J) for s_crit = {float(np.max(bad)):g}: below that the "
-            f"leading-order theory breaks down (K_sites diverges when phi g_c ~ s_crit/2)"
-        )
     with np.errstate(divide="ignore", invalid="ignore"):
         k_sites = 8.0 * pg * I_u / den
+    if check:
+        bad = (den <= KSITES_DENOMINATOR_MIN) | ~(k_sites < VORONOI_NEIGHBOURS)
+        if np.any(bad):
+            from .limits import phi_min
+
+            s_bad = float(np.max(s_crit[bad]))
+            raise ValueError(
+                f"phi must be in ({phi_min(s_bad):.5f}, phi_J = {PHI_J:.6f}) for s_crit = {s_bad:g}: "
+                f"at lower density K_sites exceeds 6 and diverges (phi g_c ~ s_crit/2), "
+                f"where the leading-order theory breaks down; got phi = {float(np.min(phi[bad])):g}"
+            )
     return BridgeGeometry(phi, s_crit, g_c, m, log_gu, gv, gp, I_u, den, k_sites, order)
 
 

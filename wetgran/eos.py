@@ -90,9 +90,11 @@ def state(phi, temperature, s_crit=0.07, convention="literal", self_consistent=F
     phi = check_phi(phi)
     temperature = check_temperature(temperature)
     s_crit = check_s_crit(s_crit)
+    # the athermal geometry depends on (phi, s_crit) only: compute it before broadcasting
+    # against T, so that a (phi x T) grid costs len(phi) geometry evaluations
+    geom = geometry(phi, s_crit, order=order)
     phi, temperature, s_crit = np.broadcast_arrays(phi, temperature, s_crit)
     beta = boltzmann_beta(temperature, convention)
-    geom = geometry(phi, s_crit, order=order)
     bridges = solve_bridges(geom, beta)
     n = number_density(phi)
     nfz = n_frozen(phi, geom.g_c, beta, s_crit)
@@ -106,8 +108,10 @@ def state(phi, temperature, s_crit=0.07, convention="literal", self_consistent=F
         nf = n_free(n, kf, nfz)
     _check_free(nf, n)
     p = nf * temperature * (1.0 + 2.0 * phi * g_wet) - nf * K / (2.0 * D * s_crit)
-    p_dry = n * temperature * (1.0 + 2.0 * phi * geom.g_c)
-    return WetState(phi, temperature, s_crit, convention, geom.g_c, geom.K_sites, K, kf, g_wet, nf, nfz, p, p_dry,
+    g_c, k_s = np.broadcast_arrays(geom.g_c, geom.K_sites, phi)[:2]
+    p_dry = n * temperature * (1.0 + 2.0 * phi * g_c)
+    K, kf, g_wet, nf, nfz = np.broadcast_arrays(K, kf, g_wet, nf, nfz, phi)[:5]
+    return WetState(phi, temperature, s_crit, convention, g_c, k_s, K, kf, g_wet, nf, nfz, p, p_dry,
                     bool(self_consistent))
 
 

@@ -1,0 +1,736 @@
+"""Numba kernels of the event-driven MD engine (pure functions on arrays).
+
+Everything that runs per event lives here, in one module, so that numba's on-disk cache
+(``cache=True`` through :data:`wetgran._jit.jit`) is invalidated as a whole when this file
+changes (numba does not track cache dependencies across modules).
+
+Scheme
+------
+* Delayed states: particle ``i``'s position ``pos[i]`` is valid at its local time
+  ``tloc[i]``; only the particles taking part in an event are brought forward.
+* One scheduled event per particle (its earliest predicted event) in an *indexed* binary
+  min-heap of ``N + 1`` slots (slot ``N`` is the Andersen thermostat).  A pair event stores
+  the partner's event counter at prediction time (``estamp``); when it is popped and the
+  partner's counter has moved on, it is stale and the particle is simply re-predicted
+  (lazy invalidation).  Cell crossings do not change a trajectory and do not bump counters.
+* Cell lists (doubly linked) with cells at least one maximal hard-core diameter wide:
+  unbonded pairs only interact at contact.  Bonded pairs are predicted through the
+  per-particle bond lists, independently of cells.
+* Time is measured from the start of each ``run_kernel`` call: at its end all particles are
+  synchronised to the final time and all times are shifted back to zero (keeps the clock
+  small so that round-off stays at the 1e-16 level in long runs).
+
+Staircase potential of a bridged pair (surface separation ``s``): with
+``s_k = k * s_crit / n_steps`` the pair in *step interval* ``k`` (``s_k <= s < s_{k+1}``,
+``k = 0 .. n_steps-1``) has energy ``U = k * E_cb / n_steps``.  Crossing ``s_{k+1}``
+outwards costs ``E_cb / n_steps`` of radial kinetic energy (else: elastic reflection);
+crossing ``s_n = s_crit`` ruptures the bridge and the whole ``E_cb`` is dissipated.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wetgran._jit import jit
+
+# --- event types ---------------------------------------------------------------------
+EV_NONE = 0
+EV_CORE = 1     # hard-core contact (elastic; forms a bridge in wet mode)
+EV_IN = 2       # bridged pair crosses a step inwards
+EV_OUT = 3      # bridged pair reaches a step from inside (cross, reflect or rupture)
+EV_CELL = 4     # cell crossing (partner field holds the direction 0:+x 1:-x 2:+y 3:-y)
+EV_THERMO = 5   # Andersen kick (heap slot N)
+
+# --- integer counters (cnt) ----------------------------------------------------------
+C_EVENTS = 0
+C_COLL = 1
+C_FORM = 2
+C_IN = 3
+C_OUT = 4
+C_REFL = 5
+C_RUPT = 6
+C_THERMO = 7
+C_CELL = 8
+C_STALE = 9
+C_NBONDS = 10      # current number of bridges (not a window counter)
+C_OVERFLOW = 11    # bridges not formed because a bond list was full (should stay 0)
+C_TOTAL = 12       # cumulative events since creation (not a window counter)
+NCNT = 16
+
+# --- float accumulators (acc) ----------------------------------------------------------
+A_KXX = 0     # time integral of sum m vx vx over the measurement window
+A_KYY = 1
+A_KXY = 2
+A_VXX = 3     # sum over impulsive events of r_ij,x dp_i,x (window)
+A_VYY = 4
+A_VXY = 5
+A_BOND = 6    # time integral of the number of bridges (window)
+A_DISS = 7    # cumulative dissipated energy (ruptures), never reset
+A_WORK = 8    # cumulative thermostat work, never reset
+A_TIME = 9    # elapsed time of the measurement window
+A_TTOT = 10   # total simulated time, never reset
+A_CXX = 11    # scratch: current sum m vx vx
+A_CYY = 12
+A_CXY = 13
+A_TLAST = 14  # scratch: time of the last kinetic-integral update
+NACC = 16
+
+# --- float parameters (fpar) -----------------------------------------------------------
+F_LX = 0
+F_LY = 1
+F_SCRIT = 2
+F_ECB = 3
+F_T = 4
+F_RATE = 5    # total thermostat rate (N * rate per particle); 0: no thermostat
+F_WX = 6      # cell widths
+F_WY = 7
+F_GROW = 8    # Lubachevsky-Stillinger growth rate of the diameter scale (0 in production)
+F_LAM = 9     # diameter scale at time 0 of the current segment (1 in production)
+NFPAR = 12
+
+# --- integer parameters (ipar) ---------------------------------------------------------
+I_N = 0
+I_NSTEPS = 1
+I_WET = 2
+I_NCX = 3
+I_NCY = 4
+I_MAXB = 5
+NIPAR = 8
+
+INF = np.inf
+
+
+# ===================================================================== random numbers
+@jit
+def rng_next(st):
+    """xorshift64 (Marsaglia 13/7/17) on a saveable uint64 state array ``st[0]``."""
+    x = st[0]
+    x ^= x << np.uint64(13)
+    x ^= x >> np.uint64(7)
+    x ^= x << np.uint64(17)
+    st[0] = x
+    return x
+
+
+@jit
+def rng_uniform(st):
+    """Uniform double in (0, 1] from the top 53 bits."""
+    return (float(rng_next(st) >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
+
+
+@jit
+def rng_normal2(st):
+    """Two independent standard normals (Box-Muller)."""
+    u1 = rng_uniform(st)
+    u2 = rng_uniform(st)
+    r = math.sqrt(-2.0 * math.log(u1))
+    a = 2.0 * math.pi * u2
+    return r * math.cos(a), r * math.sin(a)
+
+
+# ============================================================================ heap
+@jit
+def heap_update(idx, heap, hpos, etime, n):
+    """Restore the heap property after ``etime[idx]`` changed (sift up or down)."""
+    p = hpos[idx]
+    key = etime[idx]
+    while p > 0:
+        q = (p - 1) >> 1
+        hq = heap[q]
+        if etime[hq] > key:
+            heap[p] = hq
+            hpos[hq] = p
+            p = q
+        else:
+            break
+    while True:
+        c = 2 * p + 1
+        if c >= n:
+            break
+        hc = heap[c]
+        if c + 1 < n:
+            hc1 = heap[c + 1]
+            if etime[hc1] < etime[hc]:
+                c += 1
+                hc = hc1
+        if etime[hc] < key:
+            heap[p] = hc
+            hpos[hc] = p
+            p = c
+        else:
+            break
+    heap[p] = idx
+    hpos[idx] = p
+
+
+@jit
+def heap_build(heap, hpos, etime):
+    order = np.argsort(etime, kind="mergesort")
+    for p in range(order.shape[0]):
+        heap[p] = order[p]
+        hpos[order[p]] = p
+
+
+# ===================================================================== cell lists
+@jit
+def cell_insert(i, c, cell, head, nxt, prv):
+    cell[i] = c
+    h = head[c]
+    nxt[i] = h
+    prv[i] = -1
+    if h >= 0:
+        prv[h] = i
+    head[c] = i
+
+
+@jit
+def cell_remove(i, cell, head, nxt, prv):
+    c = cell[i]
+    p = prv[i]
+    q = nxt[i]
+    if p >= 0:
+        nxt[p] = q
+    else:
+        head[c] = q
+    if q >= 0:
+        prv[q] = p
+    nxt[i] = -1
+    prv[i] = -1
+
+
+@jit
+def cells_build(pos, cell, head, nxt, prv, fpar, ipar):
+    n = ipar[I_N]
+    ncx = ipar[I_NCX]
+    ncy = ipar[I_NCY]
+    for c in range(head.shape[0]):
+        head[c] = -1
+    for i in range(n):
+        cx = int(math.floor(pos[i, 0] / fpar[F_WX]))
+        cy = int(math.floor(pos[i, 1] / fpar[F_WY]))
+        if cx < 0:
+            cx = 0
+        if cx >= ncx:
+            cx = ncx - 1
+        if cy < 0:
+            cy = 0
+        if cy >= ncy:
+            cy = ncy - 1
+        cell_insert(i, cy * ncx + cx, cell, head, nxt, prv)
+
+
+# ======================================================================== helpers
+@jit
+def min_image(d, L):
+    if d > 0.5 * L:
+        return d - L
+    if d < -0.5 * L:
+        return d + L
+    return d
+
+
+@jit
+def find_bond(i, j, bpart, nb):
+    for m in range(nb[i]):
+        if bpart[i, m] == j:
+            return m
+    return -1
+
+
+@jit
+def bond_remove_slot(i, m, bpart, bstep, nb):
+    last = nb[i] - 1
+    bpart[i, m] = bpart[i, last]
+    bstep[i, m] = bstep[i, last]
+    bpart[i, last] = -1
+    bstep[i, last] = 0
+    nb[i] = last
+
+
+# ====================================================================== prediction
+@jit
+def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+            etime, etype, epart, estamp, fpar, ipar):
+    """Earliest event of particle ``i`` from time ``t``; stores it in the event arrays."""
+    Lx = fpar[F_LX]
+    Ly = fpar[F_LY]
+    ncx = ipar[I_NCX]
+    ncy = ipar[I_NCY]
+    dti = t - tloc[i]
+    vxi = vel[i, 0]
+    vyi = vel[i, 1]
+    xi = pos[i, 0] + vxi * dti
+    yi = pos[i, 1] + vyi * dti
+
+    # --- cell crossing
+    c = cell[i]
+    cx = c % ncx
+    cy = c // ncx
+    wx = fpar[F_WX]
+    wy = fpar[F_WY]
+    best = INF
+    btype = EV_NONE
+    bpartner = -1
+    if vxi > 0.0:
+        tc = ((cx + 1) * wx - xi) / vxi
+        d = 0
+    elif vxi < 0.0:
+        tc = (cx * wx - xi) / vxi
+        d = 1
+    else:
+        tc = INF
+        d = -1
+    if tc < 0.0:
+        tc = 0.0
+    if tc < best:
+        best = tc
+        btype = EV_CELL
+        bpartner = d
+    if vyi > 0.0:
+        tc = ((cy + 1) * wy - yi) / vyi
+        d = 2
+    elif vyi < 0.0:
+        tc = (cy * wy - yi) / vyi
+        d = 3
+    else:
+        tc = INF
+        d = -1
+    if tc < 0.0:
+        tc = 0.0
+    if tc < best:
+        best = tc
+        btype = EV_CELL
+        bpartner = d
+
+    # --- bridged pairs (staircase)
+    nst = ipar[I_NSTEPS]
+    sc = fpar[F_SCRIT]
+    for m in range(nb[i]):
+        j = bpart[i, m]
+        k = bstep[i, m]
+        dtj = t - tloc[j]
+        dx = min_image(xi - (pos[j, 0] + vel[j, 0] * dtj), Lx)
+        dy = min_image(yi - (pos[j, 1] + vel[j, 1] * dtj), Ly)
+        dvx = vxi - vel[j, 0]
+        dvy = vyi - vel[j, 1]
+        sig = 0.5 * (diam[i] + diam[j])
+        r2 = dx * dx + dy * dy
+        b = dx * dvx + dy * dvy
+        v2 = dvx * dvx + dvy * dvy
+        tau = INF
+        typ = EV_NONE
+        if b < 0.0:
+            a = sig + (k * sc) / nst
+            disc = b * b - v2 * (r2 - a * a)
+            if disc > 0.0:
+                tau = (r2 - a * a) / (-b + math.sqrt(disc))
+                if tau < 0.0:
+                    tau = 0.0
+                typ = EV_CORE if k == 0 else EV_IN
+        if typ == EV_NONE and v2 > 0.0:
+            cc = sig + ((k + 1) * sc) / nst
+            disc = b * b - v2 * (r2 - cc * cc)
+            if disc < 0.0:
+                disc = 0.0
+            if b > 0.0:
+                tau = (cc * cc - r2) / (b + math.sqrt(disc))
+            else:
+                tau = (-b + math.sqrt(disc)) / v2
+            if tau < 0.0:
+                tau = 0.0
+            typ = EV_OUT
+        if tau < best:
+            best = tau
+            btype = typ
+            bpartner = j
+
+    # --- hard-core contacts with neighbours (3x3 cells; all cells if fewer than 3)
+    lam = fpar[F_LAM] + fpar[F_GROW] * t
+    gam = fpar[F_GROW]
+    nxr = 3 if ncx >= 3 else ncx
+    nyr = 3 if ncy >= 3 else ncy
+    sx = cx - 1 if ncx >= 3 else 0
+    sy = cy - 1 if ncy >= 3 else 0
+    for oy in range(nyr):
+        ccy = (sy + oy) % ncy
+        for ox in range(nxr):
+            ccx = (sx + ox) % ncx
+            j = head[ccy * ncx + ccx]
+            while j >= 0:
+                if j != i:
+                    dtj = t - tloc[j]
+                    dx = min_image(xi - (pos[j, 0] + vel[j, 0] * dtj), Lx)
+                    dy = min_image(yi - (pos[j, 1] + vel[j, 1] * dtj), Ly)
+                    dvx = vxi - vel[j, 0]
+                    dvy = vyi - vel[j, 1]
+                    sig0 = 0.5 * (diam[i] + diam[j])
+                    sig = sig0 * lam
+                    sdot = sig0 * gam
+                    B = dx * dvx + dy * dvy - sig * sdot
+                    A = dvx * dvx + dvy * dvy - sdot * sdot
+                    if B < 0.0 or A < 0.0:
+                        C = dx * dx + dy * dy - sig * sig
+                        D = B * B - A * C
+                        if D >= 0.0:
+                            den = -B + math.sqrt(D)
+                            if den > 0.0:
+                                tau = C / den
+                                if tau < 0.0:
+                                    tau = 0.0
+                                if tau < best:
+                                    best = tau
+                                    btype = EV_CORE
+                                    bpartner = j
+                j = nxt[j]
+
+    etime[i] = t + best
+    etype[i] = btype
+    epart[i] = bpartner
+    if btype == EV_CORE or btype == EV_IN or btype == EV_OUT:
+        estamp[i] = ecount[bpartner]
+    else:
+        estamp[i] = 0
+
+
+@jit
+def predict_all(pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar):
+    """Predict every particle's event and the next thermostat kick from time 0; build heap."""
+    n = ipar[I_N]
+    for i in range(n):
+        predict(i, 0.0, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                etime, etype, epart, estamp, fpar, ipar)
+    if fpar[F_RATE] > 0.0:
+        etime[n] = -math.log(rng_uniform(rng)) / fpar[F_RATE]
+    else:
+        etime[n] = INF
+    etype[n] = EV_THERMO
+    epart[n] = -1
+    heap_build(heap, hpos, etime)
+
+
+# ====================================================================== run loop
+@jit
+def _kin_update(acc, cnt, t):
+    dt = t - acc[A_TLAST]
+    acc[A_KXX] += acc[A_CXX] * dt
+    acc[A_KYY] += acc[A_CYY] * dt
+    acc[A_KXY] += acc[A_CXY] * dt
+    acc[A_BOND] += cnt[C_NBONDS] * dt
+    acc[A_TLAST] = t
+
+
+@jit
+def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb, ecount,
+               heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar, acc, cnt,
+               max_events, t_end):
+    """Process events until ``max_events`` have been done or the next one is after ``t_end``.
+
+    Time runs from 0 (all particles synchronised at 0 on entry).  On exit the particles are
+    synchronised at the final time ``tf`` (``t_end`` if reached, else the time of the last
+    event) and every time is shifted by ``-tf``.  Returns the number of events processed
+    (stale heap entries are not counted).
+    """
+    n = ipar[I_N]
+    nh = n + 1
+    Lx = fpar[F_LX]
+    Ly = fpar[F_LY]
+    ncx = ipar[I_NCX]
+    ncy = ipar[I_NCY]
+    nst = ipar[I_NSTEPS]
+    wet = ipar[I_WET] != 0
+    maxb = ipar[I_MAXB]
+    ecb = fpar[F_ECB]
+    dE = ecb / nst
+    gam = fpar[F_GROW]
+    T = fpar[F_T]
+    rate = fpar[F_RATE]
+
+    kxx = 0.0
+    kyy = 0.0
+    kxy = 0.0
+    for i in range(n):
+        m = mass[i]
+        kxx += m * vel[i, 0] * vel[i, 0]
+        kyy += m * vel[i, 1] * vel[i, 1]
+        kxy += m * vel[i, 0] * vel[i, 1]
+    acc[A_CXX] = kxx
+    acc[A_CYY] = kyy
+    acc[A_CXY] = kxy
+    acc[A_TLAST] = 0.0
+
+    nev = 0
+    t = 0.0
+    reached_end = False
+    while nev < max_events:
+        idx = heap[0]
+        te = etime[idx]
+        if te > t_end or te == INF:
+            reached_end = True
+            break
+        t = te
+        if idx == n:
+            # ---------------------------------------------------- Andersen thermostat
+            u = rng_uniform(rng)
+            i = int((1.0 - u) * n)
+            if i >= n:
+                i = n - 1
+            dti = t - tloc[i]
+            pos[i, 0] += vel[i, 0] * dti
+            pos[i, 1] += vel[i, 1] * dti
+            tloc[i] = t
+            _kin_update(acc, cnt, t)
+            m = mass[i]
+            ox = vel[i, 0]
+            oy = vel[i, 1]
+            g1, g2 = rng_normal2(rng)
+            s = math.sqrt(T / m)
+            nvx = s * g1
+            nvy = s * g2
+            vel[i, 0] = nvx
+            vel[i, 1] = nvy
+            acc[A_WORK] += 0.5 * m * ((nvx * nvx + nvy * nvy) - (ox * ox + oy * oy))
+            acc[A_CXX] += m * (nvx * nvx - ox * ox)
+            acc[A_CYY] += m * (nvy * nvy - oy * oy)
+            acc[A_CXY] += m * (nvx * nvy - ox * oy)
+            ecount[i] += 1
+            predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                    etime, etype, epart, estamp, fpar, ipar)
+            heap_update(i, heap, hpos, etime, nh)
+            etime[n] = t - math.log(rng_uniform(rng)) / rate
+            heap_update(n, heap, hpos, etime, nh)
+            cnt[C_THERMO] += 1
+            nev += 1
+            continue
+
+        i = idx
+        typ = etype[i]
+        if typ == EV_CELL:
+            # --------------------------------------------------------- cell crossing
+            dti = t - tloc[i]
+            pos[i, 0] += vel[i, 0] * dti
+            pos[i, 1] += vel[i, 1] * dti
+            tloc[i] = t
+            c = cell[i]
+            cx = c % ncx
+            cy = c // ncx
+            d = epart[i]
+            if d == 0:
+                cx += 1
+                if cx == ncx:
+                    cx = 0
+                    pos[i, 0] -= Lx
+            elif d == 1:
+                cx -= 1
+                if cx < 0:
+                    cx = ncx - 1
+                    pos[i, 0] += Lx
+            elif d == 2:
+                cy += 1
+                if cy == ncy:
+                    cy = 0
+                    pos[i, 1] -= Ly
+            else:
+                cy -= 1
+                if cy < 0:
+                    cy = ncy - 1
+                    pos[i, 1] += Ly
+            cell_remove(i, cell, head, nxt, prv)
+            cell_insert(i, cy * ncx + cx, cell, head, nxt, prv)
+            predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                    etime, etype, epart, estamp, fpar, ipar)
+            heap_update(i, heap, hpos, etime, nh)
+            cnt[C_CELL] += 1
+            nev += 1
+            continue
+
+        j = epart[i]
+        if typ == EV_NONE or estamp[i] != ecount[j]:
+            # ------------------------------------------------------ stale: re-predict
+            predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                    etime, etype, epart, estamp, fpar, ipar)
+            heap_update(i, heap, hpos, etime, nh)
+            cnt[C_STALE] += 1
+            continue
+
+        # ------------------------------------------------------------------ pair event
+        dti = t - tloc[i]
+        pos[i, 0] += vel[i, 0] * dti
+        pos[i, 1] += vel[i, 1] * dti
+        tloc[i] = t
+        dtj = t - tloc[j]
+        pos[j, 0] += vel[j, 0] * dtj
+        pos[j, 1] += vel[j, 1] * dtj
+        tloc[j] = t
+        _kin_update(acc, cnt, t)
+        dx = min_image(pos[i, 0] - pos[j, 0], Lx)
+        dy = min_image(pos[i, 1] - pos[j, 1], Ly)
+        r = math.sqrt(dx * dx + dy * dy)
+        nx = dx / r
+        ny = dy / r
+        ovxi = vel[i, 0]
+        ovyi = vel[i, 1]
+        ovxj = vel[j, 0]
+        ovyj = vel[j, 1]
+        vr = (ovxi - ovxj) * nx + (ovyi - ovyj) * ny
+        mi = mass[i]
+        mj = mass[j]
+        mu = mi * mj / (mi + mj)
+        dvr = 0.0
+        mb = find_bond(i, j, bpart, nb)
+        if typ == EV_CORE:
+            sdot = 0.5 * (diam[i] + diam[j]) * gam
+            if vr < sdot:
+                dvr = 2.0 * (sdot - vr)
+            cnt[C_COLL] += 1
+            if wet and mb < 0:
+                if nb[i] < maxb and nb[j] < maxb:
+                    bpart[i, nb[i]] = j
+                    bstep[i, nb[i]] = 0
+                    nb[i] += 1
+                    bpart[j, nb[j]] = i
+                    bstep[j, nb[j]] = 0
+                    nb[j] += 1
+                    cnt[C_NBONDS] += 1
+                    cnt[C_FORM] += 1
+                else:
+                    cnt[C_OVERFLOW] += 1
+        elif typ == EV_IN:
+            if vr < 0.0 and mb >= 0:
+                vrn = -math.sqrt(vr * vr + 2.0 * dE / mu)
+                dvr = vrn - vr
+                mj2 = find_bond(j, i, bpart, nb)
+                bstep[i, mb] -= 1
+                bstep[j, mj2] -= 1
+                cnt[C_IN] += 1
+        else:  # EV_OUT
+            if vr > 0.0 and mb >= 0:
+                if 0.5 * mu * vr * vr > dE:
+                    vrn = math.sqrt(vr * vr - 2.0 * dE / mu)
+                    dvr = vrn - vr
+                    mj2 = find_bond(j, i, bpart, nb)
+                    k = bstep[i, mb] + 1
+                    if k >= nst:
+                        bond_remove_slot(i, mb, bpart, bstep, nb)
+                        bond_remove_slot(j, mj2, bpart, bstep, nb)
+                        cnt[C_NBONDS] -= 1
+                        cnt[C_RUPT] += 1
+                        acc[A_DISS] += ecb
+                    else:
+                        bstep[i, mb] = k
+                        bstep[j, mj2] = k
+                        cnt[C_OUT] += 1
+                else:
+                    dvr = -2.0 * vr
+                    cnt[C_REFL] += 1
+        if dvr != 0.0:
+            dpx = mu * dvr * nx
+            dpy = mu * dvr * ny
+            nvxi = ovxi + dpx / mi
+            nvyi = ovyi + dpy / mi
+            nvxj = ovxj - dpx / mj
+            nvyj = ovyj - dpy / mj
+            vel[i, 0] = nvxi
+            vel[i, 1] = nvyi
+            vel[j, 0] = nvxj
+            vel[j, 1] = nvyj
+            acc[A_VXX] += dx * dpx
+            acc[A_VYY] += dy * dpy
+            acc[A_VXY] += dx * dpy
+            acc[A_CXX] += mi * (nvxi * nvxi - ovxi * ovxi) + mj * (nvxj * nvxj - ovxj * ovxj)
+            acc[A_CYY] += mi * (nvyi * nvyi - ovyi * ovyi) + mj * (nvyj * nvyj - ovyj * ovyj)
+            acc[A_CXY] += mi * (nvxi * nvyi - ovxi * ovyi) + mj * (nvxj * nvyj - ovxj * ovyj)
+        ecount[i] += 1
+        ecount[j] += 1
+        predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                etime, etype, epart, estamp, fpar, ipar)
+        heap_update(i, heap, hpos, etime, nh)
+        predict(j, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                etime, etype, epart, estamp, fpar, ipar)
+        heap_update(j, heap, hpos, etime, nh)
+        nev += 1
+
+    tf = t
+    if reached_end and t_end < INF:
+        tf = t_end
+    _kin_update(acc, cnt, tf)
+    acc[A_TIME] += tf
+    acc[A_TTOT] += tf
+    cnt[C_EVENTS] += nev
+    cnt[C_TOTAL] += nev
+    # synchronise and shift the clock back to zero
+    for i in range(n):
+        dti = tf - tloc[i]
+        pos[i, 0] += vel[i, 0] * dti
+        pos[i, 1] += vel[i, 1] * dti
+        tloc[i] = 0.0
+    for h in range(nh):
+        etime[h] -= tf
+    fpar[F_LAM] += gam * tf
+    return nev
+
+
+# ================================================================ initial states
+@jit
+def rsa_kernel(pos, diam, Lx, Ly, rng, max_trials):
+    """Random sequential insertion of discs ``diam`` (in the given order) without overlap.
+
+    Returns the number of discs placed (stops early after ``max_trials`` failed trials for
+    one disc).  Uses a cell grid at least one maximal diameter wide.
+    """
+    n = diam.shape[0]
+    dmax = 0.0
+    for i in range(n):
+        if diam[i] > dmax:
+            dmax = diam[i]
+    ncx = max(1, int(Lx / (dmax * 1.000001)))
+    ncy = max(1, int(Ly / (dmax * 1.000001)))
+    wx = Lx / ncx
+    wy = Ly / ncy
+    head = -np.ones(ncx * ncy, dtype=np.int64)
+    nxt = -np.ones(n, dtype=np.int64)
+    nxr = 3 if ncx >= 3 else ncx
+    nyr = 3 if ncy >= 3 else ncy
+    for i in range(n):
+        placed = False
+        for trial in range(max_trials):
+            x = rng_uniform(rng) * Lx
+            y = rng_uniform(rng) * Ly
+            if x >= Lx:
+                x -= Lx
+            if y >= Ly:
+                y -= Ly
+            cx = min(int(x / wx), ncx - 1)
+            cy = min(int(y / wy), ncy - 1)
+            sx = cx - 1 if ncx >= 3 else 0
+            sy = cy - 1 if ncy >= 3 else 0
+            ok = True
+            for oy in range(nyr):
+                if not ok:
+                    break
+                ccy = (sy + oy) % ncy
+                for ox in range(nxr):
+                    ccx = (sx + ox) % ncx
+                    j = head[ccy * ncx + ccx]
+                    while j >= 0:
+                        ddx = min_image(x - pos[j, 0], Lx)
+                        ddy = min_image(y - pos[j, 1], Ly)
+                        sg = 0.5 * (diam[i] + diam[j])
+                        if ddx * ddx + ddy * ddy < sg * sg:
+                            ok = False
+                            break
+                        j = nxt[j]
+                    if not ok:
+                        break
+            if ok:
+                pos[i, 0] = x
+                pos[i, 1] = y
+                c = cy * ncx + cx
+                nxt[i] = head[c]
+                head[c] = i
+                placed = True
+                break
+        if not placed:
+            return i
+    return n

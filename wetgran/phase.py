@@ -1,0 +1,268 @@
+"""Phase behaviour of the equation of state: spinodal, critical point, critical line.
+
+Paper: the spinodal dP/dphi = 0 and the critical point where also d2P/dphi2 = 0
+(Fig. chpEqStGraphicSchleife and its inset), the critical point against s_crit with the
+scaling s_crit = 4 (sqrt(phi_J/phi_c) - 1) (Fig. chpEqStKritPkt).
+
+The dry merged EOS has a weak loop at phi ~ 0.71 (the hard-disc ordering transition,
+theory notes 8) that persists at all T.  The wet transition is searched only above the
+*ordering band* (the dry loop widened by 3 merge widths m0), where the paper places it
+("confined between phi_o and phi_J").  A wet critical point is a point where the slope
+dP/dphi has an interior minimum in phi that touches zero: the top of an unstable region
+that closes at finite T.  Where the unstable region only leans on the band's edge (it
+merges with the ordering loop) or no region exists, ``found`` is False and ``note`` says why.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .constants import M0, PHI_J
+from .contact import pressure_factor_dry
+from .domain import check_convention, check_s_crit
+from .eos import pressure
+from .limits import phi_min
+from .tolerances import CRITICAL_XTOL, QUAD_ORDER
+
+#: Temperature range scanned for critical points [E_cb].
+T_SCAN = (0.01, 3.0)
+#: Highest phi used in the search (g_c ~ 1/(phi_J - phi) makes P stiff beyond) [-].
+PHI_SEARCH_MAX = PHI_J - 2e-4
+
+
+@lru_cache(maxsize=1)
+def ordering_band(widen=3.0):
+    """(phi_a, phi_b) [-]: where the dry merged EOS has dP/dphi < 0, widened by ``widen`` m0."""
+    phi = np.linspace(0.65, 0.78, 26001)
+    z = phi * pressure_factor_dry(phi)
+    neg = np.diff(z) < 0
+    if not neg.any():
+        return (0.71, 0.71)
+    a, b = phi[1:][neg].min(), phi[1:][neg].max()
+    return (float(a - widen * M0), float(b + widen * M0))
+
+
+@dataclass(frozen=True)
+class CriticalPoint:
+    """Critical point of the wet EOS: T_c [E_cb], phi_c [-], P_c [E_cb/d^2] (None if not found)."""
+
+    s_crit: float
+    convention: str
+    self_consistent: bool
+    found: bool
+    T_c: float | None
+    phi_c: float | None
+    P_c: float | None
+    note: str = ""
+
+    def to_dict(self):
+        return asdict(self)
+
+    @property
+    def s_bar(self):
+        """Mean surface separation sqrt(phi_J/phi_c) - 1 [d] (Fig. chpEqStKritPkt)."""
+        return None if not self.found else float(np.sqrt(PHI_J / self.phi_c) - 1.0)
+
+
+class _Model:
+    """P(phi, T) at fixed s_crit/convention with finite-difference phi-derivatives."""
+
+    def __init__(self, s_crit, convention, self_consistent, order=QUAD_ORDER):
+        self.args = (float(s_crit), convention, bool(self_consistent), order)
+
+    def p(self, phi, T):
+        s, c, sc, o = self.args
+        return pressure(phi, T, s, c, sc, o)
+
+    @staticmethod
+    def _h(phi):
+        return 2e-4 * np.minimum(1.0, (PHI_J - np.asarray(phi)) / 0.05)
+
+    def slope_curv(self, phi, T):
+        """(dP/dphi, d2P/dphi2) by central differences (5-point), vectorised."""
+        phi = np.asarray(phi, dtype=float)
+        h = self._h(phi)
+        st = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+        pts = phi[..., None] + h[..., None] * st
+        P = self.p(pts, np.asarray(T, dtype=float)[..., None])
+        d1 = (P[..., 0] - 8 * P[..., 1] + 8 * P[..., 3] - P[..., 4]) / (12 * h)
+        d2 = (-P[..., 0] + 16 * P[..., 1] - 30 * P[..., 2] + 16 * P[..., 3] - P[..., 4]) / (12 * h * h)
+        return d1, d2
+
+
+def _window(s_crit):
+    lo = max(ordering_band()[1], phi_min(s_crit) + 1e-3)
+    return lo, PHI_SEARCH_MAX
+
+
+def _scan(model, lo, hi, n_phi=200, n_T=48):
+    """dP/dphi on a (T, phi) grid; phi is uniform in log(phi_J - phi) so that the narrow
+    loops near jamming at small s_crit (width ~ s_crit^2) are resolved."""
+    u = np.linspace(np.log(PHI_J - lo), np.log(PHI_J - hi), n_phi)
+    phi = PHI_J - np.exp(u)
+    T = np.geomspace(*T_SCAN, n_T)
+    P = model.p(phi[None, :], T[:, None])
+    d1 = np.gradient(P, phi, axis=1)
+    return phi, T, d1
+
+
+def _interior_minima(row):
+    """Indices of interior local minima of a 1D array."""
+    i = np.arange(1, row.size - 1)
+    return i[(row[i] <= row[i - 1]) & (row[i] <= row[i + 1])]
+
+
+def _slope_minimum(model, T, phi_guess, lo, hi, width, n=9, zoom=4.0, iters=9):
+    """(min dP/dphi, argmin) near phi_guess at temperature T, by vectorised zooming search."""
+    c = float(phi_guess)
+    w = float(width)
+    for _ in range(iters):
+        x = np.clip(np.linspace(c - w, c + w, n), lo, hi)
+        f = model.slope_curv(x, T)[0]
+        k = int(np.argmin(f))
+        c = float(x[k])
+        if 0 < k < n - 1:
+            w /= zoom
+    return float(f[k]), c
+
+
+def critical_point(s_crit=0.07, convention="literal", self_consistent=False, order=QUAD_ORDER):
+    """Wet critical point (T_c, phi_c, P_c) at this s_crit, solving dP/dphi = d2P/dphi2 = 0.
+
+    s_crit [d] in (0, 0.2]; convention 'literal' or 'per-dof'; ``self_consistent`` selects
+    the appendix extension (SelfConsistentK).  Returns :class:`CriticalPoint`.
+    """
+    s_crit = float(check_s_crit(s_crit))
+    check_convention(convention)
+    model = _Model(s_crit, convention, self_consistent, order)
+    lo, hi = _window(s_crit)
+    phi, T, d1 = _scan(model, lo, hi)
+    # candidates: consecutive T rows where an interior slope minimum changes sign (- below, + above)
+    best = None
+    for j in range(T.size - 1):
+        for i in _interior_minima(d1[j]):
+            if d1[j, i] >= 0:
+                continue
+            row = d1[j + 1]
+            k0, k1 = max(i - 4, 1), min(i + 5, row.size - 1)
+            mins = [k for k in range(k0, k1) if row[k] <= row[k - 1] and row[k] <= row[k + 1]]
+            up_positive = (not mins) or min(row[k] for k in mins) > 0
+            if up_positive and (best is None or T[j] > best[0]):
+                best = (T[j], T[j + 1], i)
+    cp = dict(s_crit=s_crit, convention=convention, self_consistent=bool(self_consistent))
+    if best is None:
+        neg_edge = bool(np.any(d1[:, 0] < 0))
+        note = ("no unstable branch above the ordering band"
+                + (": the unstable region only leans on the ordering loop near phi_o" if neg_edge else ""))
+        return CriticalPoint(**cp, found=False, T_c=None, phi_c=None, P_c=None, note=note)
+    t_lo, t_hi, i0 = best
+    phi0 = phi[i0]
+    width = 1.5 * (phi[min(i0 + 1, phi.size - 1)] - phi[max(i0 - 1, 0)])
+    guess = [phi0]
+
+    def v(t):
+        val, guess[0] = _slope_minimum(model, t, guess[0], lo, hi, width, iters=5)
+        return val
+
+    if not (v(t_lo) < 0 < v(t_hi)):
+        return CriticalPoint(**cp, found=False, T_c=None, phi_c=None, P_c=None,
+                             note="critical point could not be bracketed")
+    t_c = brentq(v, t_lo, t_hi, xtol=CRITICAL_XTOL)
+    _, phi_c = _slope_minimum(model, t_c, guess[0], lo, hi, width, iters=16)
+    p_c = float(model.p(phi_c, t_c))
+    return CriticalPoint(**cp, found=True, T_c=float(t_c), phi_c=float(phi_c), P_c=p_c,
+                         note="wet critical point above the ordering band")
+
+
+@dataclass(frozen=True)
+class Spinodal:
+    """Spinodal dP/dphi = 0 below T_c: temperature [E_cb] and the low/high-density
+    branches phi_low, phi_high [-] (equal-length arrays; the critical point closes them)."""
+
+    critical: CriticalPoint
+    temperature: np.ndarray
+    phi_low: np.ndarray
+    phi_high: np.ndarray
+
+    @property
+    def exists(self):
+        return self.critical.found and self.temperature.size > 0
+
+    def curve(self):
+        """(phi, T) of the closed spinodal dome, low branch up, high branch down."""
+        phi = np.concatenate([self.phi_low, self.phi_high[::-1]])
+        T = np.concatenate([self.temperature, self.temperature[::-1]])
+        return phi, T
+
+
+def _bisect_roots(model, T, a, b, n_iter=48):
+    """Vectorised bisection of dP/dphi(phi, T) = 0 on brackets [a, b] (sign change)."""
+    fa = model.slope_curv(a, T)[0]
+    for _ in range(n_iter):
+        m = 0.5 * (a + b)
+        fm = model.slope_curv(m, T)[0]
+        same = np.sign(fm) == np.sign(fa)
+        a = np.where(same, m, a)
+        fa = np.where(same, fm, fa)
+        b = np.where(same, b, m)
+    return 0.5 * (a + b)
+
+
+def spinodal(s_crit=0.07, convention="literal", self_consistent=False, n_points=40, t_min=None,
+             critical=None, order=QUAD_ORDER):
+    """Both branches of the wet spinodal, for n_points temperatures from t_min to T_c.
+
+    Returns :class:`Spinodal` (empty arrays where no unstable branch exists).
+    """
+    cp = critical or critical_point(s_crit, convention, self_consistent, order)
+    empty = np.empty(0)
+    if not cp.found:
+        return Spinodal(cp, empty, empty, empty)
+    model = _Model(cp.s_crit, convention, self_consistent, order)
+    t_min = max(T_SCAN[0], 0.2 * cp.T_c) if t_min is None else float(t_min)
+    # denser near T_c where the dome closes like sqrt(T_c - T)
+    u = np.linspace(0.0, 1.0, n_points)
+    T = cp.T_c - (cp.T_c - t_min) * (1.0 - u) ** 2
+    T = T[:-1] if n_points > 1 else T
+    lo, hi = _window(cp.s_crit)
+    phis, temps, lows, highs = np.linspace(lo, hi, 400), [], [], []
+    d1 = model.slope_curv(phis[None, :], T[:, None])[0]
+    a_l, b_l, a_h, b_h, keep = [], [], [], [], []
+    ic = np.searchsorted(phis, cp.phi_c)
+    for j in range(T.size):
+        row = d1[j]
+        neg = np.where(row < 0)[0]
+        if neg.size == 0:
+            continue
+        # the unstable interval containing (or nearest to) phi_c
+        k = neg[np.argmin(np.abs(neg - ic))]
+        i0 = k
+        while i0 - 1 >= 0 and row[i0 - 1] < 0:
+            i0 -= 1
+        i1 = k
+        while i1 + 1 < row.size and row[i1 + 1] < 0:
+            i1 += 1
+        if i0 == 0 or i1 == row.size - 1:
+            continue
+        a_l.append(phis[i0 - 1]); b_l.append(phis[i0])
+        a_h.append(phis[i1]); b_h.append(phis[i1 + 1])
+        keep.append(j)
+    if not keep:
+        return Spinodal(cp, np.array([cp.T_c]), np.array([cp.phi_c]), np.array([cp.phi_c]))
+    Tk = T[keep]
+    low = _bisect_roots(model, Tk, np.array(a_l), np.array(b_l))
+    high = _bisect_roots(model, Tk, np.array(a_h), np.array(b_h))
+    return Spinodal(cp, np.append(Tk, cp.T_c), np.append(low, cp.phi_c), np.append(high, cp.phi_c))
+
+
+def critical_line(s_crit_values, convention="literal", self_consistent=False, order=QUAD_ORDER):
+    """Critical points for each s_crit [d]; returns a list of :class:`CriticalPoint`."""
+    return [critical_point(s, convention, self_consistent, order) for s in np.atleast_1d(s_crit_values)]
+
+
+def s_bar_scaling(phi_c):
+    """The paper's scaling line: s_crit = 4 (sqrt(phi_J/phi_c) - 1) [d] (Fig. chpEqStKritPkt)."""
+    return 4.0 * (np.sqrt(PHI_J / np.asarray(phi_c)) - 1.0)
