@@ -16,10 +16,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .bridges import boltzmann_beta, geometry, solve_bridges
+from .bridges import geometry, solve_bridges
+from .conventions import reading
 from .constants import D, number_density
 from .contact import contact_value
-from .domain import check_convention, check_phi, check_s_crit, check_temperature
+from .domain import check_phi, check_s_crit, check_temperature
 from .frozen import k_frozen, n_free, n_frozen
 from .tolerances import QUAD_ORDER
 
@@ -86,7 +87,8 @@ def state(phi, temperature, s_crit=0.07, convention="literal", self_consistent=F
     phi in (phi_min(s_crit), phi_J), T > 0, s_crit in (0, 0.2], convention in
     {'literal', 'per-dof'}.
     """
-    check_convention(convention)
+    rd = reading(convention)
+    convention = rd.name
     phi = check_phi(phi)
     temperature = check_temperature(temperature)
     s_crit = check_s_crit(s_crit)
@@ -94,20 +96,21 @@ def state(phi, temperature, s_crit=0.07, convention="literal", self_consistent=F
     # against T, so that a (phi x T) grid costs len(phi) geometry evaluations
     geom = geometry(phi, s_crit, order=order)
     phi, temperature, s_crit = np.broadcast_arrays(phi, temperature, s_crit)
-    beta = boltzmann_beta(temperature, convention)
+    beta = rd.bond / temperature
+    t_erf = temperature / rd.erf
     bridges = solve_bridges(geom, beta)
     n = number_density(phi)
     nfz = n_frozen(phi, geom.g_c, beta, s_crit)
     if self_consistent:
         from .selfconsistent import solve_self_consistent
 
-        K, g_wet, kf, nf = solve_self_consistent(geom, bridges, temperature, n, nfz)
+        K, g_wet, kf, nf = solve_self_consistent(geom, bridges, t_erf, n, nfz)
     else:
         K, g_wet = bridges.K, bridges.g_c_wet
-        kf = k_frozen(K, temperature)
+        kf = k_frozen(K, t_erf)
         nf = n_free(n, kf, nfz)
     _check_free(nf, n)
-    p = nf * temperature * (1.0 + 2.0 * phi * g_wet) - nf * K / (2.0 * D * s_crit)
+    p = nf * (rd.kinetic * temperature) * (1.0 + 2.0 * phi * g_wet) - nf * K / (2.0 * D * s_crit)
     g_c, k_s = np.broadcast_arrays(geom.g_c, geom.K_sites, phi)[:2]
     p_dry = n * temperature * (1.0 + 2.0 * phi * g_c)
     K, kf, g_wet, nf, nfz = np.broadcast_arrays(K, kf, g_wet, nf, nfz, phi)[:5]

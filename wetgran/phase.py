@@ -22,7 +22,8 @@ from scipy.optimize import brentq
 
 from .constants import M0, PHI_J
 from .contact import pressure_factor_dry
-from .domain import check_convention, check_s_crit
+from .conventions import reading
+from .domain import check_s_crit
 from .eos import pressure
 from .limits import phi_min
 from .tolerances import CRITICAL_XTOL, QUAD_ORDER
@@ -136,8 +137,8 @@ def critical_point(s_crit=0.07, convention="literal", self_consistent=False, ord
     the appendix extension (SelfConsistentK).  Returns :class:`CriticalPoint`.
     """
     s_crit = float(check_s_crit(s_crit))
-    check_convention(convention)
     model = _Model(s_crit, convention, self_consistent, order)
+    convention = reading(convention).name
     lo, hi = _window(s_crit)
     phi, T, d1 = _scan(model, lo, hi)
     # candidates: consecutive T rows where an interior slope minimum changes sign (- below, + above)

@@ -27,6 +27,7 @@ def _phi_free_gc(nf):
 
 
 def solve_self_consistent(geom, bridges, temperature, n, nfz):
+    # ``temperature`` is the one entering erf (Kfrozen) under the chosen reading
     """Return (K, g_c_wet, K_frozen, n_free) of the self-consistent extension (arrays).
 
     Written for the unbound fraction p = 1 - K/K_sites, the fixed point reads
