@@ -28,7 +28,7 @@ from .constants import D, PHI_J, VORONOI_NEIGHBOURS
 from .contact import contact_value, merge_weight
 from .domain import check_convention, check_phi, check_s_crit, check_temperature
 from ._kernels import bond_integral_nb
-from .quadrature import exp_mapped_nodes, gauss_legendre01
+from .quadrature import SWITCH, truncated_laplace
 from .tolerances import KSITES_DENOMINATOR_MIN, QUAD_ORDER
 
 LOG8 = np.log(8.0)
@@ -81,7 +81,7 @@ class BridgeGeometry:
 
 
 def _h(s, pg, m):
-    """Smooth factor of the bridge integrands: exp(-phi g s^2)(1 + m (phi g s)^2)(1 + s)."""
+    """Smooth (entire) factor of the bridge integrands: exp(-phi g s^2)(1 + m (phi g s)^2)(1 + s)."""
     return np.exp(-pg * s * s) * (1.0 + m * (pg * s) ** 2) * (1.0 + s)
 
 
@@ -89,16 +89,14 @@ def bond_integral(phi_g, merge, kappa, s_crit, order=QUAD_ORDER, backend="numba"
     """int_0^s_crit exp(-kappa s) exp(-phi g s^2)(1 + m (phi g s)^2)(1 + s) ds [d].
 
     With kappa = 2 phi g_c this is I^u; with kappa = 2 phi g_c + beta/s_crit it is I^b
-    (= I(T) of LowTempExpansion).  Exponentially mapped Gauss-Legendre (quadrature.py);
+    (= I(T) of LowTempExpansion).  Hybrid Gauss-Legendre/Laguerre rule (quadrature.py);
     ``backend`` 'numba' (fused kernel, _kernels.py) or 'numpy' (reference expression).
     """
     if backend == "numpy":
-        s, w = exp_mapped_nodes(kappa, s_crit, order)
         pg = np.asarray(phi_g, dtype=float)[..., None]
         m = np.asarray(merge, dtype=float)[..., None]
-        return np.sum(w * _h(s, pg, m), axis=-1)
-    x, w = gauss_legendre01(order)
-    return bond_integral_nb(phi_g, merge, kappa, s_crit, x, w)
+        return truncated_laplace(lambda s: _h(s, pg, m), kappa, s_crit, order)
+    return bond_integral_nb(phi_g, merge, kappa, s_crit, order, SWITCH)
 
 
 def ksites_denominator(phi, s_crit, g_c=None):
