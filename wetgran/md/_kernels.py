@@ -734,3 +734,58 @@ def rsa_kernel(pos, diam, Lx, Ly, rng, max_trials):
         if not placed:
             return i
     return n
+
+
+@jit
+def _fits(i, skip, dnew, lam, pos, diam, cell, head, nxt, fpar, ipar):
+    """True if disc ``i`` with diameter ``dnew`` overlaps no disc except ``i``/``skip``."""
+    Lx = fpar[F_LX]
+    Ly = fpar[F_LY]
+    ncx = ipar[I_NCX]
+    ncy = ipar[I_NCY]
+    c = cell[i]
+    cx = c % ncx
+    cy = c // ncx
+    nxr = 3 if ncx >= 3 else ncx
+    nyr = 3 if ncy >= 3 else ncy
+    sx = cx - 1 if ncx >= 3 else 0
+    sy = cy - 1 if ncy >= 3 else 0
+    for oy in range(nyr):
+        ccy = (sy + oy) % ncy
+        for ox in range(nxr):
+            ccx = (sx + ox) % ncx
+            k = head[ccy * ncx + ccx]
+            while k >= 0:
+                if k != i and k != skip:
+                    dx = min_image(pos[i, 0] - pos[k, 0], Lx)
+                    dy = min_image(pos[i, 1] - pos[k, 1], Ly)
+                    sg = 0.5 * (dnew + diam[k]) * lam
+                    if dx * dx + dy * dy < sg * sg:
+                        return False
+                k = nxt[k]
+    return True
+
+
+@jit
+def swap_sweep(pos, diam, mass, cell, head, nxt, fpar, ipar, rng, attempts):
+    """Monte Carlo swaps of the diameters (and masses) of random pairs, accepted when they
+    create no overlap at the current diameter scale.  Used during compression only (all
+    particles synchronised).  Returns the number of accepted swaps."""
+    n = ipar[I_N]
+    lam = fpar[F_LAM]
+    acc = 0
+    for a in range(attempts):
+        i = int((1.0 - rng_uniform(rng)) * n)
+        j = int((1.0 - rng_uniform(rng)) * n)
+        if i == j or diam[i] == diam[j]:
+            continue
+        if _fits(i, j, diam[j], lam, pos, diam, cell, head, nxt, fpar, ipar) and \
+                _fits(j, i, diam[i], lam, pos, diam, cell, head, nxt, fpar, ipar):
+            d = diam[i]
+            diam[i] = diam[j]
+            diam[j] = d
+            m = mass[i]
+            mass[i] = mass[j]
+            mass[j] = m
+            acc += 1
+    return acc

@@ -355,12 +355,12 @@ class Simulation:
         return pos
 
     @staticmethod
-    def _ls_grow(pos, vel, diam, mass, box, lam0, T, gen, rate=0.02, max_events=None):
+    def _ls_grow(pos, vel, diam, mass, box, lam0, T, gen, rate=0.02, max_events=None, swaps=10):
         """Lubachevsky-Stillinger growth of the diameter scale from lam0 to 1 (dry, exact)."""
         n = pos.shape[0]
         st = _new_state(pos, vel, diam, mass, box, s_crit=0.07, n_steps=1, dry=True,
                         temperature=T, rate_pp=0.0, free_cooling=True,
-                        rng_state=np.array([1], dtype=np.uint64), lam=lam0, grow=rate)
+                        rng_state=_seed_rng_state(gen), lam=lam0, grow=rate)
         if max_events is None:
             max_events = 20000 * n + 10**6
         total = 0
@@ -382,9 +382,14 @@ class Simulation:
             v *= math.sqrt(2 * n * T / ks)
             if last:
                 break
+            # diameter swaps let the packing relax its size mismatch (no overlaps created)
+            K.swap_sweep(st.pos, st.diam, st.mass, st.cell, st.head, st.nxt, st.fpar,
+                         st.ipar, st.rng, swaps * n)
             st.ecount += 1
             K.predict_all(*st.predict_args())
         vel[:] = st.vel
+        diam[:] = st.diam
+        mass[:] = st.mass
         return st.pos.copy()
 
     # --------------------------------------------------------------------- factories

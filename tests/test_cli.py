@@ -1,0 +1,109 @@
+"""The CLI contract (JSON keys, CSV, exit codes, never NaN)."""
+import csv
+import io
+import json
+import subprocess
+import sys
+
+import pytest
+
+from wetgran.cli import main
+
+STATE_KEYS = {"phi", "temperature", "s_crit", "convention", "g_c", "K_sites", "K", "K_frozen", "g_c_wet",
+              "n_free", "n_frozen", "pressure", "pressure_dry"}
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_state_json(capsys):
+    rc, out, _ = run(capsys, "state", "--phi", "0.8", "--temperature", "0.2", "--s-crit", "0.07", "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert STATE_KEYS <= set(d)
+    import wetgran as wg
+    assert d["pressure"] == pytest.approx(float(wg.pressure(0.8, 0.2, 0.07)), rel=1e-14)
+
+
+def test_state_self_consistent_and_convention(capsys):
+    rc, out, _ = run(capsys, "state", "--phi", "0.6", "--temperature", "0.2", "--convention", "per-dof",
+                     "--self-consistent", "--json")
+    d = json.loads(out)
+    assert rc == 0 and d["convention"] == "per-dof" and d["self_consistent"] is True
+
+
+def test_critical_json_found_and_not_found(capsys):
+    rc, out, _ = run(capsys, "critical", "--s-crit", "0.07", "--json")
+    d = json.loads(out)
+    assert rc == 0 and set(d) == {"s_crit", "convention", "found", "T_c", "phi_c", "P_c"}
+    assert d["found"] is False and d["T_c"] is None
+    rc, out, _ = run(capsys, "critical", "--s-crit", "0.07", "--convention", "per-dof", "--json")
+    d = json.loads(out)
+    assert d["found"] is True and 0.1 < d["T_c"] < 0.5
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["state", "--phi", "0", "--temperature", "1"], "phi"),
+    (["state", "--phi", "0.95", "--temperature", "1"], "phi"),
+    (["state", "--phi", "0.5", "--temperature", "0"], "temperature"),
+    (["state", "--phi", "0.5", "--temperature", "1", "--s-crit", "0"], "s_crit"),
+    (["state", "--phi", "0.5", "--temperature", "1", "--s-crit", "0.3"], "s_crit"),
+    (["state", "--phi", "0.5", "--temperature", "1", "--convention", "foo"], "convention"),
+    (["critical", "--s-crit", "-1"], "s_crit"),
+    (["state", "--phi", "abc", "--temperature", "1"], "phi"),
+])
+def test_bad_input_exit_code_2(capsys, argv, word):
+    try:
+        rc = main(argv)
+    except SystemExit as e:  # argparse type errors
+        rc = e.code
+    _, err = capsys.readouterr()
+    assert rc == 2
+    assert word in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_isotherm_csv(capsys, tmp_path):
+    rc, out, _ = run(capsys, "isotherm", "--temperature", "0.3", "--points", "20")
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert rc == 0 and len(rows) == 20 and "pressure" in rows[0]
+    f = tmp_path / "iso.csv"
+    run(capsys, "isotherm", "--temperature", "0.3", "--points", "5", "--out", str(f))
+    assert len(f.read_text().splitlines()) == 6
+
+
+def test_spinodal_and_critical_line_csv(capsys):
+    rc, out, _ = run(capsys, "spinodal", "--convention", "per-dof", "--points", "6")
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert rc == 0 and len(rows) >= 3 and float(rows[0]["phi_low"]) < float(rows[0]["phi_high"])
+    rc, out, _ = run(capsys, "critical-line", "--points", "3", "--s-min", "0.02", "--s-max", "0.1")
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert rc == 0 and len(rows) == 3
+    # literal reading: a wet branch only at small s_crit (notes 7: none at 0.07 and above)
+    assert rows[0]["found"] == "1" and float(rows[0]["T_c"]) > 0.1
+    assert rows[2]["found"] == "0" and rows[2]["T_c"] == ""
+    assert "nan" not in out.lower()
+
+
+def test_reproduce_json(capsys):
+    rc, out, _ = run(capsys, "reproduce", "--json")
+    rows = json.loads(out)
+    ids = {r["id"] for r in rows}
+    need = {"K_A", "K_sites_contact_limit", "Z_AO", "Z_1", "Z_2", "Z_3", "Z_corr", "determinant", "T_c",
+            "T_c_self_consistent", "phi_c_scaling", "high_T_limit", "low_T_limit"}
+    assert rc == 0 and need <= ids
+    for r in rows:
+        assert set(r) == {"id", "description", "paper", "computed", "status", "note"}
+        assert r["status"] in {"reproduced", "differs", "erratum"}
+    assert "NaN" not in out
+
+
+def test_module_entry_point():
+    p = subprocess.run([sys.executable, "-m", "wetgran", "state", "--phi", "0.5", "--temperature", "1", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and json.loads(p.stdout)["phi"] == 0.5
+    p = subprocess.run([sys.executable, "-m", "wetgran", "state", "--phi", "0.5", "--temperature", "-1"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "temperature" in p.stderr
