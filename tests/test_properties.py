@@ -12,8 +12,8 @@ CONV = st.sampled_from(wg.CONVENTIONS)
 
 
 def _phi(s, u):
-    lo = wg.phi_min(s)
-    return lo + (wg.PHI_J - 1e-6 - lo) * u
+    lo, hi = wg.phi_valid_range(s)
+    return lo + (hi - lo) * u
 
 
 @settings(max_examples=150, deadline=None)
@@ -74,6 +74,17 @@ def test_small_rupture_length():
     x = wg.state(0.5, 0.2, s)
     assert np.all(np.isfinite(x.pressure))
     np.testing.assert_allclose(x.K_sites, 4, atol=5e-3)
+
+
+def test_phi_max_band_below_jamming_for_small_s():
+    # For s_crit < ~0.012 the leading-order K_sites overshoots 6 just below phi_J (max 6.018):
+    # the domain ends where K_sites first reaches 6, and states beyond are rejected.
+    top = wg.phi_max(0.001)
+    assert wg.PHI_J - 1e-3 < top < wg.PHI_J
+    assert float(wg.k_sites(top - 1e-9, 0.001)) < 6
+    with pytest.raises(ValueError, match="phi must be in"):
+        wg.state(top + 1e-5, 0.3, 0.001)
+    assert wg.phi_max(0.07) == wg.PHI_J
 
 
 def test_phi_min_monotone_and_matches_ksites_six():

@@ -129,13 +129,13 @@ def geometry(phi, s_crit, order=QUAD_ORDER, check=True):
     if check:
         bad = (den <= KSITES_DENOMINATOR_MIN) | ~(k_sites < VORONOI_NEIGHBOURS)
         if np.any(bad):
-            from .limits import phi_min
+            from .limits import phi_max, phi_min
 
             s_bad = float(np.max(s_crit[bad]))
             raise ValueError(
-                f"phi must be in ({phi_min(s_bad):.5f}, phi_J = {PHI_J:.6f}) for s_crit = {s_bad:g}: "
-                f"at lower density K_sites exceeds 6 and diverges (phi g_c ~ s_crit/2), "
-                f"where the leading-order theory breaks down; got phi = {float(np.min(phi[bad])):g}"
+                f"phi must be in ({phi_min(s_bad):.6f}, {phi_max(s_bad):.6f}) for s_crit = {s_bad:g}: outside, "
+                f"K_sites exceeds the 6 Voronoi neighbours (it diverges at low density where phi g_c ~ s_crit/2) "
+                f"and the leading-order theory breaks down; got phi = {float(np.min(phi[bad])):g}"
             )
     return BridgeGeometry(phi, s_crit, g_c, m, log_gu, gv, gp, I_u, den, k_sites, order)
 

@@ -1,6 +1,8 @@
 """Validity limits of the leading-order theory."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.optimize import brentq
 
@@ -34,17 +36,46 @@ def phi_min(s_crit):
     still to :func:`phi_pole` K_sites diverges.  (Above phi = 0.5, K_sites < 6 for every
     s_crit in the capillary regime; its jamming limit is 5.891.)
     """
-    from .bridges import geometry
-
     s = np.atleast_1d(check_s_crit(s_crit)).astype(float)
-    out = np.empty_like(s)
-    for i, si in enumerate(s):
-        lo = phi_pole(si) * (1.0 + 1e-9) + 1e-15
-        f = lambda p: float(geometry(p, si, check=False).K_sites) - K_SITES_MAX
-        out[i] = brentq(f, lo, 0.5, xtol=1e-14)
+    out = np.array([_phi_min_scalar(float(si)) for si in s])
     return out.reshape(np.shape(s_crit)) if np.ndim(s_crit) else float(out[0])
 
 
-def phi_valid_range(s_crit, margin=1e-6):
-    """(phi_lo, phi_hi) [-]: the open density interval where the theory applies."""
-    return phi_min(s_crit) + margin, PHI_J - margin
+@lru_cache(maxsize=4096)
+def _phi_min_scalar(s):
+    from .bridges import geometry
+
+    lo = phi_pole(s) * (1.0 + 1e-9) + 1e-15
+    f = lambda p: float(geometry(p, s, check=False).K_sites) - K_SITES_MAX
+    return brentq(f, lo, 0.5, xtol=1e-14)
+
+
+@lru_cache(maxsize=4096)
+def _phi_max_scalar(s):
+    from .bridges import geometry
+
+    x = np.geomspace(0.06, 2e-9, 400)
+    k = geometry(PHI_J - x, np.full_like(x, s), check=False).K_sites
+    over = np.nonzero(k >= K_SITES_MAX)[0]
+    if over.size == 0:
+        return PHI_J
+    j = over[0]  # first (lowest phi) crossing
+    f = lambda xx: float(geometry(PHI_J - xx, s, check=False).K_sites) - K_SITES_MAX
+    return PHI_J - brentq(f, x[j], x[j - 1], xtol=1e-16, rtol=1e-14)
+
+
+def phi_max(s_crit):
+    """Highest packing fraction [-] of the theory's domain at this s_crit.
+
+    For s_crit < ~0.012 the leading-order K_sites overshoots the 6 Voronoi neighbours by up
+    to 0.3 % in a narrow band just below jamming (max 6.018 at phi_J - 3.5 s_crit); the
+    domain ends where K_sites first reaches 6.  Elsewhere it is phi_J.
+    """
+    s = np.atleast_1d(check_s_crit(s_crit)).astype(float)
+    out = np.array([_phi_max_scalar(float(si)) for si in s])
+    return out.reshape(np.shape(s_crit)) if np.ndim(s_crit) else float(out[0])
+
+
+def phi_valid_range(s_crit, margin=1e-9):
+    """(phi_lo, phi_hi) [-]: the open density interval where the theory applies at s_crit [d]."""
+    return phi_min(s_crit) + margin, phi_max(s_crit) - margin

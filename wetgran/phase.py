@@ -25,7 +25,7 @@ from .contact import pressure_factor_dry
 from .conventions import reading
 from .domain import check_s_crit
 from .eos import pressure
-from .limits import phi_min
+from .limits import phi_max, phi_min
 from .tolerances import CRITICAL_XTOL, QUAD_ORDER
 
 #: Temperature range scanned for critical points [E_cb].
@@ -95,8 +95,11 @@ class _Model:
 
 
 def _window(s_crit):
+    """Search interval in phi: above the ordering band, inside the domain, with room for
+    the 5-point stencil (half-width 2h) at the upper end."""
     lo = max(ordering_band()[1], phi_min(s_crit) + 1e-3)
-    return lo, PHI_SEARCH_MAX
+    top = min(PHI_SEARCH_MAX, phi_max(s_crit))
+    return lo, top - 3.0 * float(_Model._h(top)) - 1e-9
 
 
 def _scan(model, lo, hi, n_phi=200, n_T=48):
@@ -128,6 +131,37 @@ def _slope_minimum(model, T, phi_guess, lo, hi, width, n=9, zoom=4.0, iters=9):
         if 0 < k < n - 1:
             w /= zoom
     return float(f[k]), c
+
+
+def _newton_critical(model, phi0, t0, lo, hi, t_bounds, max_iter=40):
+    """2D Newton on F = (dP/dphi, d2P/dphi2) = 0 with a finite-difference Jacobian from one
+    vectorised 5 x 3 stencil per iteration.  At the critical point the Jacobian
+    [[P_2, dP_1/dT], [P_3, dP_2/dT]] (P_k the k-th phi-derivative) has P_2 = 0 and is
+    regular (P_3 > 0, dP_1/dT > 0), so the iteration converges quadratically from the
+    scan's bracket.  Returns (phi, T) or None."""
+    phi, t = float(phi0), float(t0)
+    st = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    for _ in range(max_iter):
+        h = float(model._h(phi))
+        dt = 1e-4 * t
+        pts = phi + h * st
+        P = model.p(pts[None, :], np.array([t - dt, t, t + dt])[:, None])
+        d1 = (P[:, 0] - 8 * P[:, 1] + 8 * P[:, 3] - P[:, 4]) / (12 * h)
+        d2 = (-P[:, 0] + 16 * P[:, 1] - 30 * P[:, 2] + 16 * P[:, 3] - P[:, 4]) / (12 * h * h)
+        d3 = (P[1, 4] - 2 * P[1, 3] + 2 * P[1, 1] - P[1, 0]) / (2 * h**3)
+        J = np.array([[d2[1], (d1[2] - d1[0]) / (2 * dt)], [d3, (d2[2] - d2[0]) / (2 * dt)]])
+        F = np.array([d1[1], d2[1]])
+        try:
+            step = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:
+            return None
+        lam = 1.0  # damp steps that leave the search box
+        while lam > 1e-3 and not (lo <= phi + lam * step[0] <= hi and t_bounds[0] <= t + lam * step[1] <= t_bounds[1]):
+            lam *= 0.5
+        phi, t = phi + lam * step[0], t + lam * step[1]
+        if abs(lam * step[0]) < 1e-11 and abs(lam * step[1]) < CRITICAL_XTOL * max(1.0, t):
+            return phi, t
+    return None
 
 
 def critical_point(s_crit=0.07, convention="literal", self_consistent=False, order=QUAD_ORDER):
@@ -162,17 +196,19 @@ def critical_point(s_crit=0.07, convention="literal", self_consistent=False, ord
     t_lo, t_hi, i0 = best
     phi0 = phi[i0]
     width = 1.5 * (phi[min(i0 + 1, phi.size - 1)] - phi[max(i0 - 1, 0)])
-    guess = [phi0]
+    sol = _newton_critical(model, phi0, np.sqrt(t_lo * t_hi), lo, hi, (0.5 * t_lo, 2.0 * t_hi))
+    if sol is not None and t_lo * 0.9 <= sol[1] <= t_hi * 1.1 and abs(sol[0] - phi0) <= 4 * width:
+        phi_c, t_c = sol
+    else:  # robust fallback: brentq on the slope minimum in T
+        def v(t):
+            return _slope_minimum(model, t, phi0, lo, hi, width, iters=6)[0]
 
-    def v(t):
-        val, guess[0] = _slope_minimum(model, t, guess[0], lo, hi, width, iters=5)
-        return val
-
-    if not (v(t_lo) < 0 < v(t_hi)):
-        return CriticalPoint(**cp, found=False, T_c=None, phi_c=None, P_c=None,
-                             note="critical point could not be bracketed")
-    t_c = brentq(v, t_lo, t_hi, xtol=CRITICAL_XTOL)
-    _, phi_c = _slope_minimum(model, t_c, guess[0], lo, hi, width, iters=16)
+        if not (v(t_lo) < 0 < v(t_hi)):
+            return CriticalPoint(**cp, found=False, T_c=None, phi_c=None, P_c=None,
+                                 note="an unstable region exists above the ordering band but does not close at a "
+                                      "critical point (it merges with the ordering loop or the domain edge)")
+        t_c = brentq(v, t_lo, t_hi, xtol=CRITICAL_XTOL)
+        _, phi_c = _slope_minimum(model, t_c, phi0, lo, hi, width, iters=16)
     p_c = float(model.p(phi_c, t_c))
     return CriticalPoint(**cp, found=True, T_c=float(t_c), phi_c=float(phi_c), P_c=p_c,
                          note="wet critical point above the ordering band")

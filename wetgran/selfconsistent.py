@@ -5,7 +5,7 @@ The source term E3 is replaced by E3Altered,
 with phi_free = pi n_free / 4 and n_free(K) from Kfrozen, DualFluidCond1/2.  The hysteretic
 system is still linear for given K, so K solves the scalar fixed point (SelfConsistentK)
     K = F(K) = K_sites (Y/X) (1 - K/K_sites) r(K),  r = phi_free g_c(phi_free) / (phi g_c(phi)),
-solved here by vectorised bisection (see solve_self_consistent).  g_c^wet scales with the same source:
+solved here by a vectorised safeguarded secant iteration (see solve_self_consistent).  g_c^wet scales with the same source:
 g_c^wet(SC) = r(K) (1 - K/K_sites)/(1 - K0/K_sites) g_c^wet(E3), K0 the E3 solution.
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ def solve_self_consistent(geom, bridges, temperature, n, nfz):
     Written for the unbound fraction p = 1 - K/K_sites, the fixed point reads
     p = 1/(1 + r(p) Y/X) (TightBindingRatio with the altered source).  Since 0 < r <= 1
     the root lies in [p0, 1] with p0 = 1/(1 + Y/X) the E3 solution, and p - 1/(1 + r Y/X)
-    is increasing, so the root is unique.  Bisection on log p keeps relative accuracy
+    is increasing, so the root is unique.  A safeguarded secant iteration on log p keeps relative accuracy
     when p is tiny (T -> 0, where 1 - K/K_sites ~ exp(-E_cb/T)).
     """
     ks = geom.K_sites
@@ -52,16 +52,29 @@ def solve_self_consistent(geom, bridges, temperature, n, nfz):
         # log p - log(1/(1 + r Y/X)) = log p + log(1 + exp(log r - log X/Y))
         return log_p + np.logaddexp(0.0, np.log(r) - log_xy)
 
-    lo = log_p0.copy()
-    hi = np.zeros_like(lo)
-    for _ in range(SELF_CONSISTENT_MAXITER):
-        mid = 0.5 * (lo + hi)
-        pos = residual(mid) > 0
-        hi = np.where(pos, mid, hi)
-        lo = np.where(pos, lo, mid)
-        if np.all(hi - lo <= SELF_CONSISTENT_RTOL):
+    # vectorised safeguarded secant on log p: the bracket [a, b] = [log p0, 0] is kept by sign,
+    # secant steps from the last two iterates are accepted inside it, bisection otherwise
+    a = log_p0.copy()
+    b = np.zeros_like(a)
+    x0, f0 = a, residual(a)
+    x = np.minimum(-np.logaddexp(0.0, np.log(ratio(a)) - log_xy), 0.0)  # one fixed-point step
+    x = np.where(x > a, x, 0.5 * a)
+    for it in range(SELF_CONSISTENT_MAXITER):
+        fx = residual(x)
+        pos = fx > 0
+        b = np.where(pos, np.minimum(b, x), b)
+        a = np.where(pos, a, np.maximum(a, x))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sec = x - fx * (x - x0) / (fx - f0)
+        ok = np.isfinite(sec) & (sec > a) & (sec < b)
+        x_new = np.where(ok, sec, 0.5 * (a + b))
+        x_new = np.where(fx == 0, x, x_new)
+        x0, f0 = x, fx
+        done = np.abs(x_new - x) <= SELF_CONSISTENT_RTOL * (1.0 + np.abs(x))
+        x = x_new
+        if np.all(done):
             break
-    log_p = 0.5 * (lo + hi)
+    log_p = x
     r = ratio(log_p)
     K = -np.expm1(log_p) * ks
     g_wet = _scale_contact(geom, bridges, r * np.exp(log_p - log_p0))
