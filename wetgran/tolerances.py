@@ -5,11 +5,14 @@ The defaults were chosen from the accuracy-against-cost charts in
 """
 from __future__ import annotations
 
-#: Gauss-Legendre order for the bridge integrals I^u, I^b (after the exponential map,
-#: see :mod:`wetgran.quadrature`). Chosen from the chart: error < 1e-13 relative at 8.
+#: Order of the hybrid Gauss-Legendre/Laguerre rule for the bridge integrals I^u, I^b
+#: (:mod:`wetgran.quadrature`).  From the chart in docs/performance.md: max relative error
+#: 2e-9 over the whole domain (T down to 0.005, s_crit down to 1e-4), T_c converged to
+#: 4e-13, 200 x 200 grid in ~7 ms; order 10 buys 1e-11 for +15 % cost.
 QUAD_ORDER: int = 8
-#: Coarse order used while a slider drags (error still < 1e-6 relative).
-QUAD_ORDER_COARSE: int = 4
+#: Coarse order used while a slider drags: max relative error 2e-5 (far below a pixel),
+#: T_c within 4e-6; order 4 is not used because its T_c error jumps to 4e-3.
+QUAD_ORDER_COARSE: int = 5
 #: Absolute tolerance in T and phi for the critical-point solve.
 CRITICAL_XTOL: float = 1e-10
 #: Relative tolerance for the self-consistent K iteration (SelfConsistentK).
