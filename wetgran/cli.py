@@ -189,11 +189,13 @@ def build_parser():
     r = sub.add_parser("reproduce", help="table of the paper's numeric claims against this implementation")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_reproduce)
-    try:
-        from .md.cli import register
-    except ImportError:
-        pass
-    else:
+    for mod in ("md", "sweep"):  # subcommands contributed by sub-packages
+        try:
+            register = __import__(f"wetgran.{mod}.cli", fromlist=["register"]).register
+        except ImportError as exc:
+            if exc.name not in (f"wetgran.{mod}", f"wetgran.{mod}.cli"):
+                raise
+            continue
         register(sub)
     return p
 
