@@ -1,0 +1,162 @@
+"""Template, tabs and session wiring of the dashboard."""
+from __future__ import annotations
+
+import html
+
+import panel as pn
+
+import wetgran as wg
+
+from panel.theme.fast import Fast
+
+from . import theory as th
+from .dashboard import Dashboard
+from .live import LivePanel
+
+ABOUT = r"""
+### The model
+
+Wet granular matter in 2D after **A. Fingerle and S. Herminghaus, Phys. Rev. E 77, 011306 (2008)**:
+hard discs (diameter *d*) that form a capillary bridge on contact; the bridge ruptures when the surface
+separation exceeds **s_crit** and costs the energy **E_cb** (the *Minimal Capillary Model*, hysteretic).
+A driven steady state with granular temperature **T** is described by a two-fluid model (free discs and
+frozen clusters) and the pressure
+
+P = n_free T (1 + 2 φ g_c^wet) − n_free E_cb K d / (2 D s_crit).
+
+Units: *d* = 1, *E_cb* = 1, so T is in E_cb, P in E_cb/d², s_crit in d.
+
+### Conventions
+
+* **literal** — one temperature everywhere, as printed (β = 1/T). With this reading there is **no wet
+  critical point for s_crit ≳ 0.03 d**; the plots say so.
+* **per-dof** — T = ⟨m v·v⟩ is the summed kinetic temperature and Boltzmann factors use the temperature per
+  degree of freedom T/D (β = D/T). At s_crit = 0.07 d: T_c ≈ 0.254 E_cb, φ_c ≈ 0.866.
+* **self-consistent K** — the appendix extension (slower; computed in a worker thread).
+
+The MD engine measures the temperature per degree of freedom, m⟨v_x²⟩: under *literal* that is the theory's
+T, under *per-dof* the theory's T is 2 m⟨v_x²⟩; the live panel runs the MD accordingly.
+
+### The plots
+
+1. isotherms P(φ) around T_c (around E_cb/4 without a critical point) with the selected T, the spinodal,
+   the critical point and the dry hard-disc and ideal-gas references (Fig. chpEqStGraphicSchleife);
+2. the phase diagram in the φ–T plane, the grey band is the dry ordering loop near φ ≈ 0.71 excluded
+   from the wet critical search;
+3. K, K_frozen and K_sites against T (Fig. chpEqStKsites B); 4. P/P_dry against T (Fig. chpEqStGraphic10a);
+5. K_sites against φ and its s_crit → 0 limit (Fig. chpEqStKsites A);
+6. T_c and φ_c against s_crit with the scaling line s_crit = 4(√(φ_J/φ_c) − 1) (Fig. chpEqStKritPkt);
+7. the near-contact pair correlation g_A + g_B, the bridge range s < s_crit shaded (Fig. chpEqStgAgB).
+
+The sliders cannot leave the theory's domain: φ stays above φ_min(s_crit), where K_sites reaches 6.
+The view is in the URL (`?s_crit=…&T=…&phi=…&convention=…&self_consistent=…`): copy it to share.
+"""
+
+CSS = """
+.wg-readout-table td, .wg-readout-table th { padding: 1px 6px; border-bottom: 1px solid #eee; }
+.wg-repro-table td, .wg-repro-table th { padding: 3px 6px; border-bottom: 1px solid #ddd; vertical-align: top; }
+"""
+
+
+# The Fast design links a Google-fonts stylesheet; the dashboard must work offline (and
+# without console errors), so drop that one external resource for this server process.
+Fast._resources = {k: v for k, v in Fast._resources.items() if k != "font"}
+
+
+def _args():
+    out = {}
+    try:
+        for k, v in (pn.state.session_args or {}).items():
+            if v:
+                out[k] = v[0].decode() if isinstance(v[0], bytes) else v[0]
+    except Exception:  # pragma: no cover
+        pass
+    for k in ("s_crit", "T", "phi"):
+        if k in out:
+            try:
+                out[k] = float(out[k])
+            except ValueError:
+                out.pop(k)
+    return out
+
+
+def _repro_html(rows):
+    colors = {"reproduced": "#2e7d32", "erratum": "#ef6c00", "differs": "#c62828"}
+    body = []
+    for r in rows:
+        st = str(r.get("status", ""))
+        def cell(v):
+            if isinstance(v, float):
+                return f"{v:.6g}"
+            return html.escape("" if v is None else str(v))
+        body.append(f'<tr data-id="{cell(r.get("id"))}"><td><code>{cell(r.get("id"))}</code></td>'
+                    f'<td>{cell(r.get("description"))}</td><td>{cell(r.get("paper"))}</td>'
+                    f'<td>{cell(r.get("computed"))}</td>'
+                    f'<td style="color:{colors.get(st, "#333")};font-weight:bold">{cell(st)}</td>'
+                    f'<td style="font-size:0.85em">{cell(r.get("note"))}</td></tr>')
+    return ('<table class="wg-repro-table" style="border-collapse:collapse;font-size:0.9em">'
+            '<thead><tr><th>id</th><th>claim</th><th>paper</th><th>computed</th><th>status</th><th>note</th>'
+            '</tr></thead><tbody>' + "".join(body) + "</tbody></table>")
+
+
+def _repro_pane():
+    pane = pn.pane.HTML("computing the reproduction table …", css_classes=["wg-repro"], sizing_mode="stretch_width")
+    try:
+        fut = th.reproduce_future()
+    except Exception as exc:  # pragma: no cover
+        pane.object = f"reproduce() is not available: {html.escape(str(exc))}"
+        return pane
+    doc = pn.state.curdoc
+
+    def fill():
+        try:
+            rows = fut.result()
+            pane.object = (f'<p>{len(rows)} claims of the paper checked by <code>wetgran.reproduce.reproduce()</code> '
+                           '(also <code>python -m wetgran reproduce</code>).</p>' + _repro_html(rows))
+        except Exception as exc:
+            pane.object = f"<b>reproduce() failed:</b> {html.escape(repr(exc))}"
+    if fut.done():
+        fill()
+    else:
+        pane.loading = True
+
+        def done(f):
+            def apply():
+                pane.loading = False
+                fill()
+            if doc is not None:
+                doc.add_next_tick_callback(apply)
+            else:  # pragma: no cover
+                apply()
+        fut.add_done_callback(done)
+    return pane
+
+
+def create_app():
+    """Build one session's template (call once per session)."""
+    dash = Dashboard(_args())
+    live = LivePanel(dash)
+    dash.sync_location()
+    pn.state.on_session_destroyed(lambda ctx: live.stop())
+    P = dash.panes
+    grid = pn.GridBox(P["phase"], P["ks_T"], P["ratio"], P["ks_phi"], P["critical_line"],
+                      P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout,
+                                          sizing_mode="stretch_width"),
+                      ncols=2, sizing_mode="stretch_width", css_classes=["wg-grid"])
+    eos = pn.Column(dash.phase_info, P["isotherms"], grid, sizing_mode="stretch_width", name="Equation of state")
+    tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live.layout()),
+                   ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
+                   ("About", pn.pane.Markdown(ABOUT, sizing_mode="stretch_width")),
+                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
+    sidebar = [
+        pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,
+        pn.pane.Markdown("#### Reading of the theory"), dash.conv_w, dash.sc_w,
+        pn.pane.Markdown("#### Export"), dash.download,
+        pn.pane.Markdown(f"<small>wetgran {wg.__version__}; units d = 1, E_cb = 1. φ_J = {wg.PHI_J:.4f}.</small>"),
+    ]
+    tmpl = pn.template.FastListTemplate(title="wetgran — equation of state of wet granular matter",
+                                        sidebar=sidebar, main=[tabs], sidebar_width=300,
+                                        accent="#1f5f8b", raw_css=[CSS], 
+                                        font="Helvetica, Arial, sans-serif")
+    tmpl.dash, tmpl.live = dash, live
+    return tmpl

@@ -1,0 +1,256 @@
+"""Live event-driven MD panel: one :class:`wetgran.md.Simulation` per browser session.
+
+The periodic callback (33 ms) advances the simulation, replaces the disc and bridge
+sources in place and streams the traces.  A busy flag prevents a tick from starting
+while the previous one still runs; the callback is stopped on pause, on reset and when
+the session is destroyed.
+"""
+from __future__ import annotations
+
+import html
+import time
+
+import numpy as np
+import panel as pn
+from bokeh.models import ColumnDataSource, HoverTool, LinearColorMapper, Range1d
+from bokeh.palettes import Category20_20, Viridis8
+from bokeh.plotting import figure
+
+import wetgran as wg
+
+PERIOD_MS = 33
+MD_PHI_MAX = 0.89          # wetgran.md accepts phi <= 0.89
+TRACE_LEN = 400
+OBS_EVERY = 5              # frames per measurement window of the traces
+CLUSTER_PALETTE = ["#d9d9d9"] + list(Category20_20)
+BOND_PALETTE = list(Viridis8)
+
+try:  # the MD engine is optional for the theory tabs
+    from wetgran.md import Simulation
+except Exception:  # pragma: no cover
+    Simulation = None
+
+
+def md_temperature(T, convention):
+    """MD target m<v_x^2> for the theory's T: equal under 'literal'; T/2 under 'per-dof'
+    (there the theory's T = <m v.v> = 2 m<v_x^2>)."""
+    return T / 2.0 if convention == "per-dof" else T
+
+
+class LivePanel:
+    def __init__(self, dash):
+        self.dash = dash
+        self.doc = pn.state.curdoc
+        self.sim = None
+        self.cb = None
+        self._busy = False
+        self.frame = 0
+        self.skipped = 0
+        self._t_start = None
+        self._frames_start = 0
+        self.fps = 0.0
+        self.play = pn.widgets.Toggle(name="Play", value=False, button_type="success",
+                                      css_classes=["wg-play"], width=110)
+        self.reset = pn.widgets.Button(name="Reset", button_type="warning", css_classes=["wg-reset"], width=110)
+        self.n_w = pn.widgets.IntSlider(name="N (discs)", start=100, end=2000, step=100, value=500,
+                                        css_classes=["wg-slider-N"], width=260)
+        self.color_w = pn.widgets.RadioButtonGroup(name="colour", options=["cluster", "bonds"], value="cluster",
+                                                   css_classes=["wg-colour"], button_type="primary",
+                                                   button_style="outline", width=200)
+        self.dt_w = pn.widgets.FloatSlider(name="MD time per frame [d √(m/E_cb)]", start=0.01, end=0.5,
+                                           step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
+        self.status = pn.pane.HTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width")
+        self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
+        self.bridges = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []}, name="sim_bridges")
+        self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")
+        self.mapper = LinearColorMapper(palette=CLUSTER_PALETTE, low=-1.5, high=19.5)
+        f = figure(title="Event-driven MD (discs to scale, bridges as segments)", match_aspect=True,
+                   tools="pan,wheel_zoom,reset,save", name="fig_sim", width=560, height=560,
+                   x_range=Range1d(0, 1), y_range=Range1d(0, 1), x_axis_label="x [d]", y_axis_label="y [d]")
+        f.circle("x", "y", radius="r", source=self.discs, fill_color={"field": "c", "transform": self.mapper},
+                 line_color="#333333", line_width=0.5)
+        f.segment("x0", "y0", "x1", "y1", source=self.bridges, line_color="#b00020", line_width=1.6)
+        f.add_tools(HoverTool(tooltips=[("bonds", "@nb")], renderers=[f.renderers[0]]))
+        self.fig = f
+        self.spans = {}
+        self.trace_figs = []
+        for col, lab in (("T", "m⟨v_x²⟩ [E_cb]"), ("P", "P [E_cb/d²]"), ("K", "bridges per particle K")):
+            tf = figure(height=175, sizing_mode="stretch_width", min_width=300, tools="pan,wheel_zoom,reset,save",
+                        name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab,
+                        toolbar_location="right")
+            tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
+            sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
+            tf.line("t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2, legend_label="theory")
+            tf.legend.location = "top_left"
+            tf.legend.label_text_font_size = "8pt"
+            tf.add_tools(HoverTool(tooltips=[("t", "@t{0.0}"), (col, f"@{col}{{0.000}}")], mode="vline",
+                                   renderers=[tf.renderers[0]]))
+            self.spans[col] = sp
+            self.trace_figs.append(tf)
+        self.note = pn.pane.HTML("", css_classes=["wg-sim-note"], sizing_mode="stretch_width")
+        self.play.param.watch(self._on_play, "value")
+        self.reset.on_click(lambda e: self.rebuild())
+        self.n_w.param.watch(lambda e: self.rebuild(), "value_throttled")
+        self.color_w.param.watch(self._on_color, "value")
+        for w in (dash.s_w, dash.T_w, dash.phi_w):
+            w.param.watch(lambda e: self.rebuild(), "value_throttled")
+        dash.conv_w.param.watch(lambda e: self.rebuild(), "value")
+        dash.sc_w.param.watch(lambda e: self._update_reference(), "value")
+        self.rebuild()
+
+    # ------------------------------------------------------------------ layout
+    def layout(self):
+        controls = pn.Row(self.play, self.reset, self.color_w, sizing_mode="stretch_width")
+        sliders = pn.Row(self.n_w, self.dt_w, sizing_mode="stretch_width")
+        left = pn.Column(controls, sliders, pn.pane.Bokeh(self.fig, css_classes=["wg-plot-sim"]), self.status)
+        right = pn.Column(*[pn.pane.Bokeh(tf, sizing_mode="stretch_width", css_classes=[f"wg-plot-trace-{i}"])
+                            for i, tf in enumerate(self.trace_figs)], self.note, sizing_mode="stretch_width")
+        return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["wg-live"])
+
+    # ------------------------------------------------------------------ simulation
+    def params(self):
+        s, T, phi, conv, sc = self.dash.values()
+        return dict(n=int(self.n_w.value), phi=min(phi, MD_PHI_MAX), temperature=md_temperature(T, conv),
+                    s_crit=s), (s, T, phi, conv, sc)
+
+    def rebuild(self):
+        """New simulation from the current sliders (keeps playing if it was)."""
+        if Simulation is None:
+            self.note.object = "<b>The MD engine (wetgran.md) is not available.</b>"
+            return
+        kw, _ = self.params()
+        try:
+            self.sim = Simulation(**kw, n_steps=1, dry=False, delta=0.06, thermostat_rate=1.0, seed=0)
+            self.error = ""
+        except ValueError as exc:
+            self.sim = None
+            self.error = str(exc)
+        self.frame = 0
+        self._t_start = None
+        self.traces.data = {"t": [], "T": [], "P": [], "K": []}
+        if self.sim is not None:
+            Lx, Ly = self.sim.box
+            self.fig.x_range.start, self.fig.x_range.end = 0.0, Lx
+            self.fig.y_range.start, self.fig.y_range.end = 0.0, Ly
+            self.draw()
+        self._update_reference()
+        self._status()
+
+    def _update_reference(self):
+        kw, (s, T, phi, conv, sc) = self.params()
+        phi_md = kw["phi"]
+        try:
+            st = wg.state(phi_md, T, s, conv, sc)
+            p_ref, k_ref = float(st.pressure), float(st.K)
+        except ValueError:
+            p_ref = k_ref = float("nan")
+        self.ref = {"T": kw["temperature"], "P": p_ref, "K": k_ref}
+        self._draw_reference()
+        clamp = f" (φ clamped to {MD_PHI_MAX}, the engine's limit)" if phi > MD_PHI_MAX else ""
+        conv_txt = ("'per-dof': the theory's T = ⟨m v·v⟩ = 2 m⟨v_x²⟩, so the MD runs at m⟨v_x²⟩ = T/2"
+                    if conv == "per-dof" else "'literal': the theory's T is the MD's m⟨v_x²⟩")
+        err = f'<div style="color:#b00020">{html.escape(self.error)}</div>' if getattr(self, "error", "") else ""
+        self.note.object = (
+            f"{err}<div style='font-size:0.85em'>Driven by the sidebar: φ = {phi_md:.3f}{clamp}, s_crit = {s:.3f} d, "
+            f"theory T = {T:.3f} E_cb; convention {conv_txt}. The dashed red lines are the theory's "
+            f"m⟨v_x²⟩ = {self.ref['T']:.3f}, P = {p_ref:.4g} E_cb/d² and K = {k_ref:.3f} at this state "
+            f"({'self-consistent' if sc else 'leading order'}). Andersen thermostat, square-well bridges, "
+            f"6 % polydispersity. Changing a slider restarts the simulation.</div>")
+
+    def _draw_reference(self):
+        t1 = max(1.0, self.sim.time if self.sim is not None else 1.0)
+        t0 = self.traces.data["t"][0] if len(self.traces.data["t"]) else 0.0
+        for col, sp in self.spans.items():
+            v = self.ref[col]
+            sp.data = {"t": [float(t0), float(t1)], "v": [v, v] if np.isfinite(v) else [0.0, 0.0]}
+
+    def _on_color(self, event):
+        if event.new == "cluster":
+            self.mapper.update(palette=CLUSTER_PALETTE, low=-1.5, high=19.5)
+        else:
+            self.mapper.update(palette=BOND_PALETTE, low=-0.5, high=7.5)
+        self.draw()
+
+    def draw(self):
+        snap = self.sim.snapshot()
+        pos = snap["positions"]
+        nb = snap["bonds_per_particle"]
+        if self.color_w.value == "cluster":
+            lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
+            c = np.where(sizes[lab] > 1, lab % 20, -1)
+        else:
+            c = nb
+        pairs = snap["bridges"]
+        Lx, Ly = snap["box"]
+        a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
+        keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
+        a, b = a[keep], b[keep]
+        f32 = np.float32
+        with pn.io.hold(self.doc):
+            self.discs.data = {"x": pos[:, 0].astype(f32), "y": pos[:, 1].astype(f32),
+                               "r": (0.5 * snap["diameters"]).astype(f32), "c": c.astype(f32),
+                               "nb": nb.astype(np.int32)}
+            self.bridges.data = {"x0": a[:, 0].astype(f32), "y0": a[:, 1].astype(f32),
+                                 "x1": b[:, 0].astype(f32), "y1": b[:, 1].astype(f32)}
+
+    def tick(self):
+        if self._busy:          # never run two ticks at once
+            self.skipped += 1
+            return
+        if self.sim is None:
+            return
+        self._busy = True
+        try:
+            now = time.perf_counter()
+            if self._t_start is None:
+                self._t_start, self._frames_start = now, self.frame
+            self.sim.advance(float(self.dt_w.value))
+            self.frame += 1
+            self.draw()
+            if self.frame % OBS_EVERY == 0:
+                obs = self.sim.observables()
+                self.sim.reset_measurements()
+                self.traces.stream({"t": [obs["time"]], "T": [obs["temperature"]], "P": [obs["pressure"]],
+                                    "K": [obs["bridges_per_particle"]]}, rollover=TRACE_LEN)
+                self._draw_reference()
+                el = now - self._t_start
+                if el > 0:
+                    self.fps = (self.frame - self._frames_start) / el
+                if el > 5:
+                    self._t_start, self._frames_start = now, self.frame
+                self._status()
+        finally:
+            self._busy = False
+
+    def _status(self):
+        if self.sim is None:
+            self.status.object = f'<div class="wg-sim-error" style="color:#b00020">{html.escape(self.error)}</div>'
+            return
+        state = "running" if self.play.value else "paused"
+        self.status.object = (
+            f'<div style="font-size:0.85em">N = {self.sim.n}, box {self.sim.box[0]:.1f} × {self.sim.box[1]:.1f} d, '
+            f'MD time {self.sim.time:.1f}; frame <span class="wg-frame">{self.frame}</span>; '
+            f'<span class="wg-sim-state">{state}</span>; server ticks/s {self.fps:.1f}</div>')
+
+    def _on_play(self, event):
+        if event.new:
+            self.play.name = "Pause"
+            if self.cb is None:
+                self.cb = pn.state.add_periodic_callback(self.tick, period=PERIOD_MS, start=True)
+            else:
+                self.cb.start()
+        else:
+            self.play.name = "Play"
+            if self.cb is not None:
+                self.cb.stop()
+            self._t_start = None
+        self._status()
+
+    def stop(self):
+        if self.cb is not None:
+            try:
+                self.cb.stop()
+            except Exception:  # pragma: no cover - already stopped
+                pass
+            self.cb = None
+        self.sim = None

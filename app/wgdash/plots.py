@@ -1,0 +1,222 @@
+"""Bokeh figures of the equation-of-state tab.  Every figure is built once per session;
+callbacks only replace ``ColumnDataSource.data`` and move spans/labels (updates in place).
+
+Each source has a stable ``name`` (``Bokeh.documents[0].get_model_by_name(name)`` in the
+browser tests)."""
+from __future__ import annotations
+
+from bokeh.models import BoxAnnotation, ColumnDataSource, HoverTool, Label, Span, Title
+from bokeh.palettes import Viridis6
+from bokeh.plotting import figure
+
+TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
+FAMILY_COLORS = list(Viridis6)
+
+
+def _fig(title, x_label, y_label, name, x_axis_type="linear", y_axis_type="linear", **kw):
+    f = figure(title=title, x_axis_label=x_label, y_axis_label=y_label, tools=TOOLS, name=name,
+               x_axis_type=x_axis_type, y_axis_type=y_axis_type, height=330,
+               sizing_mode="stretch_width", min_width=320, toolbar_location="above", **kw)
+    f.title.text_font_size = "11pt"
+    return f
+
+
+def src(name, **cols):
+    return ColumnDataSource({k: list(v) for k, v in cols.items()}, name=name)
+
+
+def _legend(f, loc="top_left"):
+    f.legend.location = loc
+    f.legend.click_policy = "hide"
+    f.legend.background_fill_alpha = 0.6
+    f.legend.label_text_font_size = "8pt"
+    f.legend.spacing = 0
+    f.legend.padding = 4
+
+
+def _note(f, name, x=None, y=None):
+    """A red second title line for plain statements ('no critical point here')."""
+    lab = Title(text="", name=name, text_font_size="10pt", text_color="#b00020", text_font_style="bold")
+    f.add_layout(lab, "above")
+    return lab
+
+
+class EOSPlots:
+    """Figures 1-7 of the issue with their sources, spans and notes."""
+
+    def __init__(self):
+        S = self.sources = {}
+        for name, cols in {
+            "iso_family": ("xs", "ys", "label", "color", "T"),
+            "iso_selected": ("phi", "P"),
+            "iso_dry": ("phi", "P"),
+            "iso_ideal": ("phi", "P"),
+            "iso_spinodal": ("phi", "P"),
+            "iso_critical": ("phi", "P"),
+            "iso_state": ("phi", "P"),
+            "pd_spinodal": ("phi", "T"),
+            "pd_critical": ("phi", "T"),
+            "pd_state": ("phi", "T"),
+            "ks_T": ("T", "K", "K_frozen", "K_sites"),
+            "ks_T_state": ("T", "K", "K_frozen", "K_sites"),
+            "ratio_T": ("T", "ratio"),
+            "ratio_state": ("T", "ratio"),
+            "ks_phi": ("phi", "K_sites"),
+            "ks_phi0": ("phi", "K_sites"),
+            "ks_phi_state": ("phi", "K_sites"),
+            "cl_line": ("s", "T_c", "phi_c"),
+            "cl_scaling": ("s", "phi_c"),
+            "cl_state": ("s", "T_c", "phi_c"),
+            "gab": ("s", "g_A", "g_B", "g"),
+        }.items():
+            S[name] = src(name, **{c: [] for c in cols})
+        self.figs = {}
+        self._iso()
+        self._phase()
+        self._ks_T()
+        self._ratio()
+        self._ks_phi()
+        self._critical_line()
+        self._gab()
+
+    # 1 -----------------------------------------------------------------------------------
+    def _iso(self):
+        S = self.sources
+        f = _fig("Isotherms P(φ)", "packing fraction φ", "pressure P [E_cb/d²]", "fig_isotherms",
+                 y_axis_type="log")
+        f.height = 420
+        r = f.multi_line("xs", "ys", source=S["iso_family"], line_color="color", line_width=1.6,
+                         legend_field="label")
+        f.line("phi", "P", source=S["iso_selected"], line_color="black", line_width=3,
+               legend_label="selected T")
+        f.line("phi", "P", source=S["iso_dry"], line_color="#888888", line_dash="dashed", line_width=1.5,
+               legend_label="dry hard discs (selected T)")
+        f.line("phi", "P", source=S["iso_ideal"], line_color="#888888", line_dash="dotted", line_width=1.5,
+               legend_label="ideal gas (selected T)")
+        f.line("phi", "P", source=S["iso_spinodal"], line_color="#d62728", line_dash="dashed", line_width=2,
+               legend_label="spinodal")
+        f.scatter("phi", "P", source=S["iso_critical"], marker="star", size=16, color="#d62728",
+                  legend_label="critical point")
+        f.scatter("phi", "P", source=S["iso_state"], marker="circle", size=9, color="black",
+                  line_color="white")
+        f.add_tools(HoverTool(renderers=[r], tooltips=[("T", "@T{0.000} E_cb"), ("φ", "$data_x{0.000}"),
+                                                       ("P", "$data_y{0.000e}")], line_policy="nearest"))
+        f.add_tools(HoverTool(tooltips=[("φ", "$data_x{0.000}"), ("P", "$data_y{0.000e}")], mode="mouse",
+                              renderers=[f.renderers[1]]))
+        _legend(f)
+        f.add_layout(f.legend[0], "right")
+        self.iso_note = _note(f, "iso_note")
+        self.figs["isotherms"] = f
+
+    # 2 -----------------------------------------------------------------------------------
+    def _phase(self):
+        S = self.sources
+        f = _fig("Phase diagram (φ, T)", "packing fraction φ", "temperature T [E_cb]", "fig_phase",
+                 y_axis_type="log", x_range=(0.05, 0.91), y_range=(0.05, 2.0))
+        self.band = BoxAnnotation(left=0.71, right=0.71, fill_color="#999999", fill_alpha=0.15,
+                                  name="pd_band")
+        f.add_layout(self.band)
+        f.patch("phi", "T", source=S["pd_spinodal"], fill_color="#d62728", fill_alpha=0.12,
+                line_color="#d62728", line_width=2, legend_label="spinodal (unstable inside)")
+        f.scatter("phi", "T", source=S["pd_critical"], marker="star", size=16, color="#d62728",
+                  legend_label="critical point")
+        f.scatter("phi", "T", source=S["pd_state"], marker="circle_cross", size=14, fill_color="white",
+                  line_color="black", line_width=2, legend_label="selected state")
+        f.add_tools(HoverTool(tooltips=[("φ", "@phi{0.0000}"), ("T", "@T{0.0000} E_cb")]))
+        _legend(f)
+        self.pd_note = _note(f, "pd_note", x=10, y=10)
+        self.figs["phase"] = f
+
+    # 3 -----------------------------------------------------------------------------------
+    def _ks_T(self):
+        S = self.sources
+        f = _fig("Bridges per particle vs T (selected φ)", "temperature T [E_cb]", "bridges per particle",
+                 "fig_ks_T", x_axis_type="log")
+        for col, color, lab in (("K", "#1f77b4", "K (bridges)"), ("K_frozen", "#2ca02c", "K_frozen"),
+                                ("K_sites", "#ff7f0e", "K_sites")):
+            f.line("T", col, source=S["ks_T"], line_color=color, line_width=2, legend_label=lab)
+            f.scatter("T", col, source=S["ks_T_state"], color=color, size=8)
+        self.span_T3 = Span(location=0.3, dimension="height", line_dash="dotted", line_color="black")
+        f.add_layout(self.span_T3)
+        f.add_tools(HoverTool(tooltips=[("T", "@T{0.000} E_cb"), ("K", "@K{0.000}"),
+                                        ("K_frozen", "@K_frozen{0.000}"), ("K_sites", "@K_sites{0.000}")],
+                              mode="vline", renderers=[f.renderers[0]]))
+        _legend(f, "top_right")
+        self.figs["ks_T"] = f
+
+    # 4 -----------------------------------------------------------------------------------
+    def _ratio(self):
+        S = self.sources
+        f = _fig("P / P_dry vs T (selected φ)", "temperature T [E_cb]", "P / P_dry", "fig_ratio",
+                 x_axis_type="log")
+        f.line("T", "ratio", source=S["ratio_T"], line_color="#9467bd", line_width=2, legend_label="P/P_dry")
+        f.scatter("T", "ratio", source=S["ratio_state"], color="#9467bd", size=9)
+        f.add_layout(Span(location=1.0, dimension="width", line_color="#888888", line_dash="dashed"))
+        f.add_layout(Span(location=0.0, dimension="width", line_color="#cccccc"))
+        self.span_T4 = Span(location=0.3, dimension="height", line_dash="dotted", line_color="black")
+        f.add_layout(self.span_T4)
+        f.add_tools(HoverTool(tooltips=[("T", "@T{0.000} E_cb"), ("P/P_dry", "@ratio{0.0000}")],
+                              mode="vline", renderers=[f.renderers[0]]))
+        _legend(f, "bottom_right")
+        self.figs["ratio"] = f
+
+    # 5 -----------------------------------------------------------------------------------
+    def _ks_phi(self):
+        S = self.sources
+        f = _fig("K_sites vs φ", "packing fraction φ", "K_sites", "fig_ks_phi", x_range=(0.0, 0.92),
+                 y_range=(3.8, 6.2))
+        f.line("phi", "K_sites", source=S["ks_phi"], line_color="#ff7f0e", line_width=2,
+               legend_label="selected s_crit")
+        f.line("phi", "K_sites", source=S["ks_phi0"], line_color="black", line_dash="dashed", line_width=1.5,
+               legend_label="s_crit → 0")
+        f.scatter("phi", "K_sites", source=S["ks_phi_state"], color="#ff7f0e", size=9)
+        f.add_layout(Span(location=6.0, dimension="width", line_color="#888888", line_dash="dotted"))
+        self.span_phimin = Span(location=0.08, dimension="height", line_color="#b00020", line_dash="dotted")
+        f.add_layout(self.span_phimin)
+        f.add_tools(HoverTool(tooltips=[("φ", "@phi{0.000}"), ("K_sites", "@K_sites{0.000}")], mode="vline",
+                              renderers=[f.renderers[0]]))
+        _legend(f, "bottom_right")
+        self.figs["ks_phi"] = f
+
+    # 6 -----------------------------------------------------------------------------------
+    def _critical_line(self):
+        S = self.sources
+        f = _fig("Critical point vs s_crit", "rupture length s_crit [d]", "T_c [E_cb]", "fig_critical_line",
+                 x_range=(0.0, 0.155))
+        f.line("s", "T_c", source=S["cl_line"], line_color="#d62728", line_width=2, legend_label="T_c")
+        f.scatter("s", "T_c", source=S["cl_line"], color="#d62728", size=6)
+        f.scatter("s", "T_c", source=S["cl_state"], marker="star", color="#d62728", size=15)
+        from bokeh.models import LinearAxis, Range1d
+        f.extra_y_ranges = {"phi": Range1d(0.78, 0.91)}
+        f.add_layout(LinearAxis(y_range_name="phi", axis_label="φ_c"), "right")
+        f.line("s", "phi_c", source=S["cl_line"], y_range_name="phi", line_color="#1f77b4", line_width=2,
+               legend_label="φ_c")
+        f.scatter("s", "phi_c", source=S["cl_line"], y_range_name="phi", color="#1f77b4", size=6)
+        f.line("s", "phi_c", source=S["cl_scaling"], y_range_name="phi", line_color="#1f77b4",
+               line_dash="dashed", legend_label="scaling s_crit = 4(√(φ_J/φ_c) − 1)")
+        f.scatter("s", "phi_c", source=S["cl_state"], y_range_name="phi", marker="star", color="#1f77b4",
+                  size=15)
+        self.span_s = Span(location=0.07, dimension="height", line_dash="dotted", line_color="black")
+        f.add_layout(self.span_s)
+        f.add_tools(HoverTool(tooltips=[("s_crit", "@s{0.000} d"), ("T_c", "@T_c{0.0000} E_cb"),
+                                        ("φ_c", "@phi_c{0.0000}")], renderers=[f.renderers[1]]))
+        _legend(f, "bottom_left")
+        self.cl_note = _note(f, "cl_note", x=10, y=60)
+        self.figs["critical_line"] = f
+
+    # 7 -----------------------------------------------------------------------------------
+    def _gab(self):
+        S = self.sources
+        f = _fig("Near-contact pair correlation (selected φ)", "surface separation s [d]", "g(s)", "fig_gab")
+        self.range_box = BoxAnnotation(left=0.0, right=0.07, fill_color="#1f77b4", fill_alpha=0.15,
+                                       name="gab_range")
+        f.add_layout(self.range_box)
+        f.line("s", "g", source=S["gab"], line_color="black", line_width=2.5, legend_label="g_A + g_B")
+        f.line("s", "g_A", source=S["gab"], line_color="#1f77b4", line_dash="dashed", legend_label="g_A")
+        f.line("s", "g_B", source=S["gab"], line_color="#ff7f0e", line_dash="dashed", legend_label="g_B")
+        f.add_tools(HoverTool(tooltips=[("s", "@s{0.0000} d"), ("g_A+g_B", "@g{0.000}"), ("g_A", "@g_A{0.000}"),
+                                        ("g_B", "@g_B{0.000}")], mode="vline", renderers=[f.renderers[0]]))
+        _legend(f, "top_right")
+        f.add_layout(Label(x=0.0, y=0.0, x_units="data", y_units="screen", text=" bridge range s < s_crit",
+                           text_font_size="8pt", text_color="#1f77b4", name="gab_label"))
+        self.figs["gab"] = f

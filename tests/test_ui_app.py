@@ -1,0 +1,202 @@
+"""Browser tests of the dashboard (pytest-playwright + Debian chromium against `panel serve`).
+
+Screenshots of the main views are written to test-artifacts/ (git-ignored)."""
+from __future__ import annotations
+
+import pytest
+
+from test_ui_support import (ARTIFACTS, cds, free_port, model_prop, open_app, press_slider, readout, start_server,
+                         stop_server, text_of, wait_changed)
+
+pytestmark = pytest.mark.ui
+
+FIGURES = ["fig_isotherms", "fig_phase", "fig_ks_T", "fig_ratio", "fig_ks_phi", "fig_critical_line", "fig_gab"]
+CURVES = ["iso_family", "iso_selected", "iso_dry", "iso_ideal", "pd_state", "ks_T", "ratio_T", "ks_phi",
+          "ks_phi0", "cl_line", "cl_scaling", "gab"]
+
+
+@pytest.fixture(scope="session")
+def app_url():
+    ARTIFACTS.mkdir(exist_ok=True)
+    proc, url = start_server(free_port())
+    yield url
+    stop_server(proc)
+
+
+@pytest.fixture
+def errors(page):
+    errs = []
+    page.on("console", lambda m: errs.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+    page.on("pageerror", lambda e: errs.append(f"pageerror: {e}"))
+    return errs
+
+
+@pytest.fixture(scope="session")
+def browser_context_args(browser_context_args):
+    return {**browser_context_args, "viewport": {"width": 1500, "height": 1100}}
+
+
+def _tab(page, name):
+    page.locator(".bk-tab", has_text=name).first.click()
+
+
+def test_page_loads_and_every_plot_renders(page, app_url, errors):
+    open_app(page, app_url)
+    page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line');"
+                           " const d = m.data; const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }",
+                           timeout=90_000)
+    for name in CURVES:
+        data = cds(page, name)
+        assert data is not None, name
+        first = next(iter(data.values()))
+        assert len(first) > 0, f"{name} is empty"
+    # each figure is in the document and has a drawn canvas
+    for fig in FIGURES:
+        assert page.evaluate("(n) => !!Bokeh.documents[0].get_model_by_name(n)", fig), fig
+    canvases = page.locator("canvas")
+    assert canvases.count() >= len(FIGURES)
+    ro = readout(page)
+    for key in ("phi", "temperature", "s_crit", "g_c", "K_sites", "K", "K_frozen", "g_c_wet", "n_free",
+                "n_frozen", "pressure", "pressure_dry"):
+        assert key in ro and ro[key] not in ("", "–"), key
+    assert float(ro["phi"]) == pytest.approx(0.8)
+    page.wait_for_timeout(500)
+    page.screenshot(path=str(ARTIFACTS / "app-eos.png"), full_page=True)
+    _tab(page, "Reproduction")
+    page.wait_for_selector(".wg-repro-table tr[data-id]", timeout=60_000)
+    assert page.locator(".wg-repro-table tr[data-id]").count() >= 5
+    page.screenshot(path=str(ARTIFACTS / "app-reproduction.png"), full_page=True)
+    _tab(page, "About")
+    page.wait_for_timeout(300)
+    page.screenshot(path=str(ARTIFACTS / "app-about.png"))
+    assert not errors, errors
+
+
+@pytest.mark.parametrize("slider,key,sources,readout_key", [
+    ("wg-slider-T", "PageUp", ["iso_selected", "pd_state", "ratio_state", "ks_T_state"], "temperature"),
+    ("wg-slider-phi", "PageDown", ["pd_state", "ks_T", "ratio_T", "gab", "ks_phi_state"], "phi"),
+    ("wg-slider-s", "PageUp", ["iso_family", "iso_selected", "pd_spinodal", "ks_phi", "ks_T", "cl_state"], "s_crit"),
+])
+def test_each_slider_changes_plots_and_readout(page, app_url, errors, slider, key, sources, readout_key):
+    open_app(page, app_url)
+    before = {n: cds(page, n) for n in sources}
+    ro0 = readout(page)
+    press_slider(page, slider, key, times=3)
+    for n in sources:
+        wait_changed(page, lambda n=n: cds(page, n), before[n])
+    ro1 = wait_changed(page, lambda: readout(page), ro0)
+    assert ro1[readout_key] != ro0[readout_key]
+    assert ro1["pressure"] != ro0["pressure"]
+    assert f"{readout_key if readout_key != 'temperature' else 'T'}=" in page.url
+    assert not errors, errors
+
+
+def test_convention_changes_phase_diagram(page, app_url, errors):
+    open_app(page, app_url, "?convention=per-dof&s_crit=0.07")
+    assert len(cds(page, "pd_spinodal")["phi"]) > 0
+    assert len(cds(page, "pd_critical")["phi"]) == 1
+    page.screenshot(path=str(ARTIFACTS / "app-phase-per-dof.png"), full_page=True)
+    page.locator(".wg-convention button", has_text="literal").click()
+    page.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('pd_spinodal').data;"
+                           " const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length === 0; }",
+                           timeout=20_000)
+    assert len(cds(page, "pd_critical")["phi"]) == 0
+    assert "No wet critical point" in model_prop(page, "pd_note", "text")
+    assert "No wet critical point" in text_of(page, ".wg-cp")
+    assert "convention=literal" in page.url
+    page.screenshot(path=str(ARTIFACTS / "app-phase-literal.png"), full_page=True)
+    assert not errors, errors
+
+
+def test_url_round_trip_and_clamping(page, app_url, errors):
+    open_app(page, app_url, "?s_crit=0.1&T=0.5&phi=0.6&convention=literal")
+    ro = readout(page)
+    assert float(ro["s_crit"]) == pytest.approx(0.1)
+    assert float(ro["temperature"]) == pytest.approx(0.5)
+    assert float(ro["phi"]) == pytest.approx(0.6)
+    assert ro["convention"] == "literal"
+    # an invalid shared state is clamped to the theory's domain, and the app says why
+    open_app(page, app_url, "?s_crit=0.15&phi=0.01&T=9")
+    ro = readout(page)
+    assert float(ro["phi"]) >= 0.1266
+    assert float(ro["temperature"]) == pytest.approx(2.0)
+    assert "clamped" in (text_of(page, ".wg-clamp") or "")
+    assert not errors, errors
+
+
+def test_phi_bound_follows_s_crit(page, app_url, errors):
+    open_app(page, app_url, "?s_crit=0.01&phi=0.06")
+    press_slider(page, "wg-slider-s", "End")
+    ro = wait_changed(page, lambda: readout(page)["s_crit"], "0.01")
+    page.wait_for_timeout(500)
+    ro = readout(page)
+    assert float(ro["s_crit"]) == pytest.approx(0.15)
+    assert float(ro["phi"]) >= 0.1266          # phi_min(0.15) = 0.1267
+    assert "φ raised" in (text_of(page, ".wg-clamp") or "")
+    assert not errors, errors
+
+
+def test_csv_download(page, app_url):
+    open_app(page, app_url)
+    with page.expect_download(timeout=30_000) as dl:
+        page.locator(".wg-download a, .wg-download button").first.click()
+    path = dl.value.path()
+    text = open(path).read()
+    assert text.startswith("# wetgran dashboard curves")
+    assert "isotherm family" in text and "K_sites vs phi" in text and "g near contact" in text
+    assert len(text.splitlines()) > 1000
+
+
+def _frame(page):
+    t = text_of(page, ".wg-frame")
+    return int(t) if t is not None else None
+
+
+def test_simulation_plays_and_pauses(page, app_url, errors):
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    assert _frame(page) == 0
+    x0 = cds(page, "sim_discs")["x"]
+    assert len(x0) == 500
+    page.locator(".wg-play button").first.click()
+    page.wait_for_function("() => true")
+    wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
+    assert cds(page, "sim_discs")["x"] != x0
+    page.wait_for_timeout(1500)
+    page.screenshot(path=str(ARTIFACTS / "app-live.png"), full_page=True)
+    assert len(cds(page, "sim_traces")["t"]) > 0
+    page.locator(".wg-play button").first.click()
+    page.wait_for_timeout(500)
+    f1 = _frame(page)
+    x1 = cds(page, "sim_discs")["x"]
+    page.wait_for_timeout(1500)
+    assert _frame(page) == f1
+    assert cds(page, "sim_discs")["x"] == x1
+    assert "paused" in text_of(page, ".wg-sim-state")
+    assert not errors, errors
+
+
+def test_two_sessions_are_independent(browser, app_url):
+    ctx_a, ctx_b = browser.new_context(), browser.new_context()
+    a, b = ctx_a.new_page(), ctx_b.new_page()
+    try:
+        open_app(a, app_url)
+        open_app(b, app_url)
+        ro_b = readout(b)
+        press_slider(a, "wg-slider-T", "PageUp", times=4)
+        ro_a = wait_changed(a, lambda: readout(a)["temperature"], ro_b["temperature"])
+        assert ro_a != ro_b["temperature"]
+        _tab(a, "Live simulation")
+        _tab(b, "Live simulation")
+        a.wait_for_selector(".wg-frame")
+        b.wait_for_selector(".wg-frame")
+        a.locator(".wg-play button").first.click()
+        wait_changed(a, lambda: _frame(a) is not None and _frame(a) >= 10, False, timeout=30)
+        b.wait_for_timeout(800)
+        assert _frame(b) == 0
+        assert readout(b) == ro_b
+        a.locator(".wg-play button").first.click()
+    finally:
+        ctx_a.close()
+        ctx_b.close()

@@ -1,0 +1,131 @@
+"""Helpers of the dashboard's browser tests (a served app, Bokeh model access); no tests here."""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ARTIFACTS = ROOT / "test-artifacts"
+LOAD_TIMEOUT_MS = 90_000
+
+JS_CDS = """(name) => {
+  const m = Bokeh.documents[0].get_model_by_name(name);
+  if (!m) return null;
+  const conv = (v) => (v != null && typeof v === 'object' && v.length !== undefined) ? Array.from(v, conv) : v;
+  const out = {};
+  const d = m.data;
+  const entries = d instanceof Map ? Array.from(d.entries()) : Object.entries(d);
+  for (const [k, v] of entries) out[k] = conv(v);
+  return out;
+}"""
+
+JS_READY = """() => {
+  if (!window.Bokeh || !Bokeh.documents.length) return false;
+  const m = Bokeh.documents[0].get_model_by_name('iso_selected');
+  const l = Bokeh.documents[0].get_model_by_name('cl_line');
+  if (!m || !l) return false;
+  const n = (s) => { const d = s.data; const v = d instanceof Map ? d.get(Object.keys ? 'phi' : 'phi') : d['phi']; return v ? v.length : 0; };
+  return n(m) > 0;
+}"""
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(port, extra_env=None):
+    env = dict(os.environ)
+    env.setdefault("PYTHONPATH", str(ROOT))
+    env.update(extra_env or {})
+    cmd = [sys.executable, "-m", "panel", "serve", str(ROOT / "app" / "app.py"), "--port", str(port),
+           "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{port}",
+           f"--allow-websocket-origin=127.0.0.1:{port}", "--num-procs", "1"]
+    log = open(ARTIFACTS / f"panel-serve-{port}.log", "w")
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
+    url = f"http://localhost:{port}/app"
+    deadline = time.time() + 90
+    while time.time() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"panel serve exited with {proc.returncode}; see {log.name}")
+        try:
+            with urllib.request.urlopen(url, timeout=30) as r:
+                if r.status == 200:
+                    return proc, url
+        except OSError:
+            time.sleep(0.5)
+    proc.terminate()
+    raise RuntimeError("panel serve did not answer with HTTP 200 within 90 s")
+
+
+def stop_server(proc):
+    proc.terminate()
+    try:
+        proc.wait(timeout=15)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=5)
+
+
+def open_app(page, url, query=""):
+    page.goto(url + query)
+    page.wait_for_function(JS_READY, timeout=LOAD_TIMEOUT_MS)
+
+
+def cds(page, name):
+    return page.evaluate(JS_CDS, name)
+
+
+def model_prop(page, name, prop):
+    return page.evaluate("([n, p]) => { const m = Bokeh.documents[0].get_model_by_name(n); return m ? m[p] : null; }",
+                         [name, prop])
+
+
+def readout(page):
+    """{key: value text} of the state readout table."""
+    return page.evaluate("""() => {
+      const out = {};
+      const find = (root) => {
+        for (const el of root.querySelectorAll('*')) {
+          if (el.classList && el.classList.contains('wg-readout-table')) return el;
+          if (el.shadowRoot) { const r = find(el.shadowRoot); if (r) return r; }
+        }
+        return null;
+      };
+      const t = find(document);
+      if (!t) return null;
+      for (const tr of t.querySelectorAll('tr[data-key]')) {
+        const v = tr.querySelector('.wg-val');
+        if (v) out[tr.dataset.key] = v.textContent;
+      }
+      return out;
+    }""")
+
+
+def text_of(page, css):
+    loc = page.locator(css)
+    return loc.first.text_content() if loc.count() else None
+
+
+def press_slider(page, css_class, key, times=1):
+    handle = page.locator(f".{css_class} .noUi-handle").first
+    handle.focus()
+    for _ in range(times):
+        handle.press(key)
+
+
+def wait_changed(page, fn, before, timeout=20.0, poll=0.1):
+    """Wait until fn() != before; returns the new value (or raises AssertionError)."""
+    deadline = time.time() + timeout
+    now = fn()
+    while now == before and time.time() < deadline:
+        page.wait_for_timeout(int(poll * 1000))
+        now = fn()
+    assert now != before, "value did not change"
+    return now
