@@ -100,3 +100,17 @@ def test_convention_scales_boltzmann_factor():
     a = br.scalar_state(0.7, 0.4, 0.07, "per-dof")
     b = br.scalar_state(0.7, 0.2, 0.07, "literal")
     assert float(a.K) == pytest.approx(float(b.K), rel=1e-14)
+
+
+@pytest.mark.kernels
+def test_bond_integral_kernel_matches_numpy_reference():
+    # The numba kernel (also run with NUMBA_DISABLE_JIT=1) against the numpy implementation of the same rule,
+    # on both sides of the Legendre/Laguerre switch.
+    rng = np.random.default_rng(3)
+    pg = rng.uniform(0.05, 50, 64)
+    m = rng.uniform(0, 1, 64)
+    s = rng.uniform(1e-4, 0.2, 64)
+    kap = 2 * pg + rng.choice([0.0, 1.0, 30.0, 3000.0], 64) / s
+    a = br.bond_integral(pg, m, kap, s)
+    b = br.bond_integral(pg, m, kap, s, backend="numpy")
+    np.testing.assert_allclose(a, b, rtol=1e-13)

@@ -56,3 +56,22 @@ def test_contact_value_positive_and_divergent_near_jamming():
 def test_contact_value_rejects_out_of_domain(bad):
     with pytest.raises(ValueError, match="phi"):
         wg.contact_value(bad)
+
+
+@pytest.mark.parametrize("phi", [0.05, 0.3, 0.69, 0.71, 0.73, 0.85, 0.9, 0.906])
+def test_contact_derivative_against_finite_differences(phi):
+    # thermo-style check: analytic derivatives against central finite differences (Richardson, two steps).
+    h = 1e-6 * min(1.0, (wg.PHI_J - phi) / 0.01)
+    fd = lambda hh: (contact.contact_value(phi + hh) - contact.contact_value(phi - hh)) / (2 * hh)
+    rich = (4 * fd(h / 2) - fd(h)) / 3
+    assert float(contact.contact_value_derivative(phi)) == pytest.approx(float(rich), rel=1e-7)
+    fz = lambda hh: (phi + hh) * wg.pressure_factor_dry(phi + hh) - (phi - hh) * wg.pressure_factor_dry(phi - hh)
+    assert float(contact.pressure_factor_dry_derivative(phi)) == pytest.approx(float(fz(h) / (2 * h)), rel=1e-6)
+
+
+def test_ordering_loop_of_dry_eos():
+    # Reference: theory notes 8: the dry merged EOS has a weak loop at phi ~ 0.710-0.718.
+    a, b = wg.ordering_band(widen=0.0)
+    assert 0.705 < a < 0.712 and 0.715 < b < 0.72
+    assert float(contact.pressure_factor_dry_derivative((a + b) / 2)) < 0
+    assert float(contact.pressure_factor_dry_derivative(a - 1e-4)) > 0 < float(contact.pressure_factor_dry_derivative(b + 1e-4))

@@ -105,6 +105,28 @@ def contact_value(phi):
     return (1.0 - m) * g_dilute(phi) + m * g_dense(phi)
 
 
+def contact_value_derivative(phi):
+    """Analytic d g_c / d phi [-] of the merged contact value (checked against finite differences)."""
+    phi = check_phi(phi)
+    x = PHI_J - phi
+    m = merge_weight(phi)
+    dm = m * (1.0 - m) / M0
+    # Henderson: (1 - 7p/16)(1-p)^-2 - (p^3/128)(1-p)^-4
+    d_dil = (-7.0 / 16.0) / (1.0 - phi) ** 2 + 2.0 * (1.0 - 7.0 * phi / 16.0) / (1.0 - phi) ** 3 \
+        - (3.0 * phi**2 / 128.0) / (1.0 - phi) ** 4 - 4.0 * (phi**3 / 128.0) / (1.0 - phi) ** 5
+    # dense: f(x) phi_J/phi with f = 1/x + a0 + a2 x^2, dx/dphi = -1
+    f = 1.0 / x + A0 + A2 * x**2
+    df = -(-1.0 / x**2 + 2.0 * A2 * x)
+    d_den = df * PHI_J / phi - f * PHI_J / phi**2
+    return (1.0 - m) * d_dil + m * d_den + dm * (g_dense(phi) - g_dilute(phi))
+
+
+def pressure_factor_dry_derivative(phi):
+    """d/dphi of phi (1 + 2 phi g_c) [-]: the slope of the dry isotherm P_dry pi/(4 T)."""
+    phi = check_phi(phi)
+    return 1.0 + 4.0 * phi * contact_value(phi) + 2.0 * phi**2 * contact_value_derivative(phi)
+
+
 def pressure_factor_dry(phi):
     """Compressibility factor of dry hard discs P/(nT) = 1 + 2 phi g_c [-] (gpwgpp, D = 2)."""
     return pair_wall(phi, contact_value(phi), dim=2)

@@ -20,8 +20,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
-from .constants import M0, PHI_J
-from .contact import pressure_factor_dry
+from .constants import M0, PHI_J, PHI_O
+from .contact import pressure_factor_dry_derivative
 from .conventions import reading
 from .domain import check_s_crit
 from .eos import pressure
@@ -37,12 +37,14 @@ PHI_SEARCH_MAX = PHI_J - 2e-4
 @lru_cache(maxsize=1)
 def ordering_band(widen=3.0):
     """(phi_a, phi_b) [-]: where the dry merged EOS has dP/dphi < 0, widened by ``widen`` m0."""
-    phi = np.linspace(0.65, 0.78, 26001)
-    z = phi * pressure_factor_dry(phi)
-    neg = np.diff(z) < 0
-    if not neg.any():
-        return (0.71, 0.71)
-    a, b = phi[1:][neg].min(), phi[1:][neg].max()
+    phi = np.linspace(0.65, 0.78, 1301)
+    slope = pressure_factor_dry_derivative(phi)
+    neg = np.nonzero(slope < 0)[0]
+    if neg.size == 0:
+        return (PHI_O, PHI_O)
+    f = lambda x: float(pressure_factor_dry_derivative(x))
+    a = brentq(f, phi[neg[0] - 1], phi[neg[0]], xtol=1e-14)
+    b = brentq(f, phi[neg[-1]], phi[neg[-1] + 1], xtol=1e-14)
     return (float(a - widen * M0), float(b + widen * M0))
 
 

@@ -129,7 +129,7 @@ def reproduce():
     band = ordering_band(widen=0.0)
     rows.append(_row("ordering_loop", "weak loop of the dry merged EOS near phi_o (theory notes 8: 0.710-0.718)", "0.710-0.718",
                      f"{band[0]:.4f}-{band[1]:.4f}", "reproduced" if abs(band[0] - 0.710) < 3e-3 and abs(band[1] - 0.718) < 3e-3 else "differs",
-                     "interval where d(phi (1 + 2 phi g_c))/dphi < 0; excluded from the wet critical-point search"))
+                     "interval where d(phi (1 + 2 phi g_c))/dphi < 0 (analytic derivative, brentq ends); excluded from the wet critical-point search"))
     wet = state(np.array([0.1, 0.5, 0.75, 0.87]), 0.2, 0.07)
     rows.append(_row("wet_below_dry", "wet pressure below the dry one at T < E_cb (Figs. chpEqStGraphic10a, Schleife)", "P < P_dry",
                      f"literal P/P_dry at T = 0.2: {', '.join(f'{x:.3f}' for x in wet.pressure / wet.pressure_dry)}",
