@@ -49,3 +49,18 @@ def test_z_terms_are_functions_of_s():
     assert wg.z_2(1e-7) == pytest.approx(wg.z_2(0.0), abs=1e-5)
     assert wg.z_3(1e-7) == pytest.approx(wg.z_3(0.0), abs=1e-5)
     assert wg.z_corr(0.05) != pytest.approx(wg.z_corr(0.0), abs=1e-4)
+
+
+def test_ao_potential_derivative_and_small_s_form():
+    # Reference: DeplExponentVoll and its expansion DeplExponent: V/T = 2 g_c (phi/phi_max) s + O(s^2);
+    # the analytic Z_AO(s) is checked against a finite difference of V/T.
+    pg = 1.7
+    for s in (0.0, 0.05, 0.3, 0.9):
+        h = 1e-6
+        a, b = max(s - h, 0.0), s + h
+        fd = (dp.v_depletion(b, pg) - dp.v_depletion(a, pg)) / (b - a)
+        assert float(fd) / pg == pytest.approx(wg.z_ao(s), rel=1e-5)
+    assert float(dp.v_depletion(0.0, pg)) == pytest.approx(0.0, abs=1e-14)
+    s = 1e-4
+    assert float(dp.v_depletion(s, pg)) == pytest.approx(2 * pg / wg.PHI_MAX * s, rel=1e-3)
+    assert wg.z_ao(0.0) == pytest.approx(4 * math.sqrt(3) / math.pi)

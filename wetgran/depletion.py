@@ -26,9 +26,29 @@ import numpy as np
 from scipy import integrate
 
 
-def z_ao():
-    """Asakura-Oosawa value Z_AO = 4 sqrt(3)/pi [-]."""
-    return 4.0 * math.sqrt(3.0) / math.pi
+def v_depletion(s, phi_g):
+    """Asakura-Oosawa depletion potential V_depl/T [-] for 0 <= s <= d (DeplExponentVoll).
+
+    V/T = (2/pi) phi g_c (4 arctan(gamma_vol/W) + gamma_vol W - C), W = sqrt((1-s)(3+s)),
+    C = 2 pi/3 + sqrt(3); ``phi_g`` = phi g_c.
+    """
+    s = np.asarray(s, dtype=float)
+    if np.any((s < 0) | (s > 1)):
+        raise ValueError("s must be in [0, 1] (units of d) for the depletion potential")
+    g = 1.0 + s
+    w = np.sqrt((1.0 - s) * (3.0 + s))
+    c = 2.0 * math.pi / 3.0 + math.sqrt(3.0)
+    return 2.0 / math.pi * phi_g * (4.0 * np.arctan2(g, w) + g * w - c)
+
+
+def z_ao(s=0.0):
+    """Asakura-Oosawa slope Z_AO(s) = (V_depl/T)'/(phi g_c) = (4/pi) sqrt((1-s)(3+s)) [-].
+
+    (d/ds of DeplExponentVoll is (4/pi) phi g_c W(s) exactly); Z_AO(0) = 4 sqrt(3)/pi.
+    """
+    s = np.asarray(s, dtype=float)
+    val = 4.0 / math.pi * np.sqrt((1.0 - s) * (3.0 + s))
+    return float(val) if val.ndim == 0 else val
 
 
 def z_1():
