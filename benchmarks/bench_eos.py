@@ -11,6 +11,7 @@ import numpy as np
 
 import wetgran as wg
 from wetgran import bridges as br
+from wetgran.tolerances import QUAD_ORDER_COARSE
 
 
 def best_of(fn, repeat=7, number=1):
@@ -87,7 +88,7 @@ def main(plot=True):
     cases = [
         ("pressure, 200 x 200 (phi, T) grid, literal", lambda: wg.pressure(phi, T, 0.07), 10),
         ("pressure, 200 x 200 grid, per-dof", lambda: wg.pressure(phi, T, 0.07, "per-dof"), 10),
-        ("pressure, 200 x 200 grid, order 4 (coarse)", lambda: wg.pressure(phi, T, 0.07, order=4), None),
+        (f"pressure, 200 x 200 grid, order {QUAD_ORDER_COARSE} (coarse, slider drag)", lambda: wg.pressure(phi, T, 0.07, order=QUAD_ORDER_COARSE), None),
         ("pressure, 200 x 200 grid, self-consistent", lambda: wg.pressure(phi, T, 0.07, self_consistent=True), None),
         ("state, one point", lambda: wg.state(0.8, 0.2, 0.07), None),
         ("critical point, per-dof, s=0.07", lambda: wg.critical_point(0.07, "per-dof"), 20),
