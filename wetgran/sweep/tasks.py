@@ -1,0 +1,226 @@
+"""Task functions run by the sweep workers, one call per grid point.
+
+Every task takes a ``params`` dict and returns a flat dict of results (numbers, strings,
+bools).  They are module-level functions so that any dask worker can import them.
+
+* :func:`md_run` -- a driven (Andersen thermostat) or NVE run of the MD engine: equilibrate,
+  then ``blocks`` measurement blocks; block-averaged observables with their standard errors.
+* :func:`md_free_cooling` -- free cooling from a hot state until the bridge network freezes.
+* :func:`md_contact_slope` -- dry g(s) near contact and the slope Z = -g'(0)/(phi g(0)^2).
+* :func:`_echo_task` -- a stand-in used ONLY by the unit tests of the sweep machinery.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+#: observables averaged over blocks (time-weighted) and given a standard error ``<name>_err``
+BLOCK_MEAN = ("temperature", "temperature_sum", "pressure", "compressibility", "bridges_per_particle")
+#: observables summed over blocks (event counters)
+BLOCK_SUM = ("events", "collisions", "bridge_formations", "steps_in", "steps_out", "reflections", "ruptures",
+             "thermostat_kicks", "cell_crossings", "stale_events", "elapsed")
+#: observables taken from the state at the end of the run
+FINAL = ("time", "temperature_instant", "bridges_per_particle_instant", "bridges", "bond_overflows",
+         "kinetic_energy", "potential_energy", "dissipated_energy", "thermostat_work", "energy_drift", "max_overlap")
+
+#: MD parameters a grid may set, with defaults (passed to wetgran.md.Simulation)
+MD_DEFAULTS = dict(n=256, phi=0.5, temperature=1.0, s_crit=0.07, seed=0, dry=False, delta=0.06,
+                   thermostat_rate=1.0, free_cooling=False, n_steps=1, mass_scaling=False)
+#: run-control parameters of md_run, with defaults
+RUN_DEFAULTS = dict(events=200_000, blocks=10, equilibrate=50_000)
+
+
+def _block_stats(values, weights):
+    v = np.asarray(values, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    ok = np.isfinite(v)
+    if not ok.any():
+        return float("nan"), float("nan")
+    v, w = v[ok], w[ok]
+    mean = float(np.sum(v * w) / np.sum(w)) if np.sum(w) > 0 else float(np.mean(v))
+    err = float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else float("nan")
+    return mean, err
+
+
+def _make_sim(p):
+    from wetgran.md import Simulation
+    kw = {k: p[k] for k in MD_DEFAULTS}
+    if kw["free_cooling"] and not kw["thermostat_rate"]:
+        kw["thermostat_rate"] = 0.0
+    return Simulation(**kw)
+
+
+def _cluster_stats(sim):
+    _, sizes = sim.clusters()
+    return {"n_clusters": int(sizes.size), "largest_cluster_fraction": float(sizes.max() / sim.n),
+            "mean_cluster_size": float(np.sum(sizes**2) / np.sum(sizes))}  # weight-averaged size
+
+
+def md_run(params: dict) -> dict:
+    """One MD run: ``equilibrate`` events, then ``events`` events in ``blocks`` blocks.
+
+    Returns the block means (time-weighted) of :data:`BLOCK_MEAN` with standard errors
+    ``*_err`` (SEM over blocks), the summed counters :data:`BLOCK_SUM`, the final-state
+    values :data:`FINAL`, cluster statistics of the bridge network (wet runs), the
+    initialisation method and the engine's events_per_second.
+    """
+    p = {**MD_DEFAULTS, **RUN_DEFAULTS, **params}
+    t0 = time.perf_counter()
+    sim = _make_sim(p)
+    t_init = time.perf_counter() - t0
+    if p["equilibrate"]:
+        sim.run(events=int(p["equilibrate"]))
+    blocks = int(p["blocks"])
+    per = max(1, int(p["events"]) // blocks)
+    obs_b = []
+    t1 = time.perf_counter()
+    for _ in range(blocks):
+        sim.reset_measurements()
+        sim.run(events=per)
+        obs_b.append(sim.observables())
+    t_meas = time.perf_counter() - t1
+    w = [o["elapsed"] for o in obs_b]
+    out = {}
+    for k in BLOCK_MEAN:
+        out[k], out[k + "_err"] = _block_stats([o[k] for o in obs_b], w)
+    for k in BLOCK_SUM:
+        out[k] = sum(o[k] for o in obs_b)
+    last = obs_b[-1]
+    for k in FINAL:
+        out[k] = last[k]
+    pt = np.mean([np.asarray(o["pressure_tensor"]) for o in obs_b], axis=0)
+    out["pressure_xx"], out["pressure_yy"], out["pressure_xy"] = float(pt[0, 0]), float(pt[1, 1]), float(pt[0, 1])
+    out["box_x"], out["box_y"] = last["box"]
+    out["phi_actual"] = last["phi"]
+    out["init_method"] = getattr(sim, "init_method", "")
+    if not p["dry"]:
+        out.update(_cluster_stats(sim))
+    out["events_equilibrate"] = int(p["equilibrate"])
+    out["events_per_second"] = out["events"] / t_meas if t_meas > 0 else float("nan")
+    out["wall_init"] = t_init
+    return out
+
+
+def md_free_cooling(params: dict) -> dict:
+    """Free cooling of a wet system from ``temperature`` (default 50 E_cb) until it freezes.
+
+    The run proceeds in chunks of ``chunk`` events per particle.  It is *frozen* when, over
+    the last ``window`` chunks, there was no rupture and the instantaneous bridge
+    coordination changed by less than ``tol`` (relative), or stops at ``max_events``
+    (``frozen`` = False).  Returns the final K (bridges per particle), its mean over the last
+    window with the spread, T at the end, cluster statistics and event counts.
+    """
+    p = {**MD_DEFAULTS, "temperature": 50.0, "free_cooling": True, "thermostat_rate": 0.0,
+         "chunk": 20, "window": 5, "tol": 2e-3, "max_events": 20_000_000, **params}
+    p["free_cooling"] = True
+    sim = _make_sim(p)
+    n = sim.n
+    chunk = int(p["chunk"]) * n
+    hist_k, hist_r = [], []
+    frozen = False
+    total = 0
+    t_half = float("nan")
+    while total < int(p["max_events"]):
+        sim.reset_measurements()
+        total += sim.run(events=chunk)
+        o = sim.observables()
+        hist_k.append(o["bridges_per_particle_instant"])
+        hist_r.append(o["ruptures"])
+        if math.isnan(t_half) and o["temperature_instant"] < 0.5:
+            t_half = sim.time
+        wdw = int(p["window"])
+        if len(hist_k) > wdw:
+            ks = np.array(hist_k[-wdw - 1:])
+            if sum(hist_r[-wdw:]) == 0 and (ks.max() - ks.min()) <= float(p["tol"]) * max(ks.mean(), 1e-12):
+                frozen = True
+                break
+    o = sim.observables()
+    ks = np.array(hist_k[-int(p["window"]):])
+    out = {"K_final": float(hist_k[-1]), "K_window_mean": float(ks.mean()), "K_window_spread": float(ks.max() - ks.min()),
+           "frozen": frozen, "events": total, "chunks": len(hist_k), "time": sim.time,
+           "temperature_final": o["temperature_instant"], "time_to_T_half": t_half,
+           "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "bond_overflows": o["bond_overflows"]}
+    out.update(_cluster_stats(sim))
+    return out
+
+
+def fit_contact_slope(s, g, counts, phi, s_fit):
+    """Weighted quadratic fit of ln g(s) on s < s_fit: returns (g0, g'(0), Z = -g'(0)/(phi g0^2))."""
+    s = np.asarray(s, float)
+    g = np.asarray(g, float)
+    c = np.asarray(counts, float)
+    sel = (s < s_fit) & (c > 0)
+    w = np.sqrt(c[sel])  # relative Poisson error of g is 1/sqrt(count): weight of ln g
+    A = np.vstack([np.ones(sel.sum()), s[sel], s[sel] ** 2]).T
+    coef, *_ = np.linalg.lstsq(A * w[:, None], np.log(g[sel]) * w, rcond=None)
+    g0 = math.exp(coef[0])
+    dg0 = coef[1] * g0
+    return g0, dg0, -dg0 / (phi * g0 * g0)
+
+
+def md_contact_slope(params: dict) -> dict:
+    """Dry g(s) near contact from ``samples`` snapshots ``dt`` apart, in ``blocks`` blocks.
+
+    Z = -g'(0)/(phi g(0)^2) (DefinitionZ) from a weighted quadratic fit of ln g(s) on
+    s < ``s_fit`` per block; mean and SEM over blocks.  Also the compressibility factor,
+    and the contact value from the pressure, g_c = (P/(nT) - 1)/(2 phi).
+    """
+    p = {**MD_DEFAULTS, "dry": True, "free_cooling": True, "delta": 0.0, "temperature": 1.0, "equilibrate": 100_000,
+         "samples": 2000, "blocks": 10, "dt": 0.3, "s_max": 0.4, "bins": 40, "s_fit": 0.25, **params}
+    p["dry"] = True
+    sim = _make_sim(p)
+    sim.run(events=int(p["equilibrate"]))
+    n = sim.n
+    edges = np.linspace(0.0, p["s_max"], int(p["bins"]) + 1)
+    sc = 0.5 * (edges[1:] + edges[:-1])
+    Lx, Ly = sim.box
+    per = max(1, int(p["samples"]) // int(p["blocks"]))
+    hist_tot = np.zeros(sc.size)
+    zs, g0s, comps = [], [], []
+    events = 0
+    sim.reset_measurements()
+    for _ in range(int(p["blocks"])):
+        hist = np.zeros(sc.size)
+        for _ in range(per):
+            events += sim.advance(float(p["dt"]))
+            _, s = sim._near_pairs(float(p["s_max"]))
+            hist += np.histogram(s, bins=edges)[0]
+        sum_sig = (n - 1) * float(np.sum(sim._st.diam))
+        ideal = np.pi * np.diff(edges) / (Lx * Ly) * (n * (n - 1) * sc + sum_sig) * per
+        g0, dg0, z = fit_contact_slope(sc, hist / ideal, hist, sim.phi, float(p["s_fit"]))
+        zs.append(z)
+        g0s.append(g0)
+        hist_tot += hist
+    o = sim.observables()
+    sum_sig = (n - 1) * float(np.sum(sim._st.diam))
+    ideal = np.pi * np.diff(edges) / (Lx * Ly) * (n * (n - 1) * sc + sum_sig) * per * int(p["blocks"])
+    g_all = hist_tot / ideal
+    g0, dg0, z = fit_contact_slope(sc, g_all, hist_tot, sim.phi, float(p["s_fit"]))
+    nb = len(zs)
+    out = {"Z": z, "Z_err": float(np.std(zs, ddof=1) / math.sqrt(nb)) if nb > 1 else float("nan"),
+           "g0_fit": g0, "g0_fit_err": float(np.std(g0s, ddof=1) / math.sqrt(nb)) if nb > 1 else float("nan"),
+           "dg0_fit": dg0, "compressibility": o["compressibility"], "temperature": o["temperature"],
+           "g_c_virial": (o["compressibility"] - 1.0) / (2.0 * sim.phi), "phi_actual": sim.phi,
+           "pairs_counted": int(hist_tot.sum()), "events": events + int(p["equilibrate"]),
+           "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"],
+           "g_of_s": " ".join(f"{x:.5f}" for x in g_all)}
+    return out
+
+
+def _echo_task(params: dict) -> dict:
+    """Stand-in task for the unit tests of the sweep machinery ONLY (not a simulation).
+
+    Returns ``x = phi * temperature`` and the worker's pid; ``fail=True`` raises, ``sleep``
+    waits that many seconds.
+    """
+    if params.get("sleep"):
+        time.sleep(float(params["sleep"]))
+    if params.get("fail"):
+        raise RuntimeError("echo task asked to fail")
+    return {"x": float(params.get("phi", 0.0)) * float(params.get("temperature", 0.0)), "pid": os.getpid()}
+
+
+TASKS = {"md": md_run, "free_cooling": md_free_cooling, "contact_slope": md_contact_slope, "_echo": _echo_task}
