@@ -107,3 +107,11 @@ def test_module_entry_point():
     p = subprocess.run([sys.executable, "-m", "wetgran", "state", "--phi", "0.5", "--temperature", "-1"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "temperature" in p.stderr
+
+
+def test_isotherm_respects_domain(capsys):
+    # default range follows phi_valid_range(s_crit) (here phi_max < phi_J - 1e-3); bad ranges exit 2
+    rc, out, _ = run(capsys, "isotherm", "--temperature", "0.2", "--s-crit", "0.005", "--points", "4")
+    assert rc == 0 and len(out.splitlines()) == 5
+    rc, _, err = run(capsys, "isotherm", "--temperature", "0.2", "--phi-min", "0.01")
+    assert rc == 2 and "phi_min" in err

@@ -108,12 +108,14 @@ def cmd_critical(args):
 
 def cmd_isotherm(args):
     from .eos import state
-    from .limits import phi_min
+    from .limits import phi_valid_range
 
-    lo = args.phi_min if args.phi_min is not None else phi_min(args.s_crit) + 1e-4
-    hi = args.phi_max if args.phi_max is not None else PHI_J - 1e-3
-    if not (0 < lo < hi < PHI_J):
-        raise CliError(f"--phi-min/--phi-max must satisfy 0 < phi_min < phi_max < phi_J = {PHI_J:.6f}")
+    a, b = phi_valid_range(args.s_crit)
+    lo = args.phi_min if args.phi_min is not None else a + 1e-4
+    hi = args.phi_max if args.phi_max is not None else min(b, PHI_J - 1e-3)
+    if not (a <= lo < hi <= b):
+        raise CliError(f"--phi-min/--phi-max must satisfy {a:.6f} <= phi_min < phi_max <= {b:.6f} "
+                       f"(the theory's domain at s_crit = {args.s_crit:g})")
     if args.points < 2:
         raise CliError("--points must be >= 2")
     phi = np.linspace(lo, hi, args.points)
