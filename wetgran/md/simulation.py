@@ -188,6 +188,72 @@ def _new_state(pos, vel, diam, mass, box, *, s_crit, n_steps, dry, temperature, 
     return st
 
 
+def _reduced_shortest(u, v):
+    """Length of the shortest vector of the 2D lattices with bases (u[k], v[k])."""
+    u = u.copy()
+    v = v.copy()
+    for _ in range(100):
+        nu = (u * u).sum(1)
+        nv = (v * v).sum(1)
+        sw = nv < nu
+        u[sw], v[sw] = v[sw].copy(), u[sw].copy()
+        nu = (u * u).sum(1)
+        m = np.round((u * v).sum(1) / nu)
+        if not np.any(m):
+            break
+        v = v - m[:, None] * u
+    return np.sqrt(np.minimum((u * u).sum(1), (v * v).sum(1)))
+
+
+def _best_lattice(ns, Lx, Ly):
+    """Best near-triangular lattice with exactly ``ns`` sites in the periodic box.
+
+    Enumerates all lattices containing the box lattice with index ``ns`` (basis
+    (Lx/a, 0), (-b Lx/(a d), Ly/d) with a d = ns, 0 <= b < d) and returns
+    (quality, (a, d, b)), quality = shortest lattice vector / ideal triangular spacing.
+    """
+    a_tri = math.sqrt(2 * Lx * Ly / (math.sqrt(3) * ns))
+    best = (-1.0, (1, ns, 0))
+    for a in range(1, ns + 1):
+        if ns % a:
+            continue
+        d = ns // a
+        b = np.arange(d)
+        u = np.stack([np.full(d, Lx / a), np.zeros(d)], 1)
+        v = np.stack([-b * Lx / (a * d), np.full(d, Ly / d)], 1)
+        short = _reduced_shortest(u, v)
+        k = int(np.argmax(short))
+        if short[k] > best[0]:
+            best = (float(short[k]), (a, d, int(b[k])))
+    return best[0] / a_tri, best[1]
+
+
+def _lattice_sites(n, Lx, Ly, gen):
+    """Sites of a near-perfect triangular lattice for ``n`` discs in the box.
+
+    Chooses the number of sites ns >= n (a few vacancies at most) that maximises the
+    attainable close-packing fraction 0.9069 q^2 n / ns, q the lattice quality, then
+    removes ns - n random sites.
+    """
+    best = None
+    for ns in range(n, n + max(8, min(int(0.04 * n), 60)) + 1):
+        q, abd = _best_lattice(ns, Lx, Ly)
+        score = q * q * n / ns
+        if best is None or score > best[0]:
+            best = (score, ns, abd)
+        if q > 0.9995 and ns == n:
+            break
+    _, ns, (a, d, b) = best
+    k1, k2 = np.meshgrid(np.arange(a), np.arange(d))
+    k1 = k1.ravel()
+    k2 = k2.ravel()
+    x = np.mod(k1 / a - k2 * b / (a * d) + 0.25 / a, 1.0) * Lx
+    y = (k2 + 0.5) / d * Ly
+    sites = np.stack([x, y], 1)
+    keep = np.sort(gen.choice(ns, size=n, replace=False))
+    return sites[keep]
+
+
 def _nan_to_none(x):
     if isinstance(x, dict):
         return {k: _nan_to_none(v) for k, v in x.items()}
@@ -196,8 +262,12 @@ def _nan_to_none(x):
     if isinstance(x, (float, np.floating)):
         x = float(x)
         return x if math.isfinite(x) else None
+    if isinstance(x, np.bool_):
+        return bool(x)
     if isinstance(x, np.integer):
         return int(x)
+    if isinstance(x, np.ndarray):
+        return _nan_to_none(x.tolist())
     return x
 
 
@@ -284,7 +354,9 @@ class Simulation:
                          float(dry), temperature, float(seed)])
         rng_state = _seed_rng_state(gen)
         if lam0 < 1.0:
-            pos = self._ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen)
+            lattice = phi > PHI_LATTICE
+            pos = self._ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen,
+                                rate=0.005 if lattice else 0.02, swaps=200 if lattice else 10)
         self._st = _new_state(pos, vel, diam, mass, (Lx, Ly), s_crit=s_crit, n_steps=n_steps,
                               dry=dry, temperature=temperature, rate_pp=rate,
                               free_cooling=free_cooling, rng_state=rng_state, meta=meta)
@@ -315,20 +387,13 @@ class Simulation:
             lam0, method = None, "perturbed triangular lattice + LS growth"
         if lam0 is not None:
             return Simulation._rsa(gen, diam, Lx, Ly, lam0), lam0, method
-        # perturbed triangular lattice with vacancies
-        ny = max(2, int(round(math.sqrt(n * Ly / Lx * 2 / math.sqrt(3)))))
-        ny += ny % 2
-        nx = int(math.ceil(n / ny))
-        ax = Lx / nx
-        ay = Ly / ny
-        sites = np.array([((ix + 0.5 * (iy % 2) + 0.25) * ax, (iy + 0.5) * ay)
-                          for iy in range(ny) for ix in range(nx)])
-        keep = np.sort(gen.choice(len(sites), size=n, replace=False))
-        pos = sites[keep]
-        amp = 0.02 * min(ax, ay)
+        # perturbed triangular lattice commensurate with the box (few vacancies)
+        pos = _lattice_sites(n, Lx, Ly, gen)
+        amp = 0.002
         pos = pos + gen.uniform(-amp, amp, size=pos.shape)
         pos[:, 0] %= Lx
         pos[:, 1] %= Ly
+        ax = ay = math.sqrt(Lx * Ly / n)
         # largest scale without overlaps
         from scipy.spatial import cKDTree
         tree = cKDTree(pos, boxsize=(Lx, Ly))
@@ -362,17 +427,22 @@ class Simulation:
                         temperature=T, rate_pp=0.0, free_cooling=True,
                         rng_state=_seed_rng_state(gen), lam=lam0, grow=rate)
         if max_events is None:
-            max_events = 20000 * n + 10**6
+            max_events = 10000 * n + 10**6
         total = 0
         chunk_t = 0.5
         while st.fpar[K.F_LAM] < 1.0:
             remaining = (1.0 - st.fpar[K.F_LAM]) / rate
             last = remaining <= chunk_t
             dt = remaining if last else chunk_t
-            total += K.run_kernel(*st.args(), max_events, dt)
-            if total >= max_events:
-                raise RuntimeError("compression (Lubachevsky-Stillinger growth) jammed; "
-                                   "try a lower phi or another seed")
+            chunk_cap = 2000 * n
+            done = K.run_kernel(*st.args(), chunk_cap, dt)
+            total += done
+            if done >= chunk_cap or total >= max_events:
+                phi_now = float(np.sum(np.pi * diam**2 / 4)) * st.fpar[K.F_LAM] ** 2 / (box[0] * box[1])
+                raise RuntimeError(
+                    f"compression (Lubachevsky-Stillinger growth with diameter swaps) jammed at "
+                    f"phi={phi_now:.4f}: the box admits no triangular lattice dense enough for "
+                    f"this n and aspect; try a lower phi, another n (e.g. 1000 or 4096) or aspect")
             if last:
                 st.fpar[K.F_LAM] = 1.0
             # rescale velocities to T (growth heats the system), remove drift, re-predict
@@ -452,7 +522,7 @@ class Simulation:
 
     @property
     def dry(self) -> bool:
-        return self._st.ipar[K.I_WET] == 0
+        return bool(self._st.ipar[K.I_WET] == 0)
 
     @property
     def n_steps(self) -> int:
@@ -642,7 +712,7 @@ class Simulation:
             "n": n,
             "phi": self.phi,
             "box": [Lx, Ly],
-            "dry": self.dry,
+            "dry": bool(self.dry),
             "n_steps": self.n_steps,
             "s_crit": self.s_crit,
             "temperature_target": self.temperature_target,

@@ -1,0 +1,77 @@
+"""The ``md`` sub-command (wetgran.md.cli.register): JSON output and exit code 2 on bad
+parameters.  Reference values: the JSON keys required by issue 3; Z = P/(n T)."""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+
+import pytest
+
+from wetgran.md import cli
+
+REQUIRED = ["n", "phi", "temperature", "temperature_sum", "pressure", "compressibility",
+            "bridges_per_particle", "events", "collisions", "ruptures", "events_per_second",
+            "energy_drift", "max_overlap"]
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="wetgran")
+    sub = p.add_subparsers(dest="command", required=True)
+    cli.register(sub)
+    return p
+
+
+def test_md_json_output(capsys):
+    args = _parser().parse_args(["md", "--n", "64", "--phi", "0.3", "--events", "5000",
+                                 "--temperature", "0.5", "--json", "--seed", "2",
+                                 "--equilibrate-events", "1000", "--n-steps", "2"])
+    assert args.func(args) == 0
+    out = capsys.readouterr().out
+    assert "NaN" not in out
+    obs = json.loads(out)
+    for k in REQUIRED:
+        assert k in obs, k
+    assert obs["n"] == 64 and obs["phi"] == pytest.approx(0.3)
+    assert obs["events"] == 5000
+    n_density = obs["n"] / (obs["box"][0] * obs["box"][1])
+    assert obs["compressibility"] == pytest.approx(obs["pressure"] / (n_density * obs["temperature"]), rel=1e-12)
+    assert obs["temperature_sum"] == pytest.approx(2 * obs["temperature"])
+
+
+def test_md_dry_time_limited(capsys):
+    args = _parser().parse_args(["md", "--n", "64", "--phi", "0.4", "--dry", "--free-cooling",
+                                 "--time", "2.0", "--json", "--delta", "0"])
+    args.func(args)
+    obs = json.loads(capsys.readouterr().out)
+    assert obs["elapsed"] == pytest.approx(2.0)
+    assert obs["ruptures"] == 0 and obs["bridges_per_particle"] == 0
+    assert abs(obs["energy_drift"]) < 1e-10
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["--phi", "0.95"], "phi"),
+    (["--n", "1"], "n"),
+    (["--s-crit", "0.5"], "s_crit"),
+    (["--events", "-1"], "events"),
+])
+def test_md_bad_parameters_exit_2(capsys, argv, word):
+    args = _parser().parse_args(["md", "--json"] + argv)
+    with pytest.raises(SystemExit) as exc:
+        args.func(args)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and word in err and "\n" not in err
+
+
+def test_md_subprocess_wrapper():
+    code = ("import argparse,sys; from wetgran.md import cli; p=argparse.ArgumentParser(); "
+            "s=p.add_subparsers(); cli.register(s); a=p.parse_args(sys.argv[1:]); sys.exit(a.func(a))")
+    r = subprocess.run([sys.executable, "-c", code, "md", "--n", "32", "--phi", "0.2",
+                        "--events", "2000", "--json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["n"] == 32
+    r = subprocess.run([sys.executable, "-c", code, "md", "--phi", "0.95"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.startswith("error: phi must be in (0, 0.89], got 0.95")
