@@ -254,6 +254,17 @@ def _lattice_sites(n, Lx, Ly, gen):
     return sites[keep]
 
 
+def _morton_order(pos, Lx, Ly, width):
+    """Permutation sorting particles along a Z-order curve of cells ``width`` wide."""
+    cx = np.clip((np.mod(pos[:, 0], Lx) / width).astype(np.int64), 0, 2**15 - 1)
+    cy = np.clip((np.mod(pos[:, 1], Ly) / width).astype(np.int64), 0, 2**15 - 1)
+    key = np.zeros(len(pos), dtype=np.int64)
+    for b in range(15):
+        key |= ((cx >> b) & 1) << (2 * b)
+        key |= ((cy >> b) & 1) << (2 * b + 1)
+    return np.argsort(key, kind="stable")
+
+
 def _nan_to_none(x):
     if isinstance(x, dict):
         return {k: _nan_to_none(v) for k, v in x.items()}
@@ -357,6 +368,9 @@ class Simulation:
             lattice = phi > PHI_LATTICE
             pos = self._ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen,
                                 rate=0.005 if lattice else 0.02, swaps=200 if lattice else 10)
+        # spatial (Morton) order of the particle indices: neighbours close in memory
+        order = _morton_order(pos, Lx, Ly, dmax)
+        pos, vel, diam, mass = pos[order], vel[order], diam[order], mass[order]
         self._st = _new_state(pos, vel, diam, mass, (Lx, Ly), s_crit=s_crit, n_steps=n_steps,
                               dry=dry, temperature=temperature, rate_pp=rate,
                               free_cooling=free_cooling, rng_state=rng_state, meta=meta)

@@ -1,0 +1,197 @@
+"""Benchmarks of the event-driven MD engine (wetgran.md); not a test, prints tables.
+
+    .venv/bin/python benchmarks/bench_md.py            # everything (a few minutes)
+    .venv/bin/python benchmarks/bench_md.py --quick    # small sizes only
+    .venv/bin/python benchmarks/bench_md.py --plot     # also write docs/img/md-*.png
+
+1. Events per second against N for dry and wet (s_crit = 0.07, T = 0.5) systems at
+   phi = 0.5, after warming up (JIT compile and equilibration excluded).
+2. Frame cost: ``advance(1/30)`` (+ ``snapshot()``) for N = 500.
+3. Accuracy against cost of the staircase (``n_steps``): the separation histogram of
+   bridged pairs in a driven run against the constant-force Boltzmann factor
+   exp(-E_cb s / (T s_crit)), and the cost per unit simulated time.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from wetgran.md import Simulation  # noqa: E402
+
+
+def warm_up():
+    s = Simulation(n=64, phi=0.4, temperature=0.5, seed=0)
+    s.run(events=1000)
+    s.advance(0.1)
+
+
+def events_per_second(n, dry, phi=0.5, events=None, seed=1):
+    t0 = time.perf_counter()
+    sim = Simulation(n=n, phi=phi, temperature=0.5, s_crit=0.07, dry=dry, seed=seed)
+    t_init = time.perf_counter() - t0
+    sim.run(events=30 * n)
+    sim.reset_measurements()
+    events = events or max(2_000_000, 40 * n)
+    t0 = time.perf_counter()
+    sim.run(events=events)
+    wall = time.perf_counter() - t0
+    o = sim.observables()
+    return {
+        "n": n, "dry": dry, "init_s": t_init, "events": o["events"], "wall_s": wall,
+        "events_per_s": o["events"] / wall,
+        "collisions_per_s": o["collisions"] / wall,
+        "cell_fraction": o["cell_crossings"] / o["events"],
+        "stale_per_event": o["stale_events"] / o["events"],
+        "K": o["bridges_per_particle"], "T": o["temperature"], "Z": o["compressibility"],
+    }
+
+
+def frame_cost(n=500, phi=0.5, frames=300, dt=1 / 30):
+    sim = Simulation(n=n, phi=phi, temperature=0.5, seed=2)
+    sim.run(events=30 * n)
+    adv, snap, evs = [], [], []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        evs.append(sim.advance(dt))
+        t1 = time.perf_counter()
+        sim.snapshot()
+        t2 = time.perf_counter()
+        adv.append(t1 - t0)
+        snap.append(t2 - t1)
+    adv = np.array(adv) * 1e3
+    snap = np.array(snap) * 1e3
+    return {"n": n, "dt": dt, "events_per_frame": float(np.mean(evs)),
+            "advance_ms_median": float(np.median(adv)), "advance_ms_max": float(adv.max()),
+            "snapshot_ms_median": float(np.median(snap)), "snapshot_ms_max": float(snap.max())}
+
+
+def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
+                       sample_dt=0.05, bins=14, seed=3):
+    sim = Simulation(n=n, phi=phi, temperature=T, s_crit=s_crit, n_steps=n_steps,
+                     thermostat_rate=2.0, seed=seed)
+    sim.run(time=20.0)
+    sim.reset_measurements()
+    edges = np.linspace(0.0, s_crit, bins + 1)
+    hist = np.zeros(bins)
+    nsamp = int(round(t_run / sample_dt))
+    wall = 0.0
+    for _ in range(nsamp):
+        t0 = time.perf_counter()
+        sim.advance(sample_dt)
+        wall += time.perf_counter() - t0
+        bp = sim.bond_pairs()
+        if len(bp):
+            hist += np.histogram(sim.separations(bp), bins=edges)[0]
+    o = sim.observables()
+    sc = 0.5 * (edges[1:] + edges[:-1])
+    sig = float(np.mean(sim._st.diam))
+    # density of s per unit "radial shell" (divide out the 2 pi r of 2D)
+    dens = hist / (sig + sc)
+    dens /= dens.sum() * (edges[1] - edges[0])
+    # reference: exp(-E_cb s/(T s_crit)) with the *measured* temperature
+    ref = np.exp(-sc / (o["temperature"] * s_crit))
+    ref /= ref.sum() * (edges[1] - edges[0])
+    rel = dens / ref - 1
+    return {"n_steps": n_steps, "max_rel_dev": float(np.max(np.abs(rel))),
+            "l1_dev": float(np.sum(np.abs(dens - ref)) * (edges[1] - edges[0]) / 2),
+            "wall_per_time": wall / o["elapsed"], "events_per_time": o["events"] / o["elapsed"],
+            "T": o["temperature"], "K": o["bridges_per_particle"], "Z": o["compressibility"],
+            "samples": int(hist.sum()), "s": sc.tolist(), "density": dens.tolist(), "ref": ref.tolist()}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--plot", action="store_true")
+    ap.add_argument("--json", default=None, help="write all results to this JSON file")
+    a = ap.parse_args(argv)
+    warm_up()
+    sizes = [1000, 4096] if a.quick else [1000, 4096, 16384, 65536]
+    res = {"events": [], "frame": None, "staircase": []}
+    print("## Events per second (phi = 0.5, T = 0.5, s_crit = 0.07)\n")
+    print("| N | system | events/s | collisions/s | cell crossings | stale/event | K | init s |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|")
+    for n in sizes:
+        for dry in (True, False):
+            r = events_per_second(n, dry)
+            res["events"].append(r)
+            print(f"| {n} | {'dry' if dry else 'wet'} | {r['events_per_s']:.3g} | "
+                  f"{r['collisions_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | "
+                  f"{r['stale_per_event']:.2f} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
+    f = frame_cost()
+    res["frame"] = f
+    print("\n## Frame cost, N = 500, phi = 0.5, wet, advance(1/30)\n")
+    print(f"events/frame {f['events_per_frame']:.0f}; advance median {f['advance_ms_median']:.3f} ms, "
+          f"max {f['advance_ms_max']:.3f} ms; snapshot median {f['snapshot_ms_median']:.3f} ms, "
+          f"max {f['snapshot_ms_max']:.3f} ms", flush=True)
+    print("\n## Staircase accuracy (N = 500, phi = 0.3, T = 0.5, s_crit = 0.07, thermostat 2)\n")
+    print("| n_steps | max rel. dev. vs exp | L1 dev. vs exp | L1 dev. vs n_steps=32 | events/time | "
+          "wall ms/time | ms per 1/30 frame | T | K | Z | pair samples |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    steps = [1, 2, 4, 8, 16, 32]
+    for ns in steps:
+        r = staircase_accuracy(ns, t_run=100.0 if a.quick else 300.0)
+        res["staircase"].append(r)
+    fine = np.array(res["staircase"][-1]["density"])
+    ds = 0.07 / len(fine)
+    for r in res["staircase"]:
+        r["l1_vs_finest"] = float(np.sum(np.abs(np.array(r["density"]) - fine)) * ds / 2)
+        print(f"| {r['n_steps']} | {r['max_rel_dev']:.3f} | {r['l1_dev']:.4f} | {r['l1_vs_finest']:.4f} | "
+              f"{r['events_per_time']:.0f} | {1e3 * r['wall_per_time']:.2f} | {1e3 * r['wall_per_time'] / 30:.2f} | "
+              f"{r['T']:.3f} | {r['K']:.3f} | {r['Z']:.3f} | {r['samples']} |", flush=True)
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(res, fh, indent=1)
+    if a.plot:
+        plot(res)
+    return res
+
+
+def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img")):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(outdir, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for dry, lab in ((True, "dry"), (False, "wet, s_crit=0.07")):
+        rows = [r for r in res["events"] if r["dry"] == dry]
+        ax.semilogx([r["n"] for r in rows], [r["events_per_s"] / 1e6 for r in rows], "o-", label=lab)
+    ax.axhline(0.14, color="gray", ls=":", label="DynamO (C++) ~1.4e5")
+    ax.set_xlabel("N")
+    ax.set_ylabel("events / s  [1e6]")
+    ax.set_ylim(0, None)
+    ax.legend(fontsize=8)
+    ax.set_title("wetgran.md, phi=0.5, T=0.5 (1 core)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "md-events-per-second.png"), dpi=120)
+    plt.close(fig)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.5))
+    for r in res["staircase"]:
+        a1.plot(np.array(r["s"]) / 0.07, r["density"], "o-", ms=3, label=f"n_steps={r['n_steps']}")
+    r = res["staircase"][-1]
+    a1.plot(np.array(r["s"]) / 0.07, r["ref"], "k--", label="exp(-E s/(T s_crit))")
+    a1.set_xlabel("s / s_crit")
+    a1.set_ylabel("bridged-pair density p(s)")
+    a1.legend(fontsize=7)
+    ns = [r["n_steps"] for r in res["staircase"]]
+    a2.loglog(ns, [r["max_rel_dev"] for r in res["staircase"]], "o-", label="max rel. deviation")
+    a2.loglog(ns, [r["l1_dev"] for r in res["staircase"]], "s-", label="L1 deviation")
+    a2b = a2.twinx()
+    a2b.plot(ns, [1e3 * r["wall_per_time"] for r in res["staircase"]], "^-", color="C3")
+    a2b.set_ylabel("wall ms per unit time (N=500)", color="C3")
+    a2.set_xlabel("n_steps")
+    a2.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(os.path.join(outdir, "md-staircase.png"), dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
