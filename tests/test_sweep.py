@@ -186,3 +186,12 @@ def test_cli_list_and_run(capsys, tmp_path):
     assert "0 finished, 1 skipped" in err
     got = rows(path)
     assert len(got) == 1 and got[0]["dry"] == "True" and got[0]["status"] == "ok"
+
+
+def test_writer_formats_numpy_scalars(tmp_path):
+    import numpy as np
+    p = str(tmp_path / "n.csv")
+    w = ResultWriter(p)
+    w.add({"key": "a", "status": "ok", "x": np.float64(0.1), "i": np.int64(3), "b": np.bool_(True)})
+    r = rows(p)[0]
+    assert (r["x"], r["i"], r["b"]) == ("0.1", "3", "True")

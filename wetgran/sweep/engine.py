@@ -165,18 +165,18 @@ def point_key(params: dict, task: str = "md") -> str:
 
 
 def _fmt(v):
+    try:
+        import numpy as np
+        if isinstance(v, np.generic):
+            v = v.item()
+    except ImportError:  # pragma: no cover
+        pass
     if v is None:
         return ""
     if isinstance(v, bool):
         return "True" if v else "False"
     if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ""
-    try:
-        import numpy as np
-        if isinstance(v, np.generic):
-            return _fmt(v.item())
-    except ImportError:  # pragma: no cover
-        pass
+        return repr(float(v)) if math.isfinite(v) else ""
     return str(v)
 
 

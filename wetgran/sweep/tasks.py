@@ -59,6 +59,22 @@ def _cluster_stats(sim):
             "mean_cluster_size": float(np.sum(sizes**2) / np.sum(sizes))}  # weight-averaged size
 
 
+def local_density_spread(sim, cell: float = 4.0) -> float:
+    """Standard deviation of the coarse-grained packing fraction on a grid of ~``cell`` d squares.
+
+    Disc areas are binned by centre; a homogeneous fluid gives a small spread, cluster
+    segregation (dense clusters + gas) a large one.
+    """
+    snap = sim.snapshot()
+    Lx, Ly = snap["box"]
+    mx, my = max(1, int(Lx // cell)), max(1, int(Ly // cell))
+    pos = snap["positions"]
+    ix = np.minimum((pos[:, 0] / Lx * mx).astype(int), mx - 1)
+    iy = np.minimum((pos[:, 1] / Ly * my).astype(int), my - 1)
+    area = np.bincount(ix * my + iy, weights=np.pi * snap["diameters"] ** 2 / 4, minlength=mx * my)
+    return float(np.std(area / (Lx * Ly / (mx * my))))
+
+
 def md_run(params: dict) -> dict:
     """One MD run: ``equilibrate`` events, then ``events`` events in ``blocks`` blocks.
 
@@ -98,6 +114,7 @@ def md_run(params: dict) -> dict:
     out["init_method"] = getattr(sim, "init_method", "")
     if not p["dry"]:
         out.update(_cluster_stats(sim))
+    out["phi_local_std"] = local_density_spread(sim)
     out["events_equilibrate"] = int(p["equilibrate"])
     out["events_per_second"] = out["events"] / t_meas if t_meas > 0 else float("nan")
     out["wall_init"] = t_init

@@ -1,0 +1,69 @@
+"""The validation pipeline (issue 5) end to end on tiny grids, and the shipped result tables."""
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from validation import common
+from validation.cost import write_cost
+from validation.run_all import STUDIES
+
+RESULTS = Path(__file__).resolve().parents[1] / "validation" / "results"
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+    cluster = LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0",
+                           silence_logs=40)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_tiny_pipeline(tmp_path, client):
+    for st in STUDIES.values():
+        res, table = common.run(st, "tiny", root=tmp_path, client=client, progress=False)
+        assert res.failed == 0, res.errors
+        assert len(table) >= 1 and table.iloc[:, :3].notna().all().all()
+    cost = write_cost("tiny", root=tmp_path)
+    assert set(cost["study"]) == {st.NAME for st in STUDIES.values()} | {"total"}
+    assert (cost["events"] > 0).all()
+    s4 = pd.read_csv(tmp_path / "s4_k_vs_t-tiny.csv")
+    # the per-dof theory at T = temperature_sum has the same bond factors as literal at T
+    assert s4["K_literal"].iloc[0] == pytest.approx(s4["K_perdof"].iloc[0], rel=1e-10)
+    assert s4["T_sim_err"].notna().all()
+
+
+def test_mean_sem():
+    assert common.mean_sem([1.0], [0.1]) == (1.0, 0.1)
+    m, e = common.mean_sem([1.0, 3.0], [0.1, 0.1])
+    assert m == 2.0 and e == pytest.approx(1.0)
+
+
+def test_temperature_mapping():
+    """MD temperature = m<v_x^2> (literal); temperature_sum = <m v.v> = 2 temperature (per-dof)."""
+    from wetgran.md import Simulation
+    sim = Simulation(n=64, phi=0.3, temperature=0.7, dry=True, free_cooling=True, seed=3)
+    sim.run(events=2000)
+    o = sim.observables()
+    assert o["temperature_sum"] == pytest.approx(2 * o["temperature"], rel=1e-12)
+    assert o["temperature_instant"] * 2 == pytest.approx(2 * sim.kinetic_energy() / sim.n, rel=1e-12)
+
+
+@pytest.mark.parametrize("name,cols", [
+    ("s1_dry_eos", ["phi", "Z_sim", "Z_sim_err", "Z_theory", "gc_sim", "gc_theory", "dev_pct"]),
+    ("s2_contact_slope", ["phi", "Z_sim", "Z_sim_err", "Z_AO", "Z_corr"]),
+    ("s3_sticky", ["phi", "s_crit", "K_sim", "K_sim_err", "K_sites_theory"]),
+    ("s4_k_vs_t", ["T_sim", "T_sim_err", "K_sim", "K_sim_err", "K_literal"]),
+    ("s5_isotherms", ["T_target", "phi", "T_sim", "P_sim", "P_sim_err", "P_literal", "P_perdof"]),
+    ("s5_checks", ["phi", "n", "thermostat_rate", "P_sim", "P_literal"]),
+    ("cost", ["study", "runs", "events", "cpu_wall_s", "cluster_wall_s"]),
+])
+def test_shipped_tables(name, cols):
+    path = RESULTS / f"{name}.csv"
+    if not path.exists():
+        pytest.skip(f"{path.name} not produced yet")
+    t = pd.read_csv(path)
+    assert len(t) >= 1 and set(cols) <= set(t.columns)

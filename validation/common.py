@@ -1,0 +1,90 @@
+"""Shared helpers of the validation studies: running a study as a sweep, cost log, stats.
+
+Each study module defines ``NAME``, ``TASK``, ``points(size)`` (size "full" or "tiny") and
+``analyze(raw: DataFrame) -> DataFrame`` (the summary table with the theory columns).
+``run(study, size)`` runs the sweep (resumable) into ``results/raw/<NAME>.csv``, appends to
+``results/cost_log.csv`` and writes the summary ``results/<NAME>.csv``.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from wetgran.sweep import run_sweep
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+RAW = RESULTS / "raw"
+
+
+def paths(name: str, size: str = "full", root: Path | None = None):
+    root = Path(root) if root is not None else RESULTS
+    sfx = "" if size == "full" else f"-{size}"
+    return root / "raw" / f"{name}{sfx}.csv", root / f"{name}{sfx}.csv", root / f"cost_log{sfx}.csv"
+
+
+def run(study, size: str = "full", root: Path | None = None, client=None, n_workers: int = 2, progress: bool = True):
+    raw, summary, cost = paths(study.NAME, size, root)
+    raw.parent.mkdir(parents=True, exist_ok=True)
+    pts = study.points(size)
+    t0 = time.time()
+    res = run_sweep(pts, str(raw), study.TASK, client=client, n_workers=n_workers, progress=progress)
+    elapsed = time.time() - t0
+    new = not cost.exists()
+    with open(cost, "a", newline="") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        if new:
+            w.writerow(["study", "size", "started_at", "points", "ran", "skipped", "failed", "workers", "elapsed_s", "host"])
+        w.writerow([study.NAME, size, time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0)), res.total, res.ok,
+                    res.skipped, res.failed, res.n_workers, f"{elapsed:.1f}", platform.node()])
+    df = pd.read_csv(raw)
+    df = df[df["status"] == "ok"]
+    table = study.analyze(df)
+    table.to_csv(summary, index=False, float_format="%.6g")
+    return res, table
+
+
+def mean_sem(values, errors=None):
+    """Mean over independent runs and its standard error.
+
+    With one run the block SEM of that run is returned; with several, the larger of the
+    scatter SEM and the combined block SEM (sqrt(sum err^2)/n), so neither is underestimated.
+    """
+    v = np.asarray(values, float)
+    e = None if errors is None else np.asarray(errors, float)
+    m = float(np.mean(v))
+    if v.size == 1:
+        return m, float(e[0]) if e is not None else float("nan")
+    sem = float(np.std(v, ddof=1) / math.sqrt(v.size))
+    if e is not None and np.all(np.isfinite(e)):
+        sem = max(sem, float(np.sqrt(np.sum(e**2)) / v.size))
+    return m, sem
+
+
+def group(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
+    """Seed-averaged table: for each col its mean and ``<col>_err`` (see :func:`mean_sem`)."""
+    out = []
+    for keys, g in df.groupby(by, sort=True):
+        keys = keys if isinstance(keys, tuple) else (keys,)
+        row = dict(zip(by, keys))
+        row["runs"] = len(g)
+        for c in cols:
+            ec = c + "_err" if c + "_err" in g else c.removeprefix("measured_") + "_err"
+            err = g[ec] if ec in g else None
+            row[c], row[c + "_err"] = mean_sem(g[c].to_numpy(), None if err is None else err.to_numpy())
+        row["events"] = int(g["events_total"].sum()) if "events_total" in g else int(g["measured_events"].sum())
+        row["run_wall_s"] = float(g["wall_time"].sum())
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def events_total(df: pd.DataFrame) -> pd.Series:
+    """All events of a md_run row: equilibration + measurement."""
+    return df["measured_events"] + df.get("events_equilibrate", 0)

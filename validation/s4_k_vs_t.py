@@ -1,0 +1,46 @@
+"""Study 4: bridge coordination under driving, K(T) at phi = 0.75, s_crit = 0.07.
+
+Andersen thermostat (rate 1 per particle per unit time), N = 512, two seeds per target T.
+Columns of results/s4_k_vs_t.csv: T_target; T_sim, T_sim_err (measured m<v_x^2>); K_sim,
+K_sim_err (time-averaged bridges per particle); K_literal (theory K at T = T_sim, literal),
+K_perdof (theory at T = 2 T_sim, per-dof; identical bond factors, hence equal), K_sites,
+K_frozen_literal; diff_sigma = (K_sim - K_literal)/K_sim_err; runs, events, run_wall_s.
+"""
+import numpy as np
+import pandas as pd
+
+import wetgran as wg
+
+from . import common
+
+NAME = "s4_k_vs_t"
+TASK = "md"
+T_TARGET = [0.05, 0.08, 0.12, 0.2, 0.3, 0.5, 0.8, 1.5, 3.0]
+
+
+def points(size="full"):
+    if size == "tiny":
+        ts, n, ev, eq, seeds = [0.2], 64, 4000, 1000, [0]
+    else:
+        ts, n, ev, eq, seeds = T_TARGET, 512, 1_500_000, 500_000, [0, 1]
+    return [dict(n=n, phi=0.75, temperature=t, s_crit=0.07, seed=s, dry=False, delta=0.06, thermostat_rate=1.0,
+                 free_cooling=False, n_steps=1, mass_scaling=False, events=ev, blocks=10, equilibrate=eq)
+            for t in ts for s in seeds]
+
+
+def analyze(raw: pd.DataFrame) -> pd.DataFrame:
+    raw = raw.copy()
+    raw["events_total"] = common.events_total(raw)
+    t = common.group(raw, ["temperature"], ["measured_temperature", "bridges_per_particle"]).rename(columns={
+        "temperature": "T_target", "measured_temperature": "T_sim", "measured_temperature_err": "T_sim_err",
+        "bridges_per_particle": "K_sim", "bridges_per_particle_err": "K_sim_err"})
+    T = t["T_sim"].to_numpy()
+    lit = wg.state(0.75, T, 0.07, "literal")
+    pd_ = wg.state(0.75, 2 * T, 0.07, "per-dof")
+    t["K_literal"] = np.asarray(lit.K, float)
+    t["K_perdof"] = np.asarray(pd_.K, float)
+    t["K_sites"] = np.asarray(lit.K_sites, float) * np.ones_like(T)
+    t["K_frozen_literal"] = np.asarray(lit.K_frozen, float)
+    t["diff_sigma"] = (t["K_sim"] - t["K_literal"]) / t["K_sim_err"]
+    return t[["T_target", "T_sim", "T_sim_err", "K_sim", "K_sim_err", "K_literal", "K_perdof", "K_sites",
+              "K_frozen_literal", "diff_sigma", "runs", "events", "run_wall_s"]]

@@ -1,0 +1,91 @@
+"""Study 5: driven isotherms P(phi) at s_crit = 0.07 against the theory (both conventions).
+
+Andersen thermostat (rate 1 per particle per unit time), N = 512, polydispersity 0.06, two
+seeds; thermostat targets T = 0.06, 0.12, 0.25 (= temperature_sum 0.12, 0.24, 0.5 against
+the per-dof T_c = 0.2570).  The theory is evaluated at each run's *measured* temperature:
+literal at T = m<v_x^2> (= MD ``temperature``), per-dof at T = <m v.v> (= ``temperature_sum``).
+Columns of results/s5_isotherms.csv: T_target, phi; T_sim, T_sim_err; P_sim, P_sim_err;
+K_sim, K_sim_err; P_literal, P_perdof (theory at the measured T), P_dry (n T_sim (1 + 2 phi g_c));
+K_literal; dev_literal_sigma, dev_perdof_sigma ((P_sim - P_theory)/P_sim_err);
+largest_cluster_fraction, n_clusters (bridge network at the end, seed mean); phi_local_std
+(coarse-grained packing spread, 4 d cells); runs, events, run_wall_s.
+results/s5_checks.csv (same columns plus n, thermostat_rate): the dependence on thermostat
+rate and system size at phi = 0.8, T_target = 0.12 and phi = 0.5, T_target = 0.25.
+"""
+import numpy as np
+import pandas as pd
+
+import wetgran as wg
+
+from . import common
+
+NAME = "s5_isotherms"
+TASK = "md"
+T_TARGET = [0.06, 0.12, 0.25]
+PHI = [0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
+EV_PER_PARTICLE = 2900
+
+
+def _pt(n, phi, t, seed, rate=1.0, evpp=EV_PER_PARTICLE):
+    return dict(n=n, phi=phi, temperature=t, s_crit=0.07, seed=seed, dry=False, delta=0.06, thermostat_rate=rate,
+                free_cooling=False, n_steps=1, mass_scaling=False, events=evpp * n, blocks=10, equilibrate=evpp * n // 2)
+
+
+def points(size="full"):
+    if size == "tiny":
+        return [_pt(64, 0.8, 0.12, 0, evpp=60)]
+    return [_pt(512, p, t, s) for p in PHI for t in T_TARGET for s in (0, 1)]
+
+
+def check_points(size="full"):
+    if size == "tiny":
+        return [_pt(64, 0.8, 0.12, 0, rate=3.0, evpp=60)]
+    pts = []
+    for phi, t in ((0.8, 0.12), (0.5, 0.25)):
+        for n, rate in ((512, 0.3), (512, 3.0), (256, 1.0), (1024, 1.0)):
+            pts += [_pt(n, phi, t, s, rate) for s in (0, 1)]
+    return pts
+
+
+def _theory(t):
+    phi = t["phi"].to_numpy()
+    T = t["T_sim"].to_numpy()
+    lit = wg.state(phi, T, 0.07, "literal")
+    per = wg.state(phi, 2 * T, 0.07, "per-dof")
+    t["P_literal"] = np.asarray(lit.pressure, float)
+    t["P_perdof"] = np.asarray(per.pressure, float)
+    t["P_dry"] = np.asarray(wg.pressure_dry(phi, T), float)
+    t["K_literal"] = np.asarray(lit.K, float)
+    t["dev_literal_sigma"] = (t["P_sim"] - t["P_literal"]) / t["P_sim_err"]
+    t["dev_perdof_sigma"] = (t["P_sim"] - t["P_perdof"]) / t["P_sim_err"]
+    return t
+
+
+def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
+    raw = raw.copy()
+    raw["events_total"] = common.events_total(raw)
+    t = common.group(raw, list(by), ["measured_temperature", "pressure", "bridges_per_particle"])
+    t = t.rename(columns={"temperature": "T_target", "measured_temperature": "T_sim",
+                          "measured_temperature_err": "T_sim_err", "pressure": "P_sim", "pressure_err": "P_sim_err",
+                          "bridges_per_particle": "K_sim", "bridges_per_particle_err": "K_sim_err"})
+    extra = raw.groupby(list(by))[["largest_cluster_fraction", "n_clusters", "phi_local_std"]].mean().reset_index()
+    extra = extra.rename(columns={"temperature": "T_target"})
+    t = t.merge(extra, on=[c if c != "temperature" else "T_target" for c in by])
+    t = _theory(t)
+    lead = [c if c != "temperature" else "T_target" for c in by]
+    cols = lead + ["T_sim", "T_sim_err", "P_sim", "P_sim_err", "K_sim", "K_sim_err", "P_literal", "P_perdof", "P_dry",
+                   "K_literal", "dev_literal_sigma", "dev_perdof_sigma", "largest_cluster_fraction", "n_clusters",
+                   "phi_local_std", "runs", "events", "run_wall_s"]
+    return t[cols]
+
+
+class Checks:
+    """The thermostat-rate / system-size check as a study of its own (results/s5_checks.csv)."""
+
+    NAME = "s5_checks"
+    TASK = "md"
+    points = staticmethod(check_points)
+
+    @staticmethod
+    def analyze(raw):
+        return analyze(raw, by=("phi", "temperature", "n", "thermostat_rate"))
