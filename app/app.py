@@ -19,6 +19,6 @@ import panel as pn  # noqa: E402
 from wgdash import create_app  # noqa: E402
 from wgdash import theory  # noqa: E402
 
-pn.extension(notifications=False, loading_indicator=True)
+pn.extension(notifications=False)
 theory.warm_up()
 create_app().servable(title="wetgran dashboard")

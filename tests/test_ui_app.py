@@ -195,6 +195,8 @@ def test_two_sessions_are_independent(browser, app_url):
         wait_changed(a, lambda: _frame(a) is not None and _frame(a) >= 10, False, timeout=30)
         b.wait_for_timeout(800)
         assert _frame(b) == 0
+        _tab(b, "Equation of state")
+        b.wait_for_selector(".wg-readout-table")
         assert readout(b) == ro_b
         a.locator(".wg-play button").first.click()
     finally:

@@ -147,7 +147,8 @@ def create_app():
     tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live.layout()),
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
                    ("About", pn.pane.Markdown(ABOUT, sizing_mode="stretch_width")),
-                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
+                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=True)
+    tabs.param.watch(lambda e: live.show(e.new == 1), "active")
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,
         pn.pane.Markdown("#### Reading of the theory"), dash.conv_w, dash.sc_w,

@@ -80,14 +80,14 @@ class Dashboard:
         self.T_fine = pn.widgets.FloatInput(name="T exact", value=t0, step=0.001, start=th.T_RANGE[0],
                                             end=th.T_RANGE[1], format="0.000", width=110,
                                             css_classes=["wg-T-input"])
-        self.notice = pn.pane.HTML(self._notice_html(msg), css_classes=["wg-notice"],
+        self.notice = pn.pane.HTML(self._notice_html(msg), css_classes=["wg-notice"], height=60,
                                    sizing_mode="stretch_width")
         self.download = pn.widgets.FileDownload(callback=self.csv, filename="wetgran_curves.csv",
                                                 label="Download shown curves (CSV)", button_type="success",
                                                 css_classes=["wg-download"], sizing_mode="stretch_width")
         self.plots = EOSPlots()
-        self.readout = pn.pane.HTML("", css_classes=["wg-readout"], sizing_mode="stretch_width")
-        self.phase_info = pn.pane.HTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width")
+        self.readout = pn.pane.HTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400)
+        self.phase_info = pn.pane.HTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
         self._keys = {}
         self._curves = {}
         self._phase_pending = None
@@ -96,15 +96,35 @@ class Dashboard:
         names = ("isotherms", "phase", "ks_T", "ratio", "ks_phi", "critical_line", "gab")
         self.panes = {k: pn.pane.Bokeh(self.plots.figs[k], sizing_mode="stretch_width",
                                        css_classes=[f"wg-plot-{k}"]) for k in names}
+        for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine):
+            w._debounce = 0   # Panel waits 50 ms for more events by default; one key press is one event
         self.s_w.param.watch(self._on_s, "value")
         for w in (self.s_w, self.T_w, self.phi_w):
-            w.param.watch(lambda e: self.update(coarse=True), "value")
-            w.param.watch(lambda e: self.update(coarse=False), "value_throttled")
+            w.param.watch(lambda e: self.request(coarse=True), "value")
+            w.param.watch(lambda e: self.request(coarse=False), "value_throttled")
         self.T_w.param.watch(lambda e: setattr(self.T_fine, "value", e.new), "value")
         self.T_fine.param.watch(self._on_T_fine, "value")
-        self.conv_w.param.watch(lambda e: self.update(coarse=False), "value")
-        self.sc_w.param.watch(lambda e: self.update(coarse=False), "value")
+        self.conv_w.param.watch(lambda e: self.request(coarse=False), "value")
+        self.sc_w.param.watch(lambda e: self.request(coarse=False), "value")
+        self._pending = None
         self.update(coarse=False)
+
+    def request(self, coarse):
+        """Coalesce the events of one interaction (a key press sends value and value_throttled
+        together; a drag sends bursts) into one update on the next tick of the event loop."""
+        if self.doc is None or not getattr(self.doc, "session_context", None):
+            self.update(coarse)
+            return
+        if self._pending is None:
+            self._pending = coarse
+            self.doc.add_next_tick_callback(self._flush)
+        else:
+            self._pending = self._pending and coarse
+
+    def _flush(self):
+        coarse, self._pending = self._pending, None
+        if coarse is not None:
+            self.update(coarse)
 
     # ------------------------------------------------------------------ widgets
     @staticmethod
@@ -158,9 +178,8 @@ class Dashboard:
 
         Self-consistent critical points cost ~0.2 s and spinodals ~0.7 s: they never run on
         the event loop; while a slider drags they are not requested at all."""
-        n_pts = 16 if coarse else 40
         if not sc:
-            return th.phase(s, conv, sc, n_pts)
+            return th.phase_best(s, conv, sc, coarse)
         key = (s, conv, sc, 40)
         fut = th.phase_future(*key)
         if fut.done():

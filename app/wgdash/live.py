@@ -59,7 +59,7 @@ class LivePanel:
                                                    button_style="outline", width=200)
         self.dt_w = pn.widgets.FloatSlider(name="MD time per frame [d √(m/E_cb)]", start=0.01, end=0.5,
                                            step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
-        self.status = pn.pane.HTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width")
+        self.status = pn.pane.HTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=40)
         self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
         self.bridges = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []}, name="sim_bridges")
         self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")
@@ -91,10 +91,12 @@ class LivePanel:
         self.play.param.watch(self._on_play, "value")
         self.reset.on_click(lambda e: self.rebuild())
         self.n_w.param.watch(lambda e: self.rebuild(), "value_throttled")
+        self._dirty = False
+        self.visible = False
         self.color_w.param.watch(self._on_color, "value")
         for w in (dash.s_w, dash.T_w, dash.phi_w):
-            w.param.watch(lambda e: self.rebuild(), "value_throttled")
-        dash.conv_w.param.watch(lambda e: self.rebuild(), "value")
+            w.param.watch(lambda e: self.invalidate(), "value_throttled")
+        dash.conv_w.param.watch(lambda e: self.invalidate(), "value")
         dash.sc_w.param.watch(lambda e: self._update_reference(), "value")
         self.rebuild()
 
@@ -113,6 +115,18 @@ class LivePanel:
         return dict(n=int(self.n_w.value), phi=min(phi, MD_PHI_MAX), temperature=md_temperature(T, conv),
                     s_crit=s), (s, T, phi, conv, sc)
 
+    def invalidate(self):
+        """The sidebar changed: restart now if the panel is shown or playing, else when it is."""
+        if self.visible or self.play.value:
+            self.rebuild()
+        else:
+            self._dirty = True
+
+    def show(self, visible):
+        self.visible = bool(visible)
+        if self.visible and self._dirty:
+            self.rebuild()
+
     def rebuild(self):
         """New simulation from the current sliders (keeps playing if it was)."""
         if Simulation is None:
@@ -125,6 +139,7 @@ class LivePanel:
         except ValueError as exc:
             self.sim = None
             self.error = str(exc)
+        self._dirty = False
         self.frame = 0
         self._t_start = None
         self.traces.data = {"t": [], "T": [], "P": [], "K": []}
@@ -234,6 +249,8 @@ class LivePanel:
 
     def _on_play(self, event):
         if event.new:
+            if self._dirty or self.sim is None:
+                self.rebuild()
             self.play.name = "Pause"
             if self.cb is None:
                 self.cb = pn.state.add_periodic_callback(self.tick, period=PERIOD_MS, start=True)

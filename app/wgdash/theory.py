@@ -59,6 +59,7 @@ def clamp_state(s_crit, T, phi):
 
 
 # --------------------------------------------------------------------------- grids
+@lru_cache(maxsize=512)
 def phi_grid(s_crit, n=240):
     """phi from the lower bound to 0.9, denser towards jamming (where P is steep)."""
     lo = phi_lower(s_crit)
@@ -127,6 +128,24 @@ def phase(s_crit, convention, self_consistent, n_points=40):
             ph, t = sp.curve()
             out["dome_phi"], out["dome_T"] = ph, t
             out["dome_P"] = _pos(safe_state(ph, t, s_crit, convention, self_consistent)["pressure"])
+    return out
+
+
+_PHASE_DONE: dict = {}
+
+
+def phase_best(s_crit, convention, self_consistent, coarse):
+    """The refined phase data if it was computed before, else a coarse (16-point spinodal)
+    one while a slider drags, else the refined one (40 points)."""
+    key = (s_crit, convention, bool(self_consistent))
+    if key in _PHASE_DONE:
+        return _PHASE_DONE[key]
+    if coarse:
+        return phase(*key, 16)
+    out = phase(*key, 40)
+    if len(_PHASE_DONE) > 4096:
+        _PHASE_DONE.clear()
+    _PHASE_DONE[key] = out
     return out
 
 

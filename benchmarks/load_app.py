@@ -1,0 +1,283 @@
+"""Measure the dashboard in headless Chromium against `panel serve` on loopback.
+
+    python benchmarks/load_app.py latency   # slider-to-redraw latency and first render
+    python benchmarks/load_app.py fps       # live simulation frames per second, N = 100, 500, 2000
+    python benchmarks/load_app.py load      # 20 concurrent sessions playing; server memory
+    python benchmarks/load_app.py all
+
+Every run is bounded in count and time (see the options) and prints one JSON document
+(also written to --out).  Uses Debian's /usr/bin/chromium (WETGRAN_CHROMIUM overrides).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = os.environ.get("WETGRAN_CHROMIUM", "/usr/bin/chromium")
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+        "--disable-renderer-backgrounding", "--disable-background-timer-throttling",
+        "--disable-backgrounding-occluded-windows"]
+
+JS_READY = """() => {
+  if (!window.Bokeh || !Bokeh.documents.length) return false;
+  const doc = Bokeh.documents[0];
+  for (const n of ['iso_selected', 'iso_family', 'pd_state', 'ks_T', 'ratio_T', 'ks_phi', 'cl_line', 'gab']) {
+    const m = doc.get_model_by_name(n);
+    if (!m) return false;
+    const d = m.data; const cols = d instanceof Map ? Array.from(d.values()) : Object.values(d);
+    if (!cols.length || !cols[0].length) return false;
+  }
+  return true;
+}"""
+
+# records the time of every document change and the paint after it (double rAF)
+JS_PROBE = """() => {
+  const doc = Bokeh.documents[0];
+  window.__wg = {changes: 0, last_change: 0, last_paint: 0, t0: 0, frames: 0, frame_times: []};
+  // only what the plots and the readout show: source data, spans, boxes, titles, HTML text
+  const SHOWN = new Set(['data', 'location', 'left', 'right', 'text']);
+  doc.on_change((ev) => {
+    const w = window.__wg;
+    const m = ev.model;
+    if (m && m.name === 'sim_discs') { w.frames += 1; w.frame_times.push(performance.now()); }
+    const name = m ? (m.name || '') : '';
+    if (!m || name === 'location' || name === 'busy_indicator' || (ev.attr && !SHOWN.has(ev.attr))) return;
+    w.changes += 1; w.last_change = performance.now();
+    requestAnimationFrame(() => requestAnimationFrame(() => { w.last_paint = performance.now(); }));
+  });
+  document.addEventListener('keydown', () => { window.__wg.t0 = performance.now(); }, true);
+  return true;
+}"""
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    def __init__(self):
+        self.port = free_port()
+        env = dict(os.environ)
+        env.setdefault("PYTHONPATH", str(ROOT))
+        cmd = [sys.executable, "-m", "panel", "serve", str(ROOT / "app" / "app.py"), "--port", str(self.port),
+               "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{self.port}", "--num-procs", "1",
+               "--check-unused-sessions", "2000", "--unused-session-lifetime", "2000"]
+        self.log_path = Path("/tmp") / f"wetgran-load-{self.port}.log"
+        self.log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
+        self.url = f"http://localhost:{self.port}/app"
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            try:
+                with urllib.request.urlopen(self.url, timeout=60) as r:
+                    if r.status == 200:
+                        return
+            except OSError:
+                time.sleep(0.5)
+        raise RuntimeError("server did not start")
+
+    def rss_mb(self):
+        for line in open(f"/proc/{self.proc.pid}/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+        return float("nan")
+
+    def cpu_s(self):
+        f = open(f"/proc/{self.proc.pid}/stat").read().rsplit(")", 1)[1].split()
+        return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+
+    def errors(self):
+        self.log.flush()
+        text = self.log_path.read_text()
+        return [ln for ln in text.splitlines() if "Traceback" in ln or "ERROR" in ln or "Exception" in ln]
+
+    def stop(self):
+        self.proc.terminate()
+        try:
+            self.proc.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+
+
+def _browser(p):
+    return p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+
+
+def open_app(page, url, query=""):
+    t = time.time()
+    page.goto(url + query)
+    page.wait_for_function(JS_READY, timeout=120_000, polling="raf")
+    ready_ms = page.evaluate("() => performance.now()")
+    return ready_ms, time.time() - t
+
+
+def measure_latency(srv, p, repeats=10):
+    b = _browser(p)
+    out = {}
+    try:
+        first = []
+        for i in range(3):      # first render of fresh sessions (i = 0 is the server's first session)
+            ctx = b.new_context(viewport={"width": 1500, "height": 1100})
+            page = ctx.new_page()
+            ready_ms, wall = open_app(page, srv.url)
+            first.append(round(ready_ms))
+            if i < 2:
+                ctx.close()
+        out["first_render_ms"] = first
+        page.wait_for_timeout(1500)
+        page.evaluate(JS_PROBE)
+        lat = {}
+        for slider, keys in (("wg-slider-T", ("PageUp", "PageDown")), ("wg-slider-phi", ("PageDown", "PageUp")),
+                             ("wg-slider-s", ("PageUp", "PageDown"))):
+            handle = page.locator(f".{slider} .noUi-handle").first
+            handle.focus()
+            vals = []
+            for k in range(repeats):
+                page.evaluate("() => { window.__wg.last_paint = 0; window.__wg.changes = 0; }")
+                handle.press(keys[k % 2])
+                # settled: a change arrived and nothing changed for 400 ms
+                page.wait_for_function("() => window.__wg.changes > 0 && window.__wg.last_paint > 0 &&"
+                                       " performance.now() - window.__wg.last_change > 400", timeout=30_000,
+                                       polling=50)
+                w = page.evaluate("() => window.__wg")
+                vals.append(w["last_paint"] - w["t0"])
+            lat[slider] = vals
+        allv = [v for vs in lat.values() for v in vs]
+        out["latency_ms"] = {k: {"median": round(statistics.median(v), 1), "max": round(max(v), 1)}
+                             for k, v in lat.items()}
+        out["latency_ms"]["all"] = {"median": round(statistics.median(allv), 1), "max": round(max(allv), 1),
+                                    "n": len(allv)}
+    finally:
+        b.close()
+    return out
+
+
+def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
+    b = _browser(p)
+    out = {}
+    try:
+        for n in ns:
+            ctx = b.new_context(viewport={"width": 1500, "height": 1100})
+            page = ctx.new_page()
+            open_app(page, srv.url)
+            page.locator(".bk-tab", has_text="Live simulation").first.click()
+            handle = page.locator(".wg-slider-N .noUi-handle").first
+            handle.focus()
+            handle.press("Home")
+            for _ in range((n - 100) // 100):
+                handle.press("ArrowRight")
+            page.wait_for_function(f"() => {{ const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
+                                   f" const v = d instanceof Map ? d.get('x') : d['x']; return v.length === {n}; }}",
+                                   timeout=30_000)
+            page.evaluate(JS_PROBE)
+            page.locator(".wg-play button").first.click()
+            page.wait_for_timeout(2000)     # warm-up
+            f0 = page.evaluate("() => window.__wg.frames")
+            t0 = time.time()
+            page.wait_for_timeout(int(seconds * 1000))
+            f1 = page.evaluate("() => window.__wg.frames")
+            dt = time.time() - t0
+            page.locator(".wg-play button").first.click()
+            out[str(n)] = round((f1 - f0) / dt, 1)
+            ctx.close()
+    finally:
+        b.close()
+    return out
+
+
+def measure_load(srv, p, sessions=20, seconds=60.0, n=500):
+    b = _browser(p)
+    out = {"sessions": sessions, "seconds": seconds, "n": n}
+    pages = []
+    try:
+        out["rss_idle_mb"] = round(srv.rss_mb(), 1)
+        for i in range(sessions):
+            ctx = b.new_context(viewport={"width": 1280, "height": 900})
+            page = ctx.new_page()
+            open_app(page, srv.url, f"?T={0.2 + 0.01 * i:.2f}")
+            page.locator(".bk-tab", has_text="Live simulation").first.click()
+            page.wait_for_selector(".wg-frame", timeout=60_000)
+            page.locator(".wg-play button").first.click()
+            pages.append((ctx, page))
+        out["rss_all_open_mb"] = round(srv.rss_mb(), 1)
+
+        def frames():
+            vals = []
+            for _, pg in pages:
+                t = pg.locator(".wg-frame").first.text_content()
+                vals.append(int(t))
+            return vals
+
+        f0, c0, t0 = frames(), srv.cpu_s(), time.time()
+        rss = []
+        while time.time() - t0 < seconds:
+            time.sleep(min(5.0, seconds / 6))
+            rss.append(round(srv.rss_mb(), 1))
+        f1, c1, dt = frames(), srv.cpu_s(), time.time() - t0
+        per = [(b_ - a_) / dt for a_, b_ in zip(f0, f1)]
+        out["rss_samples_mb"] = rss
+        out["frames_per_s_per_session"] = {"min": round(min(per), 2), "median": round(statistics.median(per), 2),
+                                           "max": round(max(per), 2)}
+        out["sessions_advancing"] = sum(1 for v in per if v > 0)
+        out["server_cpu_fraction"] = round((c1 - c0) / dt, 2)
+        # independence: every session has its own counter (they started at different times)
+        out["distinct_frame_counts"] = len(set(f1))
+        for ctx, _ in pages:
+            ctx.close()
+        pages = []
+        time.sleep(6.0)                  # session destruction (check interval 2 s, lifetime 2 s)
+        c2, t2 = srv.cpu_s(), time.time()
+        time.sleep(5.0)
+        out["server_cpu_fraction_after_close"] = round((srv.cpu_s() - c2) / (time.time() - t2), 3)
+        out["rss_after_close_mb"] = round(srv.rss_mb(), 1)
+        out["server_errors"] = srv.errors()[:10]
+    finally:
+        for ctx, _ in pages:
+            ctx.close()
+        b.close()
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("mode", choices=["latency", "fps", "load", "all"])
+    ap.add_argument("--repeats", type=int, default=10, help="key presses per slider (latency)")
+    ap.add_argument("--seconds", type=float, default=None, help="measurement window (fps: 10, load: 60)")
+    ap.add_argument("--sessions", type=int, default=20, help="concurrent sessions (load), at most 40")
+    ap.add_argument("--n", type=int, default=500, help="discs per simulation (load)")
+    ap.add_argument("--out", type=Path, default=None, help="also write the JSON here")
+    a = ap.parse_args(argv)
+    from playwright.sync_api import sync_playwright
+
+    result = {"mode": a.mode, "cpu_count": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    srv = Server()
+    try:
+        with sync_playwright() as p:
+            if a.mode in ("latency", "all"):
+                result["latency"] = measure_latency(srv, p, a.repeats)
+            if a.mode in ("fps", "all"):
+                result["fps"] = measure_fps(srv, p, seconds=a.seconds or 10.0)
+            if a.mode in ("load", "all"):
+                result["load"] = measure_load(srv, p, min(a.sessions, 40), min(a.seconds or 60.0, 300.0), a.n)
+    finally:
+        srv.stop()
+    text = json.dumps(result, indent=2)
+    print(text)
+    if a.out:
+        a.out.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
