@@ -173,13 +173,14 @@ def test_cli_bad_input(capsys, argv, msg):
     assert rc == 2 and err.startswith("error: ") and msg in err and err.count("\n") == 1
 
 
-def test_cli_list_and_run(capsys, tmp_path):
+def test_cli_list_and_run(capsys, tmp_path, client):
     rc = main(["sweep", "--phi", "0.2:0.3:2", "--temperature", "1", "--n-seeds", "2", "--list"])
     out = capsys.readouterr().out.splitlines()
     assert rc == 0 and len(out) == 4 and json.loads(out[0])["phi"] == 0.2
     path = str(tmp_path / "c.csv")
     argv = ["sweep", "--phi", "0.3", "--temperature", "1", "--n", "32", "--events", "2000", "--blocks", "2",
-            "--equilibrate", "100", "--dry", "--free-cooling", "--workers", "1", "--no-progress", "--out", path]
+            "--equilibrate", "100", "--dry", "--free-cooling", "--no-progress", "--out", path,
+            "--scheduler", client.scheduler.address]
     assert main(argv) == 0
     assert main(argv) == 0  # resumed: nothing to do
     err = capsys.readouterr().err
@@ -195,3 +196,19 @@ def test_writer_formats_numpy_scalars(tmp_path):
     w.add({"key": "a", "status": "ok", "x": np.float64(0.1), "i": np.int64(3), "b": np.bool_(True)})
     r = rows(p)[0]
     assert (r["x"], r["i"], r["b"]) == ("0.1", "3", "True")
+
+
+def test_cli_existing_scheduler(tmp_path, client, capsys):
+    path = str(tmp_path / "sch.csv")
+    addr = client.scheduler.address
+    rc = main(["sweep", "--phi", "0.2,0.3", "--temperature", "1", "--n", "32", "--events", "1000", "--blocks", "2",
+               "--equilibrate", "0", "--no-progress", "--scheduler", addr, "--out", path])
+    assert rc == 0 and len(rows(path)) == 2
+    assert "on 1 worker(s)" in capsys.readouterr().err
+
+
+def test_cli_unreachable_scheduler(tmp_path, capsys):
+    rc = main(["sweep", "--phi", "0.2", "--temperature", "1", "--n", "32", "--no-progress",
+               "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1", "--out", str(tmp_path / "u.csv")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error: ") and err.count("\n") == 1

@@ -97,12 +97,14 @@ def cmd_sweep(args) -> int:
             raise GridError("--workers must be >= 1")
         res = run_sweep(points, args.out, "md", scheduler=args.scheduler, n_workers=args.workers,
                         threads_per_worker=args.threads_per_worker, resume=not args.no_resume,
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, connect_timeout=args.connect_timeout)
     except (GridError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. scheduler unreachable
-        print(f"error: {exc}", file=sys.stderr)
+    except (OSError, TimeoutError) as exc:  # e.g. scheduler unreachable
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"error: cannot use the scheduler {args.scheduler}: {msg}" if args.scheduler else f"error: {msg}",
+              file=sys.stderr)
         return 2
     print(f"sweep: {res.ok} finished, {res.skipped} skipped (already in {res.path}), {res.failed} failed, "
           f"{res.wall_time:.1f} s on {res.n_workers} worker(s)", file=sys.stderr)
@@ -130,6 +132,7 @@ def register(subparsers) -> None:
     p.add_argument("--free-cooling", action="store_true", help="no thermostat (NVE when --dry)")
     p.add_argument("--out", default="sweep.csv", help="results CSV, appended and resumed (default sweep.csv)")
     p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (default: LocalCluster)")
+    p.add_argument("--connect-timeout", type=float, default=10.0, help="seconds to reach --scheduler (default 10)")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")
     p.add_argument("--threads-per-worker", type=int, default=1)
     p.add_argument("--no-resume", action="store_true", help="start the results file afresh")

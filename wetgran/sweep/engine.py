@@ -309,7 +309,8 @@ class _Bar:
 
 def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str | None = None,
               n_workers: int = 2, threads_per_worker: int = 1, processes: bool = True, resume: bool = True,
-              progress: bool = True, client=None, order: str = "given") -> SweepResult:
+              progress: bool = True, client=None, order: str = "given",
+              connect_timeout: float = 10.0) -> SweepResult:
     """Run every point not already finished in ``out`` and append its row as it completes.
 
     ``scheduler``: address of an existing dask scheduler; otherwise a ``LocalCluster`` of
@@ -350,7 +351,7 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
     try:
         if client is None:
             if scheduler:
-                own_client = Client(scheduler, timeout="10s")
+                own_client = Client(scheduler, timeout=f"{connect_timeout}s")
             else:
                 cluster = LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker,
                                        processes=processes, dashboard_address=":0", silence_logs=40)

@@ -1,0 +1,90 @@
+"""Markdown tables of the shipped results (for docs/validation.md): ``python -m validation.report``."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .common import RESULTS
+
+
+def _pm(v, e, nd=3):
+    if not np.isfinite(e):
+        return f"{v:.{nd}f}"
+    return f"{v:.{nd}f} ± {e:.{nd}f}"
+
+
+def md_table(df, cols, fmt=None):
+    fmt = fmt or {}
+    head = "| " + " | ".join(c for c, _ in cols) + " |\n|" + "---|" * len(cols) + "\n"
+    lines = []
+    for _, r in df.iterrows():
+        cells = []
+        for _, f in cols:
+            cells.append(f(r) if callable(f) else (f"{r[f]:.4g}" if isinstance(r[f], (float, np.floating)) else str(r[f])))
+        lines.append("| " + " | ".join(cells) + " |")
+    return head + "\n".join(lines) + "\n"
+
+
+def main(root=None):
+    root = Path(root) if root else RESULTS
+    out = []
+
+    def rd(n):
+        p = root / f"{n}.csv"
+        return pd.read_csv(p) if p.exists() else None
+
+    t = rd("s1_dry_eos")
+    if t is not None:
+        out.append("### Study 1\n\n" + md_table(t.sort_values("phi"), [
+            ("phi", lambda r: f"{r.phi:g}"), ("P/(nT) MD", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
+            ("P/(nT) theory", lambda r: f"{r.Z_theory:.3f}"), ("g_c MD", lambda r: _pm(r.gc_sim, r.gc_sim_err)),
+            ("g_c theory", lambda r: f"{r.gc_theory:.3f}"), ("theory/MD - 1 [%]", lambda r: _pm(r.dev_pct, r.dev_pct_err, 2))]))
+    t = rd("s2_contact_slope")
+    if t is not None:
+        out.append("### Study 2\n\n" + md_table(t, [
+            ("phi", lambda r: f"{r.phi:g}"), ("Z MD", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
+            ("g(0) fit", lambda r: _pm(r.g0_fit, r.g0_fit_err)), ("g_c from P", lambda r: _pm(r.gc_virial, r.gc_virial_err)),
+            ("g_c theory", lambda r: f"{r.gc_theory:.3f}"), ("pairs", lambda r: f"{int(r.pairs):,}"), ("runs", "runs")]))
+    t = rd("s3_sticky")
+    if t is not None:
+        out.append("### Study 3\n\n" + md_table(t.sort_values(["phi", "s_crit"]), [
+            ("phi", lambda r: f"{r.phi:g}"), ("s_crit", lambda r: f"{r.s_crit:g}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
+            ("K_sites(phi_o, s_crit)", lambda r: f"{r.K_sites_theory:.3f}"), ("MD - theory", lambda r: f"{r['diff']:+.3f}"),
+            ("frozen/runs", lambda r: f"{int(r.frozen_runs)}/{int(r.runs)}"), ("T left", lambda r: f"{r.T_final:.3f}")]))
+    t = rd("s4_k_vs_t")
+    if t is not None:
+        out.append("### Study 4\n\n" + md_table(t, [
+            ("T target", lambda r: f"{r.T_target:g}"), ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
+            ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)), ("K theory", lambda r: f"{r.K_literal:.3f}"),
+            ("(MD - theory)/err", lambda r: f"{r.diff_sigma:+.1f}")]))
+    t = rd("s5_isotherms")
+    if t is not None:
+        out.append("### Study 5\n\n" + md_table(t.sort_values(["T_target", "phi"]), [
+            ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"),
+            ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
+            ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
+            ("P dry", lambda r: f"{r.P_dry:.3f}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
+            ("K theory", lambda r: f"{r.K_literal:.3f}"), ("largest cluster", lambda r: f"{r.largest_cluster_fraction:.2f}"),
+            ("phi spread", lambda r: f"{r.phi_local_std:.3f}")]))
+    t = rd("s5_checks")
+    if t is not None:
+        out.append("### Study 5 checks\n\n" + md_table(t, [
+            ("phi", lambda r: f"{r.phi:g}"), ("T target", lambda r: f"{r.T_target:g}"), ("N", lambda r: f"{int(r.n)}"),
+            ("rate", lambda r: f"{r.thermostat_rate:g}"), ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
+            ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)), ("P literal(T MD)", lambda r: f"{r.P_literal:.3f}"),
+            ("(P MD - P lit)/err", lambda r: f"{r.dev_literal_sigma:+.1f}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err))]))
+    t = rd("cost")
+    if t is not None:
+        out.append("### Cost\n\n" + md_table(t, [
+            ("study", "study"), ("runs", lambda r: f"{int(r.runs)}"), ("events", lambda r: f"{r.events:.3g}"),
+            ("one core [s]", lambda r: f"{r.cpu_wall_s:.0f}"), ("LocalCluster [s]", lambda r: f"{r.cluster_wall_s:.0f}"),
+            ("speed-up", lambda r: f"{r.speedup:.2f}"), ("events/s (one core)", lambda r: f"{r.events_per_s:.3g}")]))
+    print("\n".join(out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:]))
