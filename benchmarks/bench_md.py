@@ -32,17 +32,21 @@ def warm_up():
     s.advance(0.1)
 
 
-def events_per_second(n, dry, phi=0.5, events=None, seed=1):
+def events_per_second(n, dry, phi=0.5, events=None, seed=1, repeats=3):
     t0 = time.perf_counter()
     sim = Simulation(n=n, phi=phi, temperature=0.5, s_crit=0.07, dry=dry, seed=seed)
     t_init = time.perf_counter() - t0
     sim.run(events=30 * n)
-    sim.reset_measurements()
     events = events or max(2_000_000, 40 * n)
-    t0 = time.perf_counter()
-    sim.run(events=events)
-    wall = time.perf_counter() - t0
-    o = sim.observables()
+    best = None
+    for _ in range(repeats):   # best of `repeats`: the machine is shared
+        sim.reset_measurements()
+        t0 = time.perf_counter()
+        sim.run(events=events)
+        wall = time.perf_counter() - t0
+        if best is None or wall < best[0]:
+            best = (wall, sim.observables())
+    wall, o = best
     return {
         "n": n, "dry": dry, "init_s": t_init, "events": o["events"], "wall_s": wall,
         "events_per_s": o["events"] / wall,
@@ -57,6 +61,9 @@ def frame_cost(n=500, phi=0.5, frames=300, dt=1 / 30):
     sim = Simulation(n=n, phi=phi, temperature=0.5, seed=2)
     sim.run(events=30 * n)
     adv, snap, evs = [], [], []
+    for _ in range(30):   # warm the caches
+        sim.advance(dt)
+        sim.snapshot()
     for _ in range(frames):
         t0 = time.perf_counter()
         evs.append(sim.advance(dt))
@@ -111,10 +118,34 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--plot", action="store_true")
     ap.add_argument("--json", default=None, help="write all results to this JSON file")
+    ap.add_argument("--sections", default="events,frame,staircase",
+                    help="comma-separated subset of events,frame,staircase")
+    ap.add_argument("--merge", default=None, help="start from the results in this JSON file")
     a = ap.parse_args(argv)
+    sections = set(a.sections.split(","))
     warm_up()
     sizes = [1000, 4096] if a.quick else [1000, 4096, 16384, 65536]
     res = {"events": [], "frame": None, "staircase": []}
+    if a.merge:
+        with open(a.merge) as fh:
+            res.update(json.load(fh))
+    if "events" in sections:
+        res["events"] = []
+        _events(res, sizes)
+    if "frame" in sections:
+        _frame(res)
+    if "staircase" in sections:
+        res["staircase"] = []
+        _staircase(res, a.quick)
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(res, fh, indent=1)
+    if a.plot:
+        plot(res)
+    return res
+
+
+def _events(res, sizes):
     print("## Events per second (phi = 0.5, T = 0.5, s_crit = 0.07)\n")
     print("| N | system | events/s | collisions/s | cell crossings | stale/event | K | init s |")
     print("|---:|---|---:|---:|---:|---:|---:|---:|")
@@ -125,19 +156,25 @@ def main(argv=None):
             print(f"| {n} | {'dry' if dry else 'wet'} | {r['events_per_s']:.3g} | "
                   f"{r['collisions_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | "
                   f"{r['stale_per_event']:.2f} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
+
+
+def _frame(res):
     f = frame_cost()
     res["frame"] = f
     print("\n## Frame cost, N = 500, phi = 0.5, wet, advance(1/30)\n")
     print(f"events/frame {f['events_per_frame']:.0f}; advance median {f['advance_ms_median']:.3f} ms, "
           f"max {f['advance_ms_max']:.3f} ms; snapshot median {f['snapshot_ms_median']:.3f} ms, "
           f"max {f['snapshot_ms_max']:.3f} ms", flush=True)
+
+
+def _staircase(res, quick):
     print("\n## Staircase accuracy (N = 500, phi = 0.3, T = 0.5, s_crit = 0.07, thermostat 2)\n")
     print("| n_steps | max rel. dev. vs exp | L1 dev. vs exp | L1 dev. vs n_steps=32 | events/time | "
           "wall ms/time | ms per 1/30 frame | T | K | Z | pair samples |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     steps = [1, 2, 4, 8, 16, 32]
     for ns in steps:
-        r = staircase_accuracy(ns, t_run=100.0 if a.quick else 300.0)
+        r = staircase_accuracy(ns, t_run=100.0 if quick else 300.0)
         res["staircase"].append(r)
     fine = np.array(res["staircase"][-1]["density"])
     ds = 0.07 / len(fine)
@@ -146,12 +183,6 @@ def main(argv=None):
         print(f"| {r['n_steps']} | {r['max_rel_dev']:.3f} | {r['l1_dev']:.4f} | {r['l1_vs_finest']:.4f} | "
               f"{r['events_per_time']:.0f} | {1e3 * r['wall_per_time']:.2f} | {1e3 * r['wall_per_time'] / 30:.2f} | "
               f"{r['T']:.3f} | {r['K']:.3f} | {r['Z']:.3f} | {r['samples']} |", flush=True)
-    if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(res, fh, indent=1)
-    if a.plot:
-        plot(res)
-    return res
 
 
 def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img")):
@@ -181,11 +212,12 @@ def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img"
     a1.set_ylabel("bridged-pair density p(s)")
     a1.legend(fontsize=7)
     ns = [r["n_steps"] for r in res["staircase"]]
-    a2.loglog(ns, [r["max_rel_dev"] for r in res["staircase"]], "o-", label="max rel. deviation")
-    a2.loglog(ns, [r["l1_dev"] for r in res["staircase"]], "s-", label="L1 deviation")
+    a2.loglog(ns, [r["l1_dev"] for r in res["staircase"]], "o-", label="L1 dev. from exp(-E s/(T s_crit))")
+    a2.loglog(ns[:-1], [r["l1_vs_finest"] for r in res["staircase"][:-1]], "s-",
+              label=f"L1 dev. from n_steps={ns[-1]}")
     a2b = a2.twinx()
-    a2b.plot(ns, [1e3 * r["wall_per_time"] for r in res["staircase"]], "^-", color="C3")
-    a2b.set_ylabel("wall ms per unit time (N=500)", color="C3")
+    a2b.loglog(ns, [r["events_per_time"] for r in res["staircase"]], "^-", color="C3")
+    a2b.set_ylabel("events per unit time (N=500)", color="C3")
     a2.set_xlabel("n_steps")
     a2.legend(fontsize=7, loc="lower left")
     fig.tight_layout()

@@ -567,6 +567,9 @@ class Simulation:
 
     def advance(self, dt: float) -> int:
         """Run all events up to time t + dt; positions are synchronised at t + dt."""
+        dt = float(dt)
+        if not (dt >= 0.0 and dt < math.inf):
+            raise ValueError(f"dt must be in [0, inf), got {dt!r}")
         t0 = _time.perf_counter()
         nev = K.run_kernel(*self._st.args(), np.iinfo(np.int64).max, float(dt))
         self._wall += _time.perf_counter() - t0
