@@ -91,3 +91,13 @@ def test_small_wet_thermostat_bookkeeping_without_jit_too():
     assert o["thermostat_kicks"] > 0 and o["collisions"] > 0
     assert abs(o["energy_total"] - o["energy_initial"]) < 1e-10 * (
         o["kinetic_energy"] + o["dissipated_energy"] + abs(o["thermostat_work"]))
+
+
+@pytest.mark.parametrize("phi", [0.2, 0.5, 0.8])
+def test_initial_temperature_and_momentum_exact(phi):
+    # compression with diameter (and mass) swaps must leave m<v_x^2> = T and zero momentum
+    sim = Simulation(n=256, phi=phi, temperature=0.7, mass_scaling=True, delta=0.15, seed=5)
+    st = sim._st
+    assert np.sum(st.mass[:, None] * st.vel**2) / (2 * 256) == pytest.approx(0.7, rel=1e-12)
+    assert np.allclose((st.mass[:, None] * st.vel).sum(0), 0.0, atol=1e-12)
+    assert np.allclose(st.mass, st.diam**2 / np.mean(st.diam**2), rtol=1e-12)

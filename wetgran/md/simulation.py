@@ -461,8 +461,9 @@ class Simulation:
                 st.fpar[K.F_LAM] = 1.0
             # rescale velocities to T (growth heats the system), remove drift, re-predict
             v = st.vel
-            v -= (mass[:, None] * v).sum(0) / mass.sum()
-            ks = float((mass[:, None] * v * v).sum())
+            m = st.mass    # swaps exchange masses together with diameters
+            v -= (m[:, None] * v).sum(0) / m.sum()
+            ks = float((m[:, None] * v * v).sum())
             v *= math.sqrt(2 * n * T / ks)
             if last:
                 break
