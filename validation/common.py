@@ -51,6 +51,15 @@ def run(study, size: str = "full", root: Path | None = None, client=None, n_work
     return res, table
 
 
+def reanalyze(study, size: str = "full", root: Path | None = None):
+    """Rewrite the summary table of a study from its raw sweep rows (nothing is run)."""
+    raw, summary, _ = paths(study.NAME, size, root)
+    df = pd.read_csv(raw)
+    table = study.analyze(df[df["status"] == "ok"])
+    table.to_csv(summary, index=False, float_format="%.6g")
+    return table
+
+
 def mean_sem(values, errors=None):
     """Mean over independent runs and its standard error.
 

@@ -88,6 +88,8 @@ def k_vs_t(t, out):
     st = wg.state(0.75, T, 0.07, "literal")
     a.semilogx(T, st.K, "k-", lw=1, label="theory K (literal at T; = per-dof at 2T)")
     a.semilogx(T, st.K_frozen, "C0--", lw=1, label="theory K_frozen")
+    a.semilogx(T, wg.state(0.75, 2 * T, 0.07, "literal").K, "C1:", lw=1,
+               label="theory K if bonds felt T_sum = 2T (excluded)")
     a.axhline(float(wg.k_sites(0.75, 0.07)), color="0.5", ls=":", label="K_sites(0.75, 0.07)")
     a.errorbar(t["T_sim"], t["K_sim"], t["K_sim_err"], xerr=t["T_sim_err"], fmt="o", color="C3", capsize=2,
                label="MD (N=512, thermostat rate 1)")

@@ -17,7 +17,7 @@ from . import common, s1_dry_eos, s2_contact_slope, s3_sticky, s4_k_vs_t, s5_iso
 from .cost import write_cost
 
 STUDIES = {"s1": s1_dry_eos, "s3": s3_sticky, "s4": s4_k_vs_t, "s5": s5_isotherms, "s5c": s5_isotherms.Checks,
-           "s2": s2_contact_slope}
+           "s2": s2_contact_slope, "s5h": s5_isotherms.Hot}
 
 
 def main(argv=None):
@@ -25,6 +25,7 @@ def main(argv=None):
     ap.add_argument("studies", nargs="*", help=f"subset of {', '.join(STUDIES)} (default all)")
     ap.add_argument("--tiny", action="store_true", help="tiny versions (smoke test)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--analyze", action="store_true", help="only rewrite the summary tables from the raw rows")
     ap.add_argument("--root", default=None, help="results folder (default validation/results)")
     args = ap.parse_args(argv)
     size = "tiny" if args.tiny else "full"
@@ -33,6 +34,11 @@ def main(argv=None):
             print(f"error: unknown study {k!r}; choose from {', '.join(STUDIES)}", file=sys.stderr)
             return 2
         st = STUDIES[k]
+        if args.analyze:
+            raw = common.paths(st.NAME, size, args.root)[0]
+            if raw.exists():
+                common.reanalyze(st, size, args.root)
+            continue
         res, table = common.run(st, size, root=args.root, n_workers=args.workers)
         print(f"{st.NAME}: {res.ok} ran, {res.skipped} skipped, {res.failed} failed", file=sys.stderr, flush=True)
         for e in res.errors[:3]:

@@ -4,7 +4,8 @@ Andersen thermostat (rate 1 per particle per unit time), N = 512, two seeds per 
 Columns of results/s4_k_vs_t.csv: T_target; T_sim, T_sim_err (measured m<v_x^2>); K_sim,
 K_sim_err (time-averaged bridges per particle); K_literal (theory K at T = T_sim, literal),
 K_perdof (theory at T = 2 T_sim, per-dof; identical bond factors, hence equal), K_sites,
-K_frozen_literal; diff_sigma = (K_sim - K_literal)/K_sim_err; runs, events, run_wall_s.
+K_frozen_literal; K_bonds_at_Tsum (literal theory at T = 2 T_sim, i.e. bond Boltzmann
+factors exp(-V/T_sum): the reading in which the bridges would feel the summed temperature); diff_sigma = (K_sim - K_literal)/K_sim_err; runs, events, run_wall_s.
 """
 import numpy as np
 import pandas as pd
@@ -41,6 +42,7 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
     t["K_perdof"] = np.asarray(pd_.K, float)
     t["K_sites"] = np.asarray(lit.K_sites, float) * np.ones_like(T)
     t["K_frozen_literal"] = np.asarray(lit.K_frozen, float)
+    t["K_bonds_at_Tsum"] = np.asarray(wg.state(0.75, 2 * T, 0.07, "literal").K, float)
     t["diff_sigma"] = (t["K_sim"] - t["K_literal"]) / t["K_sim_err"]
     return t[["T_target", "T_sim", "T_sim_err", "K_sim", "K_sim_err", "K_literal", "K_perdof", "K_sites",
-              "K_frozen_literal", "diff_sigma", "runs", "events", "run_wall_s"]]
+              "K_frozen_literal", "K_bonds_at_Tsum", "diff_sigma", "runs", "events", "run_wall_s"]]

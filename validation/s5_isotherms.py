@@ -7,7 +7,11 @@ literal at T = m<v_x^2> (= MD ``temperature``), per-dof at T = <m v.v> (= ``temp
 Columns of results/s5_isotherms.csv: T_target, phi; T_sim, T_sim_err; P_sim, P_sim_err;
 K_sim, K_sim_err; P_literal, P_perdof (theory at the measured T), P_dry (n T_sim (1 + 2 phi g_c));
 K_literal; dev_literal_sigma, dev_perdof_sigma ((P_sim - P_theory)/P_sim_err);
-largest_cluster_fraction, n_clusters (bridge network at the end, seed mean); phi_local_std
+Z_dry_md (the MD's own dry P/(nT) at this phi, from results/s1_dry_eos.csv, log-linear
+interpolation; NaN where not covered); wet/dry ratios that take the dry contact-value error
+out of the comparison: R_sim = P_sim/(n T_sim Z_dry_md), R_sim_err, R_literal =
+P_literal/P_dry, R_perdof = P_perdof/P_dry (P_dry = theory dry pressure at T_sim, i.e. the
+true kinetic temperature); largest_cluster_fraction, n_clusters (bridge network at the end, seed mean); phi_local_std
 (coarse-grained packing spread, 4 d cells); runs, events, run_wall_s.
 results/s5_checks.csv (same columns plus n, thermostat_rate): the dependence on thermostat
 rate and system size at phi = 0.8, T_target = 0.12 and phi = 0.5, T_target = 0.25.
@@ -47,6 +51,15 @@ def check_points(size="full"):
     return pts
 
 
+def _dry_md(phi):
+    p = common.RESULTS / "s1_dry_eos.csv"
+    if not p.exists():
+        return np.full(np.shape(phi), np.nan)
+    d = pd.read_csv(p).sort_values("phi")
+    z = np.exp(np.interp(phi, d["phi"], np.log(d["Z_sim"]), left=np.nan, right=np.nan))
+    return z
+
+
 def _theory(t):
     phi = t["phi"].to_numpy()
     T = t["T_sim"].to_numpy()
@@ -58,6 +71,12 @@ def _theory(t):
     t["K_literal"] = np.asarray(lit.K, float)
     t["dev_literal_sigma"] = (t["P_sim"] - t["P_literal"]) / t["P_sim_err"]
     t["dev_perdof_sigma"] = (t["P_sim"] - t["P_perdof"]) / t["P_sim_err"]
+    t["Z_dry_md"] = _dry_md(phi)
+    pdry_md = wg.number_density(phi) * T * t["Z_dry_md"]
+    t["R_sim"] = t["P_sim"] / pdry_md
+    t["R_sim_err"] = t["P_sim_err"] / pdry_md
+    t["R_literal"] = t["P_literal"] / t["P_dry"]
+    t["R_perdof"] = t["P_perdof"] / t["P_dry"]
     return t
 
 
@@ -74,9 +93,25 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
     t = _theory(t)
     lead = [c if c != "temperature" else "T_target" for c in by]
     cols = lead + ["T_sim", "T_sim_err", "P_sim", "P_sim_err", "K_sim", "K_sim_err", "P_literal", "P_perdof", "P_dry",
-                   "K_literal", "dev_literal_sigma", "dev_perdof_sigma", "largest_cluster_fraction", "n_clusters",
+                   "K_literal", "dev_literal_sigma", "dev_perdof_sigma", "Z_dry_md", "R_sim", "R_sim_err", "R_literal",
+                   "R_perdof", "largest_cluster_fraction", "n_clusters",
                    "phi_local_std", "runs", "events", "run_wall_s"]
     return t[cols]
+
+
+def hot_points(size="full"):
+    if size == "tiny":
+        return [_pt(64, 0.8, 0.5, 0, rate=5.0, evpp=60)]
+    return [_pt(512, p, t, 0, rate=5.0) for p in (0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6) for t in (0.4, 0.7)]
+
+
+class Hot:
+    """Two hotter isotherms (thermostat targets 0.4, 0.7 at rate 5): where the MD loop ends."""
+
+    NAME = "s5_hot"
+    TASK = "md"
+    points = staticmethod(hot_points)
+    analyze = staticmethod(analyze)
 
 
 class Checks:
