@@ -42,15 +42,17 @@ def events_per_second(n, dry, phi=0.5, events=None, seed=1, repeats=3):
     for _ in range(repeats):   # best of `repeats`: the machine is shared
         sim.reset_measurements()
         t0 = time.perf_counter()
+        c0 = time.process_time()
         sim.run(events=events)
+        cpu = time.process_time() - c0
         wall = time.perf_counter() - t0
-        if best is None or wall < best[0]:
-            best = (wall, sim.observables())
-    wall, o = best
+        if best is None or cpu < best[0]:
+            best = (cpu, wall, sim.observables())
+    cpu, wall, o = best
     return {
-        "n": n, "dry": dry, "init_s": t_init, "events": o["events"], "wall_s": wall,
-        "events_per_s": o["events"] / wall,
-        "collisions_per_s": o["collisions"] / wall,
+        "n": n, "dry": dry, "init_s": t_init, "events": o["events"], "wall_s": wall, "cpu_s": cpu,
+        "events_per_s": o["events"] / cpu, "events_per_wall_s": o["events"] / wall,
+        "collisions_per_s": o["collisions"] / cpu,
         "cell_fraction": o["cell_crossings"] / o["events"],
         "stale_per_event": o["stale_events"] / o["events"],
         "K": o["bridges_per_particle"], "T": o["temperature"], "Z": o["compressibility"],
@@ -64,17 +66,22 @@ def frame_cost(n=500, phi=0.5, frames=300, dt=1 / 30):
     for _ in range(30):   # warm the caches
         sim.advance(dt)
         sim.snapshot()
+    cpu = []
     for _ in range(frames):
         t0 = time.perf_counter()
+        c0 = time.process_time()
         evs.append(sim.advance(dt))
+        c1 = time.process_time()
         t1 = time.perf_counter()
         sim.snapshot()
         t2 = time.perf_counter()
         adv.append(t1 - t0)
         snap.append(t2 - t1)
+        cpu.append(c1 - c0)
     adv = np.array(adv) * 1e3
     snap = np.array(snap) * 1e3
     return {"n": n, "dt": dt, "events_per_frame": float(np.mean(evs)),
+            "advance_cpu_ms_mean": float(np.mean(cpu) * 1e3),
             "advance_ms_median": float(np.median(adv)), "advance_ms_max": float(adv.max()),
             "snapshot_ms_median": float(np.median(snap)), "snapshot_ms_max": float(snap.max())}
 
@@ -90,9 +97,9 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
     nsamp = int(round(t_run / sample_dt))
     wall = 0.0
     for _ in range(nsamp):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         sim.advance(sample_dt)
-        wall += time.perf_counter() - t0
+        wall += time.process_time() - t0
         bp = sim.bond_pairs()
         if len(bp):
             hist += np.histogram(sim.separations(bp), bins=edges)[0]
@@ -147,13 +154,14 @@ def main(argv=None):
 
 def _events(res, sizes):
     print("## Events per second (phi = 0.5, T = 0.5, s_crit = 0.07)\n")
-    print("| N | system | events/s | collisions/s | cell crossings | stale/event | K | init s |")
-    print("|---:|---|---:|---:|---:|---:|---:|---:|")
+    print(f"(load average before: {os.getloadavg()[0]:.1f}; events/s per CPU second, best of 3)\n")
+    print("| N | system | events/s (CPU) | events/s (wall) | collisions/s | cell crossings | stale/event | K | init s |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|")
     for n in sizes:
         for dry in (True, False):
             r = events_per_second(n, dry)
             res["events"].append(r)
-            print(f"| {n} | {'dry' if dry else 'wet'} | {r['events_per_s']:.3g} | "
+            print(f"| {n} | {'dry' if dry else 'wet'} | {r['events_per_s']:.3g} | {r['events_per_wall_s']:.3g} | "
                   f"{r['collisions_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | "
                   f"{r['stale_per_event']:.2f} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
 
@@ -162,7 +170,7 @@ def _frame(res):
     f = frame_cost()
     res["frame"] = f
     print("\n## Frame cost, N = 500, phi = 0.5, wet, advance(1/30)\n")
-    print(f"events/frame {f['events_per_frame']:.0f}; advance median {f['advance_ms_median']:.3f} ms, "
+    print(f"events/frame {f['events_per_frame']:.0f}; advance CPU mean {f['advance_cpu_ms_mean']:.3f} ms; advance median {f['advance_ms_median']:.3f} ms, "
           f"max {f['advance_ms_max']:.3f} ms; snapshot median {f['snapshot_ms_median']:.3f} ms, "
           f"max {f['snapshot_ms_max']:.3f} ms", flush=True)
 
@@ -170,7 +178,7 @@ def _frame(res):
 def _staircase(res, quick):
     print("\n## Staircase accuracy (N = 500, phi = 0.3, T = 0.5, s_crit = 0.07, thermostat 2)\n")
     print("| n_steps | max rel. dev. vs exp | L1 dev. vs exp | L1 dev. vs n_steps=32 | events/time | "
-          "wall ms/time | ms per 1/30 frame | T | K | Z | pair samples |")
+          "CPU ms/time | ms per 1/30 frame | T | K | Z | pair samples |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     steps = [1, 2, 4, 8, 16, 32]
     for ns in steps:
@@ -196,10 +204,10 @@ def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img"
         ax.semilogx([r["n"] for r in rows], [r["events_per_s"] / 1e6 for r in rows], "o-", label=lab)
     ax.axhline(0.14, color="gray", ls=":", label="DynamO (C++) ~1.4e5")
     ax.set_xlabel("N")
-    ax.set_ylabel("events / s  [1e6]")
+    ax.set_ylabel("events per CPU second  [1e6]")
     ax.set_ylim(0, None)
     ax.legend(fontsize=8)
-    ax.set_title("wetgran.md, phi=0.5, T=0.5 (1 core)", fontsize=9)
+    ax.set_title("wetgran.md, phi=0.5, T=0.5, one core (numba)", fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "md-events-per-second.png"), dpi=120)
     plt.close(fig)
