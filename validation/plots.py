@@ -102,22 +102,33 @@ def k_vs_t(t, out):
     plt.close(fig)
 
 
-def isotherms(t, out):
+def isotherms(t, out, hot=None):
+    if hot is not None and len(hot):
+        t = pd.concat([t, hot.assign(T_target=hot["T_target"])], ignore_index=True)
     temps = sorted(t["T_target"].unique())
-    fig, axes = plt.subplots(1, len(temps), figsize=(4.2 * len(temps), 4.2), squeeze=False)
-    for a, T0 in zip(axes[0], temps):
+    fig, axes = plt.subplots(2, len(temps), figsize=(3.3 * len(temps), 6.6), squeeze=False, sharex=True)
+    for j, T0 in enumerate(temps):
         g = t[t["T_target"] == T0].sort_values("phi")
         tm = g["T_sim"].mean()
+        a, b = axes[0][j], axes[1][j]
         a.errorbar(g["phi"], g["P_sim"], g["P_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD")
         a.plot(g["phi"], g["P_literal"], "k-", lw=1, label="theory, literal (T = T_MD)")
         a.plot(g["phi"], g["P_perdof"], "C0--", lw=1, label="theory, per-dof (T = 2 T_MD)")
-        a.plot(g["phi"], g["P_dry"], "C2:", lw=1, label="dry n T (1 + 2 phi g_c)")
+        a.plot(g["phi"], g["P_dry"], "C2:", lw=1, label="theory dry n T (1 + 2 phi g_c)")
         a.set_yscale("symlog", linthresh=0.1)
         a.axhline(0, color="0.7", lw=0.6)
-        a.set_title(f"T_target = {T0:g} (T_MD ~ {tm:.3f}, T_sum ~ {2 * tm:.3f})", fontsize=9)
-        a.set_xlabel("phi")
-        a.set_ylabel("P [E_cb/d^2]")
-    axes[0][0].legend(fontsize=7)
+        a.set_title(f"T_target {T0:g}: T_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
+        b.errorbar(g["phi"], g["R_sim"], g["R_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD / MD dry")
+        b.plot(g["phi"], g["R_literal"], "k-", lw=1, label="literal / dry")
+        b.plot(g["phi"], g["R_perdof"], "C0--", lw=1, label="per-dof / dry")
+        b.axhline(1, color="C2", ls=":", lw=1)
+        b.axhline(0, color="0.7", lw=0.6)
+        b.set_yscale("symlog", linthresh=0.1)
+        b.set_xlabel("phi")
+    axes[0][0].set_ylabel("P [E_cb/d^2]")
+    axes[1][0].set_ylabel("P / P_dry (same T)")
+    axes[0][0].legend(fontsize=6)
+    axes[1][0].legend(fontsize=6)
     fig.suptitle(f"Study 5: isotherms at s_crit = 0.07 (per-dof T_c = {wg.critical_point(0.07, 'per-dof').T_c:.4f} in T_sum)",
                  fontsize=10)
     fig.tight_layout()
@@ -134,7 +145,10 @@ def main(root=None):
                           ("s5_isotherms", isotherms, "val-isotherms.png")):
         t = _read(name, root)
         if t is not None and len(t):
-            fn(t, IMG / img)
+            if fn is isotherms:
+                fn(t, IMG / img, _read("s5_hot", root))
+            else:
+                fn(t, IMG / img)
             done.append(img)
     print("wrote " + ", ".join(done), file=sys.stderr)
     return 0

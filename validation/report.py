@@ -11,8 +11,11 @@ from .common import RESULTS
 
 
 def _pm(v, e, nd=3):
+    """v ± e with the error to two significant digits (at least ``nd`` decimals shown)."""
     if not np.isfinite(e):
         return f"{v:.{nd}f}"
+    if e > 0:
+        nd = max(nd, min(8, int(-np.floor(np.log10(e))) + 1))
     return f"{v:.{nd}f} ± {e:.{nd}f}"
 
 
@@ -40,8 +43,8 @@ def main(root=None):
     if t is not None:
         out.append("### Study 1\n\n" + md_table(t.sort_values("phi"), [
             ("phi", lambda r: f"{r.phi:g}"), ("P/(nT) MD", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
-            ("P/(nT) theory", lambda r: f"{r.Z_theory:.3f}"), ("g_c MD", lambda r: _pm(r.gc_sim, r.gc_sim_err)),
-            ("g_c theory", lambda r: f"{r.gc_theory:.3f}"), ("theory/MD - 1 [%]", lambda r: _pm(r.dev_pct, r.dev_pct_err, 2))]))
+            ("P/(nT) theory", lambda r: f"{r.Z_theory:.5g}"), ("g_c MD", lambda r: _pm(r.gc_sim, r.gc_sim_err)),
+            ("g_c theory", lambda r: f"{r.gc_theory:.5g}"), ("theory/MD - 1 [%]", lambda r: _pm(r.dev_pct, r.dev_pct_err, 2))]))
     t = rd("s2_contact_slope")
     if t is not None:
         out.append("### Study 2\n\n" + md_table(t, [

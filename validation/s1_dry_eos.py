@@ -5,7 +5,8 @@ Columns of results/s1_dry_eos.csv: phi; Z_sim, Z_sim_err (P/(nT) = compressibili
 mean over seeds, SEM from blocks and seeds); gc_sim, gc_sim_err = (Z - 1)/(2 phi);
 Z_theory = 1 + 2 phi g_c(phi) and gc_theory (merged contact value), gc_henderson, gc_dense
 (the two branches); dev_pct, dev_pct_err = 100 (gc_theory/gc_sim - 1); dev_sigma (deviation
-in units of the error); runs, events, run_wall_s.
+in units of the error); phi_local_std (spread of the packing fraction coarse-grained on
+4 d cells: the homogeneous reference for study 5); runs, events, run_wall_s.
 """
 import numpy as np
 import pandas as pd
@@ -44,6 +45,7 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
     t["dev_pct"] = 100 * (t["gc_theory"] / t["gc_sim"] - 1)
     t["dev_pct_err"] = 100 * t["gc_theory"] / t["gc_sim"] ** 2 * t["gc_sim_err"]
     t["dev_sigma"] = (t["gc_theory"] - t["gc_sim"]) / t["gc_sim_err"]
+    t["phi_local_std"] = raw.groupby("phi")["phi_local_std"].mean().reindex(t["phi"]).to_numpy()
     cols = ["phi", "Z_sim", "Z_sim_err", "Z_theory", "gc_sim", "gc_sim_err", "gc_theory", "gc_henderson", "gc_dense",
-            "dev_pct", "dev_pct_err", "dev_sigma", "runs", "events", "run_wall_s"]
+            "dev_pct", "dev_pct_err", "dev_sigma", "phi_local_std", "runs", "events", "run_wall_s"]
     return t[cols]

@@ -12,7 +12,8 @@ interpolation; NaN where not covered); wet/dry ratios that take the dry contact-
 out of the comparison: R_sim = P_sim/(n T_sim Z_dry_md), R_sim_err, R_literal =
 P_literal/P_dry, R_perdof = P_perdof/P_dry (P_dry = theory dry pressure at T_sim, i.e. the
 true kinetic temperature); largest_cluster_fraction, n_clusters (bridge network at the end, seed mean); phi_local_std
-(coarse-grained packing spread, 4 d cells); runs, events, run_wall_s.
+(coarse-grained packing spread, 4 d cells; seed mean) and phi_local_std_dry (the same for
+the dry fluid of study 1, interpolated: the homogeneous reference); runs, events, run_wall_s.
 results/s5_checks.csv (same columns plus n, thermostat_rate): the dependence on thermostat
 rate and system size at phi = 0.8, T_target = 0.12 and phi = 0.5, T_target = 0.25.
 """
@@ -51,13 +52,16 @@ def check_points(size="full"):
     return pts
 
 
-def _dry_md(phi):
+def _dry_md(phi, col="Z_sim", log=True):
     p = common.RESULTS / "s1_dry_eos.csv"
     if not p.exists():
         return np.full(np.shape(phi), np.nan)
     d = pd.read_csv(p).sort_values("phi")
-    z = np.exp(np.interp(phi, d["phi"], np.log(d["Z_sim"]), left=np.nan, right=np.nan))
-    return z
+    if col not in d:
+        return np.full(np.shape(phi), np.nan)
+    y = np.log(d[col]) if log else d[col]
+    z = np.interp(phi, d["phi"], y, left=np.nan, right=np.nan)
+    return np.exp(z) if log else z
 
 
 def _theory(t):
@@ -77,6 +81,7 @@ def _theory(t):
     t["R_sim_err"] = t["P_sim_err"] / pdry_md
     t["R_literal"] = t["P_literal"] / t["P_dry"]
     t["R_perdof"] = t["P_perdof"] / t["P_dry"]
+    t["phi_local_std_dry"] = _dry_md(phi, "phi_local_std", log=False)
     return t
 
 
@@ -95,7 +100,7 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
     cols = lead + ["T_sim", "T_sim_err", "P_sim", "P_sim_err", "K_sim", "K_sim_err", "P_literal", "P_perdof", "P_dry",
                    "K_literal", "dev_literal_sigma", "dev_perdof_sigma", "Z_dry_md", "R_sim", "R_sim_err", "R_literal",
                    "R_perdof", "largest_cluster_fraction", "n_clusters",
-                   "phi_local_std", "runs", "events", "run_wall_s"]
+                   "phi_local_std", "phi_local_std_dry", "runs", "events", "run_wall_s"]
     return t[cols]
 
 
