@@ -212,3 +212,11 @@ def test_cli_unreachable_scheduler(tmp_path, capsys):
                "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1", "--out", str(tmp_path / "u.csv")])
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("error: ") and err.count("\n") == 1
+
+
+def test_fit_contact_slope_fixed_intercept():
+    import numpy as np
+    s = np.linspace(0.005, 0.395, 40)
+    g = 1.3 * np.exp(-2.1 * 0.2 * 1.3 * s + 0.4 * s**2)
+    *_, z = fit_contact_slope(s, g, np.full(40, 1e6), 0.2, 0.25, g0=1.3)
+    assert z == pytest.approx(2.1, rel=1e-9)

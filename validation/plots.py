@@ -55,7 +55,11 @@ def contact_slope(t, out):
     a.axhline(wg.z_ao(), color="C0", ls="--", label=f"Z_AO = {wg.z_ao():.3f}")
     a.axhline(wg.z_corr(), color="C1", ls="-.", label=f"Z_corr = {wg.z_corr():.3f}")
     a.axhline(2.0, color="k", lw=1, label="Z = 2 (theory)")
-    a.errorbar(t["phi"], t["Z_sim"], t["Z_sim_err"], fmt="o", color="C3", capsize=2, label="MD, -g'(0)/(phi g(0)^2)")
+    a.errorbar(t["phi"], t["Z_sim"], t["Z_sim_err"], fmt="o", color="C3", capsize=2,
+               label="MD, -g'(0)/(phi g(0)^2), g(0) from P")
+    if "Z_free" in t:
+        a.errorbar(t["phi"] + 0.006, t["Z_free"], t["Z_free_err"], fmt="s", color="0.5", ms=4, capsize=2,
+                   label="MD, free-intercept fit")
     a.set_xlabel("phi")
     a.set_ylabel("Z")
     a.set_title("Study 2: near-contact slope of g(s) (dry, monodisperse)")

@@ -31,9 +31,10 @@ def md_table(df, cols, fmt=None):
     return head + "\n".join(lines) + "\n"
 
 
-def main(root=None):
+def sections(root=None) -> dict:
+    """Markdown tables keyed by study name."""
     root = Path(root) if root else RESULTS
-    out = []
+    out = {}
 
     def rd(n):
         p = root / f"{n}.csv"
@@ -41,31 +42,31 @@ def main(root=None):
 
     t = rd("s1_dry_eos")
     if t is not None:
-        out.append("### Study 1\n\n" + md_table(t.sort_values("phi"), [
+        out["s1"] = (md_table(t.sort_values("phi"), [
             ("phi", lambda r: f"{r.phi:g}"), ("P/(nT) MD", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
             ("P/(nT) theory", lambda r: f"{r.Z_theory:.5g}"), ("g_c MD", lambda r: _pm(r.gc_sim, r.gc_sim_err)),
             ("g_c theory", lambda r: f"{r.gc_theory:.5g}"), ("theory/MD - 1 [%]", lambda r: _pm(r.dev_pct, r.dev_pct_err, 2))]))
     t = rd("s2_contact_slope")
     if t is not None:
-        out.append("### Study 2\n\n" + md_table(t, [
-            ("phi", lambda r: f"{r.phi:g}"), ("Z MD", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
-            ("g(0) fit", lambda r: _pm(r.g0_fit, r.g0_fit_err)), ("g_c from P", lambda r: _pm(r.gc_virial, r.gc_virial_err)),
+        out["s2"] = (md_table(t, [
+            ("phi", lambda r: f"{r.phi:g}"), ("Z MD (g(0) from P)", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
+            ("Z MD (free fit)", lambda r: _pm(r.Z_free, r.Z_free_err)), ("g(0) fit", lambda r: _pm(r.g0_fit, r.g0_fit_err)), ("g_c from P", lambda r: _pm(r.gc_virial, r.gc_virial_err)),
             ("g_c theory", lambda r: f"{r.gc_theory:.3f}"), ("pairs", lambda r: f"{int(r.pairs):,}"), ("runs", "runs")]))
     t = rd("s3_sticky")
     if t is not None:
-        out.append("### Study 3\n\n" + md_table(t.sort_values(["phi", "s_crit"]), [
+        out["s3"] = (md_table(t.sort_values(["phi", "s_crit"]), [
             ("phi", lambda r: f"{r.phi:g}"), ("s_crit", lambda r: f"{r.s_crit:g}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
             ("K_sites(phi_o, s_crit)", lambda r: f"{r.K_sites_theory:.3f}"), ("MD - theory", lambda r: f"{r['diff']:+.3f}"),
             ("frozen/runs", lambda r: f"{int(r.frozen_runs)}/{int(r.runs)}"), ("T left", lambda r: f"{r.T_final:.3f}")]))
     t = rd("s4_k_vs_t")
     if t is not None:
-        out.append("### Study 4\n\n" + md_table(t, [
+        out["s4"] = (md_table(t, [
             ("T target", lambda r: f"{r.T_target:g}"), ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
             ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)), ("K theory", lambda r: f"{r.K_literal:.3f}"),
             ("(MD - theory)/err", lambda r: f"{r.diff_sigma:+.1f}")]))
     t = rd("s5_isotherms")
     if t is not None:
-        out.append("### Study 5\n\n" + md_table(t.sort_values(["T_target", "phi"]), [
+        out["s5"] = (md_table(t.sort_values(["T_target", "phi"]), [
             ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"),
             ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
             ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
@@ -74,18 +75,31 @@ def main(root=None):
             ("phi spread", lambda r: f"{r.phi_local_std:.3f}")]))
     t = rd("s5_checks")
     if t is not None:
-        out.append("### Study 5 checks\n\n" + md_table(t, [
+        out["s5c"] = (md_table(t, [
             ("phi", lambda r: f"{r.phi:g}"), ("T target", lambda r: f"{r.T_target:g}"), ("N", lambda r: f"{int(r.n)}"),
             ("rate", lambda r: f"{r.thermostat_rate:g}"), ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
             ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)), ("P literal(T MD)", lambda r: f"{r.P_literal:.3f}"),
             ("(P MD - P lit)/err", lambda r: f"{r.dev_literal_sigma:+.1f}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err))]))
     t = rd("cost")
     if t is not None:
-        out.append("### Cost\n\n" + md_table(t, [
+        out["cost"] = (md_table(t, [
             ("study", "study"), ("runs", lambda r: f"{int(r.runs)}"), ("events", lambda r: f"{r.events:.3g}"),
             ("one core [s]", lambda r: f"{r.cpu_wall_s:.0f}"), ("LocalCluster [s]", lambda r: f"{r.cluster_wall_s:.0f}"),
             ("speed-up", lambda r: f"{r.speedup:.2f}"), ("events/s (one core)", lambda r: f"{r.events_per_s:.3g}")]))
-    print("\n".join(out))
+    t = rd("s5_hot")
+    if t is not None:
+        out["s5h"] = md_table(t.sort_values(["T_target", "phi"]), [
+            ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"),
+            ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
+            ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
+            ("P/P_dry MD", lambda r: _pm(r.R_sim, r.R_sim_err)), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
+            ("K theory", lambda r: f"{r.K_literal:.3f}"), ("phi spread", lambda r: f"{r.phi_local_std:.3f}")])
+    return out
+
+
+def main(root=None):
+    for k, v in sections(root).items():
+        print(f"### {k}\n\n{v}")
     return 0
 
 

@@ -164,26 +164,38 @@ def md_free_cooling(params: dict) -> dict:
     return out
 
 
-def fit_contact_slope(s, g, counts, phi, s_fit):
-    """Weighted quadratic fit of ln g(s) on s < s_fit: returns (g0, g'(0), Z = -g'(0)/(phi g0^2))."""
+def fit_contact_slope(s, g, counts, phi, s_fit, g0=None):
+    """Weighted quadratic fit of ln g(s) on s < s_fit: returns (g0, g'(0), Z = -g'(0)/(phi g0^2)).
+
+    With ``g0`` given (e.g. the contact value from the pressure) the intercept is fixed and only
+    slope and curvature are fitted, which removes the intercept-slope correlation.
+    """
     s = np.asarray(s, float)
     g = np.asarray(g, float)
     c = np.asarray(counts, float)
     sel = (s < s_fit) & (c > 0)
     w = np.sqrt(c[sel])  # relative Poisson error of g is 1/sqrt(count): weight of ln g
-    A = np.vstack([np.ones(sel.sum()), s[sel], s[sel] ** 2]).T
-    coef, *_ = np.linalg.lstsq(A * w[:, None], np.log(g[sel]) * w, rcond=None)
-    g0 = math.exp(coef[0])
-    dg0 = coef[1] * g0
+    y = np.log(g[sel])
+    if g0 is None:
+        A = np.vstack([np.ones(sel.sum()), s[sel], s[sel] ** 2]).T
+        coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
+        g0 = math.exp(coef[0])
+        slope = coef[1]
+    else:
+        A = np.vstack([s[sel], s[sel] ** 2]).T
+        coef, *_ = np.linalg.lstsq(A * w[:, None], (y - math.log(g0)) * w, rcond=None)
+        slope = coef[0]
+    dg0 = slope * g0
     return g0, dg0, -dg0 / (phi * g0 * g0)
 
 
 def md_contact_slope(params: dict) -> dict:
     """Dry g(s) near contact from ``samples`` snapshots ``dt`` apart, in ``blocks`` blocks.
 
-    Z = -g'(0)/(phi g(0)^2) (DefinitionZ) from a weighted quadratic fit of ln g(s) on
-    s < ``s_fit`` per block; mean and SEM over blocks.  Also the compressibility factor,
-    and the contact value from the pressure, g_c = (P/(nT) - 1)/(2 phi).
+    Z = -g'(0)/(phi g(0)^2) (DefinitionZ) per block from a weighted quadratic fit of ln g(s)
+    on s < ``s_fit``, two ways: ``Z`` with a free intercept, ``Z_fixed`` with g(0) fixed to the
+    block's contact value from the pressure, g_c = (P/(nT) - 1)/(2 phi) (exact for hard discs,
+    monodisperse); mean and SEM over blocks.
     """
     p = {**MD_DEFAULTS, "dry": True, "free_cooling": True, "delta": 0.0, "temperature": 1.0, "equilibrate": 100_000,
          "samples": 2000, "blocks": 10, "dt": 0.3, "s_max": 0.4, "bins": 40, "s_fit": 0.25, **params}
@@ -194,33 +206,41 @@ def md_contact_slope(params: dict) -> dict:
     edges = np.linspace(0.0, p["s_max"], int(p["bins"]) + 1)
     sc = 0.5 * (edges[1:] + edges[:-1])
     Lx, Ly = sim.box
+    phi = sim.phi
     per = max(1, int(p["samples"]) // int(p["blocks"]))
+    sum_sig = (n - 1) * float(np.sum(sim._st.diam))
+    ideal1 = np.pi * np.diff(edges) / (Lx * Ly) * (n * (n - 1) * sc + sum_sig)
     hist_tot = np.zeros(sc.size)
-    zs, g0s, comps = [], [], []
+    zs, zfs, g0s, gvs, comps = [], [], [], [], []
     events = 0
-    sim.reset_measurements()
     for _ in range(int(p["blocks"])):
+        sim.reset_measurements()
         hist = np.zeros(sc.size)
         for _ in range(per):
             events += sim.advance(float(p["dt"]))
             _, s = sim._near_pairs(float(p["s_max"]))
             hist += np.histogram(s, bins=edges)[0]
-        sum_sig = (n - 1) * float(np.sum(sim._st.diam))
-        ideal = np.pi * np.diff(edges) / (Lx * Ly) * (n * (n - 1) * sc + sum_sig) * per
-        g0, dg0, z = fit_contact_slope(sc, hist / ideal, hist, sim.phi, float(p["s_fit"]))
+        o = sim.observables()
+        gv = (o["compressibility"] - 1.0) / (2.0 * phi)
+        g0, _, z = fit_contact_slope(sc, hist / (ideal1 * per), hist, phi, float(p["s_fit"]))
+        _, _, zf = fit_contact_slope(sc, hist / (ideal1 * per), hist, phi, float(p["s_fit"]), g0=gv)
         zs.append(z)
+        zfs.append(zf)
         g0s.append(g0)
+        gvs.append(gv)
+        comps.append(o["compressibility"])
         hist_tot += hist
-    o = sim.observables()
-    sum_sig = (n - 1) * float(np.sum(sim._st.diam))
-    ideal = np.pi * np.diff(edges) / (Lx * Ly) * (n * (n - 1) * sc + sum_sig) * per * int(p["blocks"])
-    g_all = hist_tot / ideal
-    g0, dg0, z = fit_contact_slope(sc, g_all, hist_tot, sim.phi, float(p["s_fit"]))
     nb = len(zs)
-    out = {"Z": z, "Z_err": float(np.std(zs, ddof=1) / math.sqrt(nb)) if nb > 1 else float("nan"),
-           "g0_fit": g0, "g0_fit_err": float(np.std(g0s, ddof=1) / math.sqrt(nb)) if nb > 1 else float("nan"),
-           "dg0_fit": dg0, "compressibility": o["compressibility"], "temperature": o["temperature"],
-           "g_c_virial": (o["compressibility"] - 1.0) / (2.0 * sim.phi), "phi_actual": sim.phi,
+    g_all = hist_tot / (ideal1 * per * nb)
+
+    def sem(x):
+        return float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else float("nan")
+
+    o = sim.observables()
+    out = {"Z": float(np.mean(zs)), "Z_err": sem(zs), "Z_fixed": float(np.mean(zfs)), "Z_fixed_err": sem(zfs),
+           "g0_fit": float(np.mean(g0s)), "g0_fit_err": sem(g0s), "compressibility": float(np.mean(comps)),
+           "compressibility_err": sem(comps), "temperature": o["temperature"],
+           "g_c_virial": float(np.mean(gvs)), "g_c_virial_err": sem(gvs), "phi_actual": phi,
            "pairs_counted": int(hist_tot.sum()), "events": events + int(p["equilibrate"]),
            "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"],
            "g_of_s": " ".join(f"{x:.5f}" for x in g_all)}
