@@ -101,3 +101,17 @@ def test_initial_temperature_and_momentum_exact(phi):
     assert np.sum(st.mass[:, None] * st.vel**2) / (2 * 256) == pytest.approx(0.7, rel=1e-12)
     assert np.allclose((st.mass[:, None] * st.vel).sum(0), 0.0, atol=1e-12)
     assert np.allclose(st.mass, st.diam**2 / np.mean(st.diam**2), rtol=1e-12)
+
+
+def test_unreachable_density_is_a_clear_value_error():
+    # 100 discs in a square box fit no triangular crystal dense enough for phi = 0.89
+    from wetgran.md import CompressionError
+    with pytest.raises(ValueError, match=r"phi=0.89 cannot be reached for n=100.*Use phi <= 0\.8"):
+        Simulation(n=100, phi=0.89, seed=0)
+    assert issubclass(CompressionError, ValueError)
+
+
+@pytest.mark.parametrize("n", [300, 500])
+def test_dense_initialisation_for_app_sizes(n):
+    sim = Simulation(n=n, phi=0.89, seed=0)
+    assert sim.max_overlap() < 1e-9 and sim.phi == pytest.approx(0.89, rel=1e-12)

@@ -7,6 +7,6 @@ potential), Andersen thermostat or free cooling.  Independent of the analytic co
 >>> sim = Simulation(n=256, phi=0.4, temperature=0.5)   # doctest: +SKIP
 >>> sim.run(events=100_000); sim.observables()["compressibility"]   # doctest: +SKIP
 """
-from .simulation import MAX_BONDS, MDState, Simulation
+from .simulation import MAX_BONDS, CompressionError, MDState, Simulation
 
-__all__ = ["Simulation", "MDState", "MAX_BONDS"]
+__all__ = ["Simulation", "MDState", "MAX_BONDS", "CompressionError"]

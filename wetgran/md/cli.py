@@ -82,7 +82,7 @@ def main(args) -> int:
                          thermostat_rate=args.thermostat_rate, free_cooling=args.free_cooling,
                          seed=args.seed)
         t_init = time.perf_counter() - t0
-    except (ValueError, RuntimeError) as exc:
+    except (ValueError, RuntimeError) as exc:  # CompressionError is a ValueError
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2)
     sim.run(events=20 * sim.n if eq is None else eq)

@@ -74,6 +74,11 @@ class MDState:
         return MDState(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
 
 
+class CompressionError(ValueError):
+    """The requested packing fraction could not be reached for this n / box (a ValueError:
+    the parameter combination is invalid)."""
+
+
 def _check_range(name, value, lo, hi, lo_open, hi_open, text):
     try:
         v = float(value)
@@ -366,8 +371,10 @@ class Simulation:
         rng_state = _seed_rng_state(gen)
         if lam0 < 1.0:
             lattice = phi > PHI_LATTICE
+            slow = math.sqrt(max(phi - 0.012, 0.0) / phi) if lattice and phi > 0.86 else None
             pos = self._ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen,
-                                rate=0.005 if lattice else 0.02, swaps=200 if lattice else 10)
+                                rate=0.005 if lattice else 0.02, swaps=200 if lattice else 10,
+                                slow_from=slow)
         # spatial (Morton) order of the particle indices: neighbours close in memory
         order = _morton_order(pos, Lx, Ly, dmax)
         pos, vel, diam, mass = pos[order], vel[order], diam[order], mass[order]
@@ -434,8 +441,15 @@ class Simulation:
         return pos
 
     @staticmethod
-    def _ls_grow(pos, vel, diam, mass, box, lam0, T, gen, rate=0.02, max_events=None, swaps=10):
-        """Lubachevsky-Stillinger growth of the diameter scale from lam0 to 1 (dry, exact)."""
+    def _ls_grow(pos, vel, diam, mass, box, lam0, T, gen, rate=0.02, max_events=None, swaps=10,
+                 chunk_cap=2000, slow_from=None):
+        """Lubachevsky-Stillinger growth of the diameter scale from lam0 to 1 (dry, exact).
+
+        Velocities are rescaled to T and diameter swaps attempted every half time unit.
+        From the diameter scale ``slow_from`` on, the growth rate is divided by 5 and the
+        swap effort multiplied by 10.  A chunk needing more than ``chunk_cap`` events per
+        particle means the packing has jammed.
+        """
         n = pos.shape[0]
         st = _new_state(pos, vel, diam, mass, box, s_crit=0.07, n_steps=1, dry=True,
                         temperature=T, rate_pp=0.0, free_cooling=True,
@@ -444,19 +458,37 @@ class Simulation:
             max_events = 10000 * n + 10**6
         total = 0
         chunk_t = 0.5
+        cap = chunk_cap * n
+        rate_min = rate * 1e-3
         while st.fpar[K.F_LAM] < 1.0:
             remaining = (1.0 - st.fpar[K.F_LAM]) / rate
             last = remaining <= chunk_t
             dt = remaining if last else chunk_t
-            chunk_cap = 2000 * n
-            done = K.run_kernel(*st.args(), chunk_cap, dt)
+            if slow_from is not None and st.fpar[K.F_LAM] >= slow_from:
+                # final approach to a dense target: grow slowly, swap a lot
+                rate *= 0.2
+                swaps *= 3
+                st.fpar[K.F_GROW] = rate
+                slow_from = None
+                K.predict_all(*st.predict_args())
+                continue
+            done = K.run_kernel(*st.args(), cap, dt)
             total += done
-            if done >= chunk_cap or total >= max_events:
+            if done >= cap and rate > rate_min and total < max_events:
+                # nearly jammed: slow down further and swap harder
+                rate *= 0.3
+                swaps = min(2 * swaps, 3000)
+                st.fpar[K.F_GROW] = rate
+                last = False
+            elif done >= cap or total >= max_events:
                 phi_now = float(np.sum(np.pi * diam**2 / 4)) * st.fpar[K.F_LAM] ** 2 / (box[0] * box[1])
-                raise RuntimeError(
-                    f"compression (Lubachevsky-Stillinger growth with diameter swaps) jammed at "
-                    f"phi={phi_now:.4f}: the box admits no triangular lattice dense enough for "
-                    f"this n and aspect; try a lower phi, another n (e.g. 1000 or 4096) or aspect")
+                phi_target = phi_now / st.fpar[K.F_LAM] ** 2
+                raise CompressionError(
+                    f"phi={phi_target:.4g} cannot be reached for n={n}: compression (Lubachevsky-"
+                    f"Stillinger growth with diameter swaps) jammed at phi={phi_now:.4f}; this "
+                    f"periodic box fits no dense enough triangular crystal. Use phi <= "
+                    f"{math.floor((phi_now - 0.002) * 1000) / 1000:.3f}, another n (e.g. 1000, 2000, 4096) "
+                    f"or another aspect")
             if last:
                 st.fpar[K.F_LAM] = 1.0
             # rescale velocities to T (growth heats the system), remove drift, re-predict
