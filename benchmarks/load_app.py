@@ -98,9 +98,12 @@ class Server:
         f = open(f"/proc/{self.proc.pid}/stat").read().rsplit(")", 1)[1].split()
         return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
 
-    def errors(self):
+    def log_text(self):
         self.log.flush()
-        text = self.log_path.read_text()
+        return self.log_path.read_text()
+
+    def errors(self):
+        text = self.log_text()
         return [ln for ln in text.splitlines() if "Traceback" in ln or "ERROR" in ln or "Exception" in ln]
 
     def stop(self):
@@ -189,36 +192,49 @@ def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
             page.wait_for_timeout(int(seconds * 1000))
             f1 = page.evaluate("() => window.__wg.frames")
             dt = time.time() - t0
+            tick_ms = float(page.locator(".wg-tick-ms").first.text_content())
             page.locator(".wg-play button").first.click()
-            out[str(n)] = round((f1 - f0) / dt, 1)
+            out[str(n)] = {"fps": round((f1 - f0) / dt, 1), "server_ms_per_frame": tick_ms}
             ctx.close()
     finally:
         b.close()
     return out
 
 
-def measure_load(srv, p, sessions=20, seconds=60.0, n=500):
+JS_ACKED = "() => { const m = Bokeh.documents[0].get_model_by_name('sim_ack'); if (!m) return -1;" \
+    " const d = m.data; const v = d instanceof Map ? d.get('n') : d['n']; return v[0]; }"
+
+
+def measure_load(srv, p, sessions=20, seconds=60.0, n=500, render=False):
+    """``sessions`` browser sessions play at once.  Without ``render`` each page goes back to
+    the equation-of-state tab after pressing play: the server still advances, snapshots
+    and sends every frame and the page still receives and acknowledges it, but Chromium
+    does not draw it (on a 2-core machine 20 drawing pages starve everything else)."""
     b = _browser(p)
     out = {"sessions": sessions, "seconds": seconds, "n": n}
     pages = []
     try:
         out["rss_idle_mb"] = round(srv.rss_mb(), 1)
-        for i in range(sessions):
+        t_open = time.time()
+        for i in range(sessions):          # open every session first, then start them all
             ctx = b.new_context(viewport={"width": 1280, "height": 900})
             page = ctx.new_page()
             open_app(page, srv.url, f"?T={0.2 + 0.01 * i:.2f}")
             page.locator(".bk-tab", has_text="Live simulation").first.click()
-            page.wait_for_selector(".wg-frame", timeout=60_000)
-            page.locator(".wg-play button").first.click()
+            page.wait_for_selector(".wg-frame", timeout=120_000)
             pages.append((ctx, page))
+            print(f"session {i + 1}/{sessions} open", file=sys.stderr, flush=True)
+        out["open_all_s"] = round(time.time() - t_open, 1)
         out["rss_all_open_mb"] = round(srv.rss_mb(), 1)
+        for _, page in pages:
+            page.locator(".wg-play button").first.click()
+            if not render:
+                page.locator(".bk-tab", has_text="Equation of state").first.click()
+        time.sleep(5.0)
+        out["rss_playing_mb"] = round(srv.rss_mb(), 1)
 
-        def frames():
-            vals = []
-            for _, pg in pages:
-                t = pg.locator(".wg-frame").first.text_content()
-                vals.append(int(t))
-            return vals
+        def frames():       # frames each page received and acknowledged
+            return [int(pg.evaluate(JS_ACKED)) for _, pg in pages]
 
         f0, c0, t0 = frames(), srv.cpu_s(), time.time()
         rss = []
@@ -234,15 +250,24 @@ def measure_load(srv, p, sessions=20, seconds=60.0, n=500):
         out["server_cpu_fraction"] = round((c1 - c0) / dt, 2)
         # independence: every session has its own counter (they started at different times)
         out["distinct_frame_counts"] = len(set(f1))
+        out["server_errors_while_running"] = srv.errors()[:10]
+        n_destroyed0 = srv.log_text().count("wgdash: session destroyed")
         for ctx, _ in pages:
             ctx.close()
         pages = []
-        time.sleep(6.0)                  # session destruction (check interval 2 s, lifetime 2 s)
+        t_close = time.time()
+        while time.time() - t_close < 60:  # session destruction (check interval 2 s, lifetime 2 s)
+            time.sleep(1.0)
+            if srv.log_text().count("wgdash: session destroyed") - n_destroyed0 >= sessions:
+                break
+        out["sessions_destroyed"] = srv.log_text().count("wgdash: session destroyed") - n_destroyed0
+        out["destroy_wait_s"] = round(time.time() - t_close, 1)
+        time.sleep(2.0)
         c2, t2 = srv.cpu_s(), time.time()
         time.sleep(5.0)
         out["server_cpu_fraction_after_close"] = round((srv.cpu_s() - c2) / (time.time() - t2), 3)
         out["rss_after_close_mb"] = round(srv.rss_mb(), 1)
-        out["server_errors"] = srv.errors()[:10]
+
     finally:
         for ctx, _ in pages:
             ctx.close()
@@ -257,11 +282,13 @@ def main(argv=None):
     ap.add_argument("--seconds", type=float, default=None, help="measurement window (fps: 10, load: 60)")
     ap.add_argument("--sessions", type=int, default=20, help="concurrent sessions (load), at most 40")
     ap.add_argument("--n", type=int, default=500, help="discs per simulation (load)")
+    ap.add_argument("--render", action="store_true", help="load: keep every page drawing the simulation")
     ap.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     a = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
-    result = {"mode": a.mode, "cpu_count": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+    result = {"mode": a.mode, "cpu_count": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+              "loadavg_start": [round(x, 2) for x in os.getloadavg()]}
     srv = Server()
     try:
         with sync_playwright() as p:
@@ -270,9 +297,11 @@ def main(argv=None):
             if a.mode in ("fps", "all"):
                 result["fps"] = measure_fps(srv, p, seconds=a.seconds or 10.0)
             if a.mode in ("load", "all"):
-                result["load"] = measure_load(srv, p, min(a.sessions, 40), min(a.seconds or 60.0, 300.0), a.n)
+                result["load"] = measure_load(srv, p, min(a.sessions, 40), min(a.seconds or 60.0, 300.0), a.n,
+                                              a.render)
     finally:
         srv.stop()
+    result["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     text = json.dumps(result, indent=2)
     print(text)
     if a.out:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import html
+import sys
 
 import panel as pn
 
@@ -132,12 +133,19 @@ def _repro_pane():
     return pane
 
 
+def _destroyed(live):
+    """Stop the session's periodic callback and drop its simulation."""
+    frames = live.frame
+    live.stop()
+    print(f"wgdash: session destroyed, callback stopped after {frames} frames", file=sys.stderr, flush=True)
+
+
 def create_app():
     """Build one session's template (call once per session)."""
     dash = Dashboard(_args())
     live = LivePanel(dash)
     dash.sync_location()
-    pn.state.on_session_destroyed(lambda ctx: live.stop())
+    pn.state.on_session_destroyed(lambda ctx: _destroyed(live))
     P = dash.panes
     grid = pn.GridBox(P["phase"], P["ks_T"], P["ratio"], P["ks_phi"], P["critical_line"],
                       P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout,
@@ -147,7 +155,7 @@ def create_app():
     tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live.layout()),
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
                    ("About", pn.pane.Markdown(ABOUT, sizing_mode="stretch_width")),
-                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=True)
+                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
     tabs.param.watch(lambda e: live.show(e.new == 1), "active")
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,

@@ -12,16 +12,20 @@ import time
 
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource, HoverTool, LinearColorMapper, Range1d
+from bokeh.models import ColumnDataSource, CustomJS, HoverTool, LinearColorMapper, Range1d
 from bokeh.palettes import Category20_20, Viridis8
 from bokeh.plotting import figure
 
 import wetgran as wg
 
-PERIOD_MS = 33
+PERIOD_MS = 25
+#: frames sent but not yet drawn by the browser before ticks pause (backpressure: a slow
+#: client never makes the server queue frames, so memory stays bounded)
+MAX_IN_FLIGHT = 2
 MD_PHI_MAX = 0.89          # wetgran.md accepts phi <= 0.89
 TRACE_LEN = 400
-OBS_EVERY = 5              # frames per measurement window of the traces
+OBS_EVERY = 8              # frames per measurement window of the traces
+REF_EVERY = 10             # trace windows between moves of the theory reference lines
 CLUSTER_PALETTE = ["#d9d9d9"] + list(Category20_20)
 BOND_PALETTE = list(Viridis8)
 
@@ -46,6 +50,8 @@ class LivePanel:
         self._busy = False
         self.frame = 0
         self.skipped = 0
+        self.waiting = 0
+        self.tick_ms = 0.0
         self._t_start = None
         self._frames_start = 0
         self.fps = 0.0
@@ -63,6 +69,14 @@ class LivePanel:
         self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
         self.bridges = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []}, name="sim_bridges")
         self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")
+        # the browser acknowledges each drawn frame (after the next animation frame)
+        self.ack = ColumnDataSource({"n": [0]}, name="sim_ack")
+        self.discs.js_on_change("data", CustomJS(args={"ack": self.ack}, code="""
+            requestAnimationFrame(() => { ack.data = {n: [ack.data.n[0] + 1]}; });"""))
+        self.ack.on_change("data", self._on_ack)
+        self.sent = 0
+        self.acked = 0
+        self.backpressure = bool(self.doc is not None and getattr(self.doc, "session_context", None))
         self.mapper = LinearColorMapper(palette=CLUSTER_PALETTE, low=-1.5, high=19.5)
         f = figure(title="Event-driven MD (discs to scale, bridges as segments)", match_aspect=True,
                    tools="pan,wheel_zoom,reset,save", name="fig_sim", width=560, height=560,
@@ -78,7 +92,8 @@ class LivePanel:
             tf = figure(height=175, sizing_mode="stretch_width", min_width=300, tools="pan,wheel_zoom,reset,save",
                         name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab,
                         toolbar_location="right")
-            tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
+            measured = tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
+            tf.x_range.renderers = [measured]   # the reference line runs ahead; the axis follows the data
             sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
             tf.line("t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2, legend_label="theory")
             tf.legend.location = "top_left"
@@ -173,8 +188,9 @@ class LivePanel:
             f"6 % polydispersity. Changing a slider restarts the simulation.</div>")
 
     def _draw_reference(self):
-        t1 = max(1.0, self.sim.time if self.sim is not None else 1.0)
-        t0 = self.traces.data["t"][0] if len(self.traces.data["t"]) else 0.0
+        now = self.sim.time if self.sim is not None else 0.0
+        t1 = now + REF_EVERY * OBS_EVERY * float(self.dt_w.value) + 1.0
+        t0 = self.traces.data["t"][0] if len(self.traces.data["t"]) else now
         for col, sp in self.spans.items():
             v = self.ref[col]
             sp.data = {"t": [float(t0), float(t1)], "v": [v, v] if np.isfinite(v) else [0.0, 0.0]}
@@ -202,17 +218,27 @@ class LivePanel:
         a, b = a[keep], b[keep]
         f32 = np.float32
         with pn.io.hold(self.doc):
+            self.sent += 1
             self.discs.data = {"x": pos[:, 0].astype(f32), "y": pos[:, 1].astype(f32),
                                "r": (0.5 * snap["diameters"]).astype(f32), "c": c.astype(f32),
                                "nb": nb.astype(np.int32)}
             self.bridges.data = {"x0": a[:, 0].astype(f32), "y0": a[:, 1].astype(f32),
                                  "x1": b[:, 0].astype(f32), "y1": b[:, 1].astype(f32)}
 
+    def _on_ack(self, attr, old, new):
+        try:
+            self.acked = int(new["n"][0])
+        except (KeyError, IndexError, TypeError, ValueError):
+            pass
+
     def tick(self):
         if self._busy:          # never run two ticks at once
             self.skipped += 1
             return
         if self.sim is None:
+            return
+        if self.backpressure and self.sent - self.acked > MAX_IN_FLIGHT:
+            self.waiting += 1   # the browser has not drawn the last frames yet
             return
         self._busy = True
         try:
@@ -222,12 +248,14 @@ class LivePanel:
             self.sim.advance(float(self.dt_w.value))
             self.frame += 1
             self.draw()
+            self.tick_ms = 0.9 * self.tick_ms + 0.1 * 1e3 * (time.perf_counter() - now)
             if self.frame % OBS_EVERY == 0:
                 obs = self.sim.observables()
                 self.sim.reset_measurements()
                 self.traces.stream({"t": [obs["time"]], "T": [obs["temperature"]], "P": [obs["pressure"]],
                                     "K": [obs["bridges_per_particle"]]}, rollover=TRACE_LEN)
-                self._draw_reference()
+                if (self.frame // OBS_EVERY) % REF_EVERY == 0:
+                    self._draw_reference()
                 el = now - self._t_start
                 if el > 0:
                     self.fps = (self.frame - self._frames_start) / el
@@ -245,12 +273,14 @@ class LivePanel:
         self.status.object = (
             f'<div style="font-size:0.85em">N = {self.sim.n}, box {self.sim.box[0]:.1f} × {self.sim.box[1]:.1f} d, '
             f'MD time {self.sim.time:.1f}; frame <span class="wg-frame">{self.frame}</span>; '
-            f'<span class="wg-sim-state">{state}</span>; server ticks/s {self.fps:.1f}</div>')
+            f'<span class="wg-sim-state">{state}</span>; frames/s {self.fps:.1f} '
+            f'(server <span class="wg-tick-ms">{self.tick_ms:.1f}</span> ms per frame)</div>')
 
     def _on_play(self, event):
         if event.new:
             if self._dirty or self.sim is None:
                 self.rebuild()
+            self.sent = self.acked
             self.play.name = "Pause"
             if self.cb is None:
                 self.cb = pn.state.add_periodic_callback(self.tick, period=PERIOD_MS, start=True)
