@@ -11,6 +11,7 @@ import panel as pn
 import wetgran as wg
 
 from . import theory as th
+from ._compat import LABEL, label  # noqa: F401
 from .plots import FAMILY_COLORS, EOSPlots
 
 UNITS = {
@@ -62,22 +63,22 @@ class Dashboard:
         conv0 = args.get("convention", "per-dof")
         conv0 = conv0 if conv0 in wg.CONVENTIONS else "per-dof"
         sc0 = str(args.get("self_consistent", "false")).lower() in ("true", "1", "yes")
-        self.s_w = pn.widgets.FloatSlider(name="s_crit [d] (rupture length)", start=th.S_RANGE[0],
+        self.s_w = pn.widgets.FloatSlider(**label("s_crit [d] (rupture length)"), start=th.S_RANGE[0],
                                           end=th.S_RANGE[1], step=th.S_STEP, value=s0, format="0.000",
                                           css_classes=["wg-slider-s"], sizing_mode="stretch_width")
-        self.T_w = pn.widgets.FloatSlider(name="T [E_cb] (granular temperature)", start=th.T_RANGE[0],
+        self.T_w = pn.widgets.FloatSlider(**label("T [E_cb] (granular temperature)"), start=th.T_RANGE[0],
                                           end=th.T_RANGE[1], step=th.T_STEP, value=t0, format="0.000",
                                           css_classes=["wg-slider-T"], sizing_mode="stretch_width")
-        self.phi_w = pn.widgets.FloatSlider(name="φ (packing fraction)", start=th.phi_lower(s0),
+        self.phi_w = pn.widgets.FloatSlider(**label("φ (packing fraction)"), start=th.phi_lower(s0),
                                             end=th.PHI_RANGE[1], step=th.PHI_STEP, value=p0, format="0.000",
                                             css_classes=["wg-slider-phi"], sizing_mode="stretch_width")
-        self.conv_w = pn.widgets.RadioButtonGroup(name="convention", options=["per-dof", "literal"],
+        self.conv_w = pn.widgets.RadioButtonGroup(**label("convention"), options=["per-dof", "literal"],
                                                   value=conv0, css_classes=["wg-convention"],
                                                   button_type="primary", button_style="outline",
                                                   sizing_mode="stretch_width")
-        self.sc_w = pn.widgets.Checkbox(name="self-consistent K (appendix)", value=sc0,
+        self.sc_w = pn.widgets.Checkbox(**label("self-consistent K (appendix)"), value=sc0,
                                         css_classes=["wg-selfconsistent"])
-        self.T_fine = pn.widgets.FloatInput(name="T exact", value=t0, step=0.001, start=th.T_RANGE[0],
+        self.T_fine = pn.widgets.FloatInput(**label("T exact"), value=t0, step=0.001, start=th.T_RANGE[0],
                                             end=th.T_RANGE[1], format="0.000", width=110,
                                             css_classes=["wg-T-input"])
         self.notice = pn.pane.HTML(self._notice_html(msg), css_classes=["wg-notice"], height=60,

@@ -18,6 +18,8 @@ from bokeh.plotting import figure
 
 import wetgran as wg
 
+from ._compat import LABEL, label
+
 PERIOD_MS = 25
 #: frames sent but not yet drawn by the browser before ticks pause (backpressure: a slow
 #: client never makes the server queue frames, so memory stays bounded)
@@ -55,15 +57,15 @@ class LivePanel:
         self._t_start = None
         self._frames_start = 0
         self.fps = 0.0
-        self.play = pn.widgets.Toggle(name="Play", value=False, button_type="success",
+        self.play = pn.widgets.Toggle(**label("Play"), value=False, button_type="success",
                                       css_classes=["wg-play"], width=110)
-        self.reset = pn.widgets.Button(name="Reset", button_type="warning", css_classes=["wg-reset"], width=110)
-        self.n_w = pn.widgets.IntSlider(name="N (discs)", start=100, end=2000, step=100, value=500,
+        self.reset = pn.widgets.Button(**label("Reset"), button_type="warning", css_classes=["wg-reset"], width=110)
+        self.n_w = pn.widgets.IntSlider(**label("N (discs)"), start=100, end=2000, step=100, value=500,
                                         css_classes=["wg-slider-N"], width=260)
-        self.color_w = pn.widgets.RadioButtonGroup(name="colour", options=["cluster", "bonds"], value="cluster",
+        self.color_w = pn.widgets.RadioButtonGroup(**label("colour"), options=["cluster", "bonds"], value="cluster",
                                                    css_classes=["wg-colour"], button_type="primary",
                                                    button_style="outline", width=200)
-        self.dt_w = pn.widgets.FloatSlider(name="MD time per frame [d √(m/E_cb)]", start=0.01, end=0.5,
+        self.dt_w = pn.widgets.FloatSlider(**label("MD time per frame [d √(m/E_cb)]"), start=0.01, end=0.5,
                                            step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
         self.status = pn.pane.HTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=40)
         self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
@@ -281,13 +283,13 @@ class LivePanel:
             if self._dirty or self.sim is None:
                 self.rebuild()
             self.sent = self.acked
-            self.play.name = "Pause"
+            setattr(self.play, LABEL, "Pause")
             if self.cb is None:
                 self.cb = pn.state.add_periodic_callback(self.tick, period=PERIOD_MS, start=True)
             else:
                 self.cb.start()
         else:
-            self.play.name = "Play"
+            setattr(self.play, LABEL, "Play")
             if self.cb is not None:
                 self.cb.stop()
             self._t_start = None

@@ -1,0 +1,115 @@
+"""Dashboard logic without a browser: domain clamping, the session objects, the tick guard."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "app"))
+
+import wetgran as wg  # noqa: E402
+from wgdash import theory as th  # noqa: E402
+
+
+def test_clamp_state_keeps_widgets_in_the_domain():
+    s, t, p, msg = th.clamp_state(0.15, 9.0, 0.01)
+    assert s == 0.15 and t == th.T_RANGE[1]
+    assert p >= wg.phi_min(0.15) and "phi clamped" in msg and "T clamped" in msg
+    s, t, p, msg = th.clamp_state(0.07, 0.3, 0.8)
+    assert (s, t, p, msg) == (0.07, 0.3, 0.8, "")
+    for s in np.linspace(*th.S_RANGE, 7):
+        lo = th.phi_lower(s)
+        assert lo > wg.phi_min(s) and lo >= th.PHI_RANGE[0]
+        wg.state(lo, th.T_RANGE[0], s)          # the lowest reachable state is valid
+
+
+@pytest.mark.parametrize("s", [0.005, 0.07, 0.15])
+@pytest.mark.parametrize("conv", ["literal", "per-dof"])
+def test_every_view_at_the_slider_corners(s, conv):
+    lo = th.phi_lower(s)
+    for phi in (lo, 0.9):
+        for T in th.T_RANGE:
+            ro = th.readout(phi, T, s, conv, False)
+            assert "error" not in ro, ro.get("error")
+            ts = th.temperature_scan(phi, s, conv, False)
+            assert np.isfinite(ts["K"]).all()
+    ph = th.phase(s, conv, False)
+    fam = th.isotherms(s, conv, False, th.family_temperatures(ph["cp"]))
+    assert fam["P"].shape[0] == len(th.FAMILY_FACTORS)
+    assert np.isfinite(fam["P"]).any()
+
+
+def test_phase_says_when_there_is_no_critical_point():
+    ph = th.phase(0.07, "literal", False)
+    assert not ph["cp"].found and ph["dome_T"].size == 0
+    ph = th.phase(0.07, "per-dof", False)
+    assert ph["cp"].found and ph["dome_T"].size > 0
+    assert ph["cp"].T_c == pytest.approx(0.254, abs=0.01)
+
+
+def test_safe_state_masks_only_rejected_points():
+    out = th.safe_state(np.array([0.5, 0.8]), 0.3, 0.07, "literal", False)
+    assert np.isfinite(out["pressure"]).all()
+
+
+def test_md_temperature_mapping():
+    from wgdash.live import md_temperature
+
+    assert md_temperature(0.3, "literal") == 0.3
+    assert md_temperature(0.3, "per-dof") == 0.15
+
+
+@pytest.fixture
+def session():
+    from wgdash import create_app
+
+    return create_app()
+
+
+def test_session_updates_and_csv(session):
+    d = session.dash
+    p0 = d.state_dict["pressure"]
+    d.T_w.value = 0.5
+    assert d.state_dict["pressure"] != p0
+    d.s_w.value = 0.15
+    assert d.phi_w.start >= wg.phi_min(0.15)
+    d.phi_w.value = d.phi_w.start
+    d.conv_w.value = "literal"
+    assert "No wet critical point" in d.phase_info.object
+    assert d.plots.sources["pd_spinodal"].data["phi"].size == 0
+    text = d.csv().read()
+    assert "P/P_dry vs T" in text and "g near contact" in text
+
+
+def test_tick_guard_and_stop(session):
+    live = session.live
+    if live.sim is None:
+        pytest.skip("MD engine unavailable")
+    live.tick()
+    assert live.frame == 1
+    live._busy = True            # a tick still running: the next one is skipped, not started twice
+    live.tick()
+    assert live.frame == 1 and live.skipped == 1
+    live._busy = False
+    live.backpressure, live.sent, live.acked = True, 10, 0   # browser behind: wait
+    live.tick()
+    assert live.frame == 1 and live.waiting == 1
+    live.acked = 10
+    live.tick()
+    assert live.frame == 2
+    live.stop()
+    assert live.cb is None and live.sim is None
+    live.tick()                   # after the session is gone a stray tick does nothing
+    assert live.frame == 2
+
+
+def test_sessions_do_not_share_state():
+    from wgdash import create_app
+
+    a, b = create_app(), create_app()
+    a.dash.T_w.value = 1.0
+    assert b.dash.T_w.value == 0.3
+    assert a.live.sim is not b.live.sim
+    assert a.dash.plots.sources["iso_selected"] is not b.dash.plots.sources["iso_selected"]
