@@ -145,6 +145,8 @@ def _new_state(pos, vel, diam, mass, box, *, s_crit, n_steps, dry, temperature, 
     pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
     pos[:, 0] %= Lx
     pos[:, 1] %= Ly
+    pos[pos[:, 0] >= Lx, 0] = 0.0   # x % L can round up to L
+    pos[pos[:, 1] >= Ly, 1] = 0.0
     st = MDState(
         pos=pos,
         vel=np.ascontiguousarray(vel, dtype=np.float64).copy(),
@@ -414,6 +416,8 @@ class Simulation:
         pos = pos + gen.uniform(-amp, amp, size=pos.shape)
         pos[:, 0] %= Lx
         pos[:, 1] %= Ly
+        pos[pos[:, 0] >= Lx, 0] = 0.0   # x % L can round up to L
+        pos[pos[:, 1] >= Ly, 1] = 0.0
         ax = ay = math.sqrt(Lx * Ly / n)
         # largest scale without overlaps
         from scipy.spatial import cKDTree
