@@ -121,7 +121,8 @@ def isotherms(t, out, hot=None):
         a.plot(g["phi"], g["P_dry"], "C2:", lw=1, label="theory dry n T (1 + 2 phi g_c)")
         a.set_yscale("symlog", linthresh=0.1)
         a.axhline(0, color="0.7", lw=0.6)
-        a.set_title(f"T_target {T0:g}: T_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
+        rate = " (rate 5)" if hot is not None and T0 in set(hot["T_target"]) else ""
+        a.set_title(f"T_target {T0:g}{rate}: T_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
         b.errorbar(g["phi"], g["R_sim"], g["R_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD / MD dry")
         b.plot(g["phi"], g["R_literal"], "k-", lw=1, label="literal / dry")
         b.plot(g["phi"], g["R_perdof"], "C0--", lw=1, label="per-dof / dry")

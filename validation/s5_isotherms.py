@@ -15,7 +15,8 @@ true kinetic temperature); largest_cluster_fraction, n_clusters (bridge network 
 (coarse-grained packing spread, 4 d cells; seed mean) and phi_local_std_dry (the same for
 the dry fluid of study 1, interpolated: the homogeneous reference); runs, events, run_wall_s.
 results/s5_checks.csv (same columns plus n, thermostat_rate): the dependence on thermostat
-rate and system size at phi = 0.8, T_target = 0.12 and phi = 0.5, T_target = 0.25.
+rate and system size at phi = 0.8, T_target = 0.12 and phi = 0.5, T_target = 0.25, and the
+falling branch at N = 1024 (phi = 0.75, 0.83 at T_target = 0.12; 0.75, 0.8 at 0.4, rate 5).
 """
 import numpy as np
 import pandas as pd
@@ -49,6 +50,11 @@ def check_points(size="full"):
     for phi, t in ((0.8, 0.12), (0.5, 0.25)):
         for n, rate in ((512, 0.3), (512, 3.0), (256, 1.0), (1024, 1.0)):
             pts += [_pt(n, phi, t, s, rate) for s in (0, 1)]
+    # the falling branch (dP/dphi < 0) at N = 1024: both ends, cold (rate 1) and hot (rate 5)
+    for phi in (0.75, 0.83):
+        pts += [_pt(1024, phi, 0.12, s, 1.0) for s in (0, 1)]
+    for phi in (0.75, 0.8):
+        pts += [_pt(1024, phi, 0.4, 0, 5.0)]
     return pts
 
 
