@@ -78,3 +78,20 @@ def test_advance_synchronises_and_counts():
     assert o["elapsed"] == pytest.approx(10 / 30, rel=1e-12)
     sim.reset_measurements()
     assert sim.observables()["events"] == 0
+
+
+def test_changing_thermostat_on_the_fly():
+    sim = Simulation(n=200, phi=0.3, dry=True, temperature=1.0, thermostat_rate=5.0, seed=6)
+    sim.set_temperature(3.0)
+    sim.run(time=5.0)
+    sim.reset_measurements()
+    sim.run(time=10.0)
+    assert sim.observables()["temperature"] == pytest.approx(3.0, rel=0.05)
+    sim.set_thermostat_rate(0.0)
+    sim.reset_measurements()
+    sim.run(events=20_000)
+    o = sim.observables()
+    assert o["thermostat_kicks"] == 0
+    assert abs(o["energy_total"] - o["energy_initial"]) < 1e-10 * _scale(o)
+    with pytest.raises(ValueError, match="temperature must be in"):
+        sim.set_temperature(-1)

@@ -789,3 +789,14 @@ def swap_sweep(pos, diam, mass, cell, head, nxt, fpar, ipar, rng, attempts):
             mass[j] = m
             acc += 1
     return acc
+
+
+@jit
+def thermostat_reschedule(heap, hpos, etime, rng, fpar, ipar):
+    """Draw the next thermostat kick from time 0 (after a change of the rate)."""
+    n = ipar[I_N]
+    if fpar[F_RATE] > 0.0:
+        etime[n] = -math.log(rng_uniform(rng)) / fpar[F_RATE]
+    else:
+        etime[n] = INF
+    heap_update(n, heap, hpos, etime, n + 1)

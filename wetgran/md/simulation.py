@@ -612,6 +612,19 @@ class Simulation:
         self._wall += _time.perf_counter() - t0
         return int(nev)
 
+    def set_temperature(self, temperature: float) -> None:
+        """Change the thermostat's target temperature (takes effect at the next kicks)."""
+        T = _check_range("temperature", temperature, 0.0, None, True, False, "(0, inf)")
+        self._st.fpar[K.F_T] = T
+
+    def set_thermostat_rate(self, thermostat_rate: float) -> None:
+        """Change the Andersen kick rate per particle (0 switches the thermostat off)."""
+        r = _check_range("thermostat_rate", thermostat_rate, 0.0, None, False, False, "[0, inf)")
+        st = self._st
+        st.fpar[K.F_RATE] = r * self.n
+        st.meta[3] = r
+        K.thermostat_reschedule(st.heap, st.hpos, st.etime, st.rng, st.fpar, st.ipar)
+
     def reset_measurements(self) -> None:
         """Start a new measurement window (pressure, temperature, K, event counts)."""
         a = self._st.acc
