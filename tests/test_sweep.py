@@ -129,15 +129,22 @@ def test_tiny_md_sweep_on_local_cluster(tmp_path, client):
     assert float(first["pressure"]) == pytest.approx(again["pressure"], rel=1e-12)
 
 
-def test_sweep_own_local_cluster_is_closed(tmp_path):
+def test_sweep_own_local_cluster_is_closed(tmp_path, monkeypatch):
     """run_sweep with no client starts (and closes) its own LocalCluster."""
-    import threading
+    import distributed
+    made = []
+
+    class Spy(distributed.LocalCluster):
+        def __init__(self, *a, **k):
+            super().__init__(*a, **k)
+            made.append(self)
+
+    monkeypatch.setattr(distributed, "LocalCluster", Spy)
     out = str(tmp_path / "own.csv")
-    before = threading.active_count()
     res = run_sweep(expand_grid({"phi": [0.1, 0.2]}, task="_echo"), out, "_echo", n_workers=1,
                     processes=False, progress=False)
     assert res.ok == 2 and res.n_workers == 1
-    assert threading.active_count() <= before + 2  # no lingering cluster threads beyond the loop
+    assert len(made) == 1 and made[0].status.name == "closed"
 
 
 def test_parse_lists():

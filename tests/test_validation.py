@@ -60,6 +60,7 @@ def test_temperature_mapping():
     ("s5_isotherms", ["T_target", "phi", "T_sim", "P_sim", "P_sim_err", "P_literal", "P_perdof"]),
     ("s5_checks", ["phi", "n", "thermostat_rate", "P_sim", "P_literal"]),
     ("s5_hot", ["T_target", "phi", "T_sim", "P_sim", "R_sim", "R_literal"]),
+    ("s5_branch", ["T_target", "phi", "T_sim", "P_sim", "P_sim_err"]),
     ("cost", ["study", "runs", "events", "cpu_wall_s", "cluster_wall_s"]),
 ])
 def test_shipped_tables(name, cols):

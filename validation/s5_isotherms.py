@@ -125,6 +125,21 @@ class Hot:
     analyze = staticmethod(analyze)
 
 
+def branch_points(size="full"):
+    if size == "tiny":
+        return [_pt(64, 0.8, 0.4, 0, rate=5.0, evpp=60)]
+    return [_pt(1024, p, t, s, 5.0) for p in (0.83, 0.8, 0.75, 0.7) for t in (0.25, 0.4, 0.55) for s in (0, 1)]
+
+
+class Branch:
+    """The falling branch at N = 1024, two seeds, rate 5: up to which temperature dP/dphi < 0."""
+
+    NAME = "s5_branch"
+    TASK = "md"
+    points = staticmethod(branch_points)
+    analyze = staticmethod(analyze)
+
+
 class Checks:
     """The thermostat-rate / system-size check as a study of its own (results/s5_checks.csv)."""
 
