@@ -191,3 +191,20 @@ def test_indexed_heap_keeps_minimum_on_top():
         K.heap_update(i, heap, hpos, etime, n)
         assert heap[0] == int(np.argmin(etime))
         assert np.array_equal(heap[hpos], np.arange(n))
+
+
+@pytest.mark.parametrize("n_steps, u", [(1, 1.0), (2, 1.8), (4, 1.9)])
+def test_bound_pair_exerts_no_pressure(n_steps, u):
+    # An isolated bound pair with zero total momentum is a molecule at rest: the virial of
+    # contact collisions, step crossings and reflections exactly cancels the kinetic term
+    # over whole periods, so P -> 0 (virial identity; checks the impulse signs/factors).
+    sim = bonded(0.0, u, n_steps=n_steps)
+    assert 0.25 * u * u < 1.0            # radial energy below E_cb: stays bound
+    sim.run(events=2000)
+    o = sim.observables()
+    assert o["bridges"] == 1 and o["ruptures"] == 0
+    kin = 2 * 0.5 * (u / 2) ** 2 * 2      # sum m v.v of the pair at zero potential ~ u^2/2
+    pa = o["pressure"] * BOX[0] * BOX[1]
+    assert abs(pa) < 0.02 * kin
+    if n_steps > 1:
+        assert o["steps_in"] > 100 and o["steps_out"] > 100
