@@ -107,12 +107,15 @@ def k_vs_t(t, out):
 
 
 def isotherms(t, out, hot=None):
+    """Cold isotherms (N = 512, rate 1) and, if given, the N = 1024 rate-5 branch runs."""
+    t = t.assign(label=[f"T_target {x:g}, N 512, rate 1" for x in t["T_target"]], order=t["T_target"])
     if hot is not None and len(hot):
-        t = pd.concat([t, hot.assign(T_target=hot["T_target"])], ignore_index=True)
-    temps = sorted(t["T_target"].unique())
-    fig, axes = plt.subplots(2, len(temps), figsize=(3.3 * len(temps), 6.6), squeeze=False, sharex=True)
+        hot = hot.assign(label=[f"T_target {x:g}, N 1024, rate 5" for x in hot["T_target"]], order=hot["T_target"] + 10)
+        t = pd.concat([t, hot], ignore_index=True)
+    temps = list(t.sort_values("order")["label"].unique())
+    fig, axes = plt.subplots(2, len(temps), figsize=(3.0 * len(temps), 6.6), squeeze=False, sharex=True)
     for j, T0 in enumerate(temps):
-        g = t[t["T_target"] == T0].sort_values("phi")
+        g = t[t["label"] == T0].sort_values("phi")
         tm = g["T_sim"].mean()
         a, b = axes[0][j], axes[1][j]
         a.errorbar(g["phi"], g["P_sim"], g["P_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD")
@@ -121,8 +124,7 @@ def isotherms(t, out, hot=None):
         a.plot(g["phi"], g["P_dry"], "C2:", lw=1, label="theory dry n T (1 + 2 phi g_c)")
         a.set_yscale("symlog", linthresh=0.1)
         a.axhline(0, color="0.7", lw=0.6)
-        rate = " (rate 5)" if hot is not None and T0 in set(hot["T_target"]) else ""
-        a.set_title(f"T_target {T0:g}{rate}: T_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
+        a.set_title(f"{T0}\nT_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
         b.errorbar(g["phi"], g["R_sim"], g["R_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD / MD dry")
         b.plot(g["phi"], g["R_literal"], "k-", lw=1, label="literal / dry")
         b.plot(g["phi"], g["R_perdof"], "C0--", lw=1, label="per-dof / dry")
@@ -151,7 +153,7 @@ def main(root=None):
         t = _read(name, root)
         if t is not None and len(t):
             if fn is isotherms:
-                fn(t, IMG / img, _read("s5_hot", root))
+                fn(t, IMG / img, _read("s5_branch", root))
             else:
                 fn(t, IMG / img)
             done.append(img)

@@ -86,9 +86,11 @@ def sections(root=None) -> dict:
             ("study", "study"), ("runs", lambda r: f"{int(r.runs)}"), ("events", lambda r: f"{r.events:.3g}"),
             ("one core [s]", lambda r: f"{r.cpu_wall_s:.0f}"), ("LocalCluster [s]", lambda r: f"{r.cluster_wall_s:.0f}"),
             ("speed-up", lambda r: f"{r.speedup:.2f}"), ("events/s (one core)", lambda r: f"{r.events_per_s:.3g}")]))
-    t = rd("s5_hot")
-    if t is not None:
-        out["s5h"] = md_table(t.sort_values(["T_target", "phi"]), [
+    for name, key in (("s5_hot", "s5h"), ("s5_branch", "s5b")):
+        t = rd(name)
+        if t is None:
+            continue
+        out[key] = md_table(t.sort_values(["T_target", "phi"]), [
             ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"),
             ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
             ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
