@@ -95,15 +95,28 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
     edges = np.linspace(0.0, s_crit, bins + 1)
     hist = np.zeros(bins)
     nsamp = int(round(t_run / sample_dt))
+    nblocks = 5
     wall = 0.0
-    for _ in range(nsamp):
-        t0 = time.process_time()
-        sim.advance(sample_dt)
-        wall += time.process_time() - t0
-        bp = sim.bond_pairs()
-        if len(bp):
-            hist += np.histogram(sim.separations(bp), bins=edges)[0]
-    o = sim.observables()
+    blocks = []
+    tot = {"events": 0, "elapsed": 0.0}
+    for b in range(nblocks):
+        sim.reset_measurements()
+        for _ in range(nsamp // nblocks):
+            t0 = time.process_time()
+            sim.advance(sample_dt)
+            wall += time.process_time() - t0
+            bp = sim.bond_pairs()
+            if len(bp):
+                hist += np.histogram(sim.separations(bp), bins=edges)[0]
+        ob = sim.observables()
+        blocks.append((ob["temperature"], ob["bridges_per_particle"], ob["compressibility"]))
+        tot["events"] += ob["events"]
+        tot["elapsed"] += ob["elapsed"]
+    blocks = np.array(blocks)
+    mean = blocks.mean(0)
+    err = blocks.std(0, ddof=1) / np.sqrt(nblocks)
+    o = {"temperature": mean[0], "bridges_per_particle": mean[1], "compressibility": mean[2],
+         "events": tot["events"], "elapsed": tot["elapsed"]}
     sc = 0.5 * (edges[1:] + edges[:-1])
     sig = float(np.mean(sim._st.diam))
     # density of s per unit "radial shell" (divide out the 2 pi r of 2D)
@@ -117,6 +130,7 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
             "l1_dev": float(np.sum(np.abs(dens - ref)) * (edges[1] - edges[0]) / 2),
             "wall_per_time": wall / o["elapsed"], "events_per_time": o["events"] / o["elapsed"],
             "T": o["temperature"], "K": o["bridges_per_particle"], "Z": o["compressibility"],
+            "T_err": float(err[0]), "K_err": float(err[1]), "Z_err": float(err[2]),
             "samples": int(hist.sum()), "s": sc.tolist(), "density": dens.tolist(), "ref": ref.tolist()}
 
 
@@ -190,7 +204,8 @@ def _staircase(res, quick):
         r["l1_vs_finest"] = float(np.sum(np.abs(np.array(r["density"]) - fine)) * ds / 2)
         print(f"| {r['n_steps']} | {r['max_rel_dev']:.3f} | {r['l1_dev']:.4f} | {r['l1_vs_finest']:.4f} | "
               f"{r['events_per_time']:.0f} | {1e3 * r['wall_per_time']:.2f} | {1e3 * r['wall_per_time'] / 30:.2f} | "
-              f"{r['T']:.3f} | {r['K']:.3f} | {r['Z']:.3f} | {r['samples']} |", flush=True)
+              f"{r['T']:.3f} | {r['K']:.3f} +- {r['K_err']:.3f} | {r['Z']:.3f} +- {r['Z_err']:.3f} | "
+              f"{r['samples']} |", flush=True)
 
 
 def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img")):
