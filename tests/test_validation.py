@@ -1,14 +1,19 @@
 """The validation pipeline (issue 5) end to end on tiny grids, and the shipped result tables."""
+import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
-from validation import common
-from validation.cost import write_cost
-from validation.run_all import STUDIES
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # the validation scripts live at the repository root, not in the package
+    sys.path.insert(0, str(ROOT))
 
-RESULTS = Path(__file__).resolve().parents[1] / "validation" / "results"
+from validation import common  # noqa: E402
+from validation.cost import write_cost  # noqa: E402
+from validation.run_all import STUDIES  # noqa: E402
+
+RESULTS = ROOT / "validation" / "results"
 
 
 @pytest.fixture(scope="module")
