@@ -45,6 +45,25 @@ def _block_stats(values, weights):
     return mean, err
 
 
+_ENGINE_HASH = None
+
+
+def engine_hash() -> str:
+    """12-hex SHA-1 of the MD engine's sources (wetgran/md/*.py) as loaded by this process."""
+    global _ENGINE_HASH
+    if _ENGINE_HASH is None:
+        import hashlib
+        from pathlib import Path
+
+        import wetgran.md as md
+        h = hashlib.sha1()
+        for f in sorted(Path(md.__file__).parent.glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+        _ENGINE_HASH = h.hexdigest()[:12]
+    return _ENGINE_HASH
+
+
 def _make_sim(p):
     from wetgran.md import Simulation
     kw = {k: p[k] for k in MD_DEFAULTS}
@@ -115,6 +134,7 @@ def md_run(params: dict) -> dict:
     if not p["dry"]:
         out.update(_cluster_stats(sim))
     out["phi_local_std"] = local_density_spread(sim)
+    out["engine_hash"] = engine_hash()
     out["events_equilibrate"] = int(p["equilibrate"])
     out["events_per_second"] = out["events"] / t_meas if t_meas > 0 else float("nan")
     out["wall_init"] = t_init
@@ -159,7 +179,8 @@ def md_free_cooling(params: dict) -> dict:
     out = {"K_final": float(hist_k[-1]), "K_window_mean": float(ks.mean()), "K_window_spread": float(ks.max() - ks.min()),
            "frozen": frozen, "events": total, "chunks": len(hist_k), "time": sim.time,
            "temperature_final": o["temperature_instant"], "time_to_T_half": t_half,
-           "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "bond_overflows": o["bond_overflows"]}
+           "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "bond_overflows": o["bond_overflows"],
+           "engine_hash": engine_hash()}
     out.update(_cluster_stats(sim))
     return out
 
@@ -242,7 +263,7 @@ def md_contact_slope(params: dict) -> dict:
            "compressibility_err": sem(comps), "temperature": o["temperature"],
            "g_c_virial": float(np.mean(gvs)), "g_c_virial_err": sem(gvs), "phi_actual": phi,
            "pairs_counted": int(hist_tot.sum()), "events": events + int(p["equilibrate"]),
-           "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"],
+           "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "engine_hash": engine_hash(),
            "g_of_s": " ".join(f"{x:.5f}" for x in g_all)}
     return out
 
