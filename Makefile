@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-stamp
 SUDO   := $(shell [ "$$(id -u)" = "0" ] || echo sudo)
 PORT   ?= 5006
 
-.PHONY: setup chromium serve test reproduce bench clean
+.PHONY: setup chromium serve test reproduce bench validate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +39,11 @@ test: $(STAMP) chromium
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_eos.py
 	$(BIN)/python benchmarks/bench_md.py
+
+# Re-run the simulation studies of docs/validation.md (resumable; ~40 min on 2 cores) and redraw the figures.
+validate: $(STAMP)
+	$(BIN)/python -m validation.run_all
+	$(BIN)/python -m validation.plots
 
 clean:
 	rm -rf $(VENV) .pytest_cache build dist *.egg-info
