@@ -215,6 +215,9 @@ def measure_load(srv, p, sessions=20, seconds=60.0, n=500, render=False):
     pages = []
     try:
         out["rss_idle_mb"] = round(srv.rss_mb(), 1)
+        c_idle, t_idle = srv.cpu_s(), time.time()
+        time.sleep(5.0)
+        out["server_cpu_fraction_idle"] = round((srv.cpu_s() - c_idle) / (time.time() - t_idle), 3)
         t_open = time.time()
         for i in range(sessions):          # open every session first, then start them all
             ctx = b.new_context(viewport={"width": 1280, "height": 900})

@@ -60,8 +60,10 @@ def test_page_loads_and_every_plot_renders(page, app_url, errors):
                 "n_frozen", "pressure", "pressure_dry"):
         assert key in ro and ro[key] not in ("", "–"), key
     assert float(ro["phi"]) == pytest.approx(0.8)
-    page.wait_for_timeout(500)
+    page.set_viewport_size({"width": 1500, "height": 2500})   # the template scrolls inside: show it all
+    page.wait_for_timeout(1500)
     page.screenshot(path=str(ARTIFACTS / "app-eos.png"), full_page=True)
+    page.set_viewport_size({"width": 1500, "height": 1100})
     _tab(page, "Reproduction")
     page.wait_for_selector(".wg-repro-table tr[data-id]", timeout=60_000)
     assert page.locator(".wg-repro-table tr[data-id]").count() >= 5

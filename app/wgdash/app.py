@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import html
+import os
 import sys
 
 import panel as pn
@@ -101,7 +102,8 @@ def _repro_html(rows):
 
 
 def _repro_pane():
-    pane = pn.pane.HTML("computing the reproduction table …", css_classes=["wg-repro"], sizing_mode="stretch_width")
+    pane = pn.pane.HTML("computing the reproduction table …", css_classes=["wg-repro"], sizing_mode="stretch_width",
+                        stylesheets=["td, th { padding: 3px 6px; border-bottom: 1px solid #ddd; vertical-align: top; }"])
     try:
         fut = th.reproduce_future()
     except Exception as exc:  # pragma: no cover
@@ -163,9 +165,14 @@ def create_app():
         pn.pane.Markdown("#### Export"), dash.download,
         pn.pane.Markdown(f"<small>wetgran {wg.__version__}; units d = 1, E_cb = 1. φ_J = {wg.PHI_J:.4f}.</small>"),
     ]
-    tmpl = pn.template.FastListTemplate(title="wetgran — equation of state of wet granular matter",
-                                        sidebar=sidebar, main=[tabs], sidebar_width=300,
-                                        accent="#1f5f8b", raw_css=[CSS], 
-                                        font="Helvetica, Arial, sans-serif")
+    title = "wetgran — equation of state of wet granular matter"
+    kind = os.environ.get("WGDASH_TEMPLATE", "fast")
+    if kind == "bootstrap":
+        tmpl = pn.template.BootstrapTemplate(title=title, sidebar=sidebar, main=[tabs], sidebar_width=300,
+                                             header_background="#1f5f8b", raw_css=[CSS], busy_indicator=None)
+    else:
+        tmpl = pn.template.FastListTemplate(title=title, sidebar=sidebar, main=[tabs], sidebar_width=300,
+                                            accent="#1f5f8b", raw_css=[CSS], busy_indicator=None,
+                                            font="Helvetica, Arial, sans-serif")
     tmpl.dash, tmpl.live = dash, live
     return tmpl

@@ -4,6 +4,9 @@ from __future__ import annotations
 import html
 import io
 import math
+import os
+import sys
+import time
 
 import numpy as np
 import panel as pn
@@ -13,6 +16,13 @@ import wetgran as wg
 from . import theory as th
 from ._compat import LABEL, label  # noqa: F401
 from .plots import FAMILY_COLORS, EOSPlots
+
+TABLE_CSS = """
+table { border-collapse: collapse; }
+td, th { padding: 1px 8px; border-bottom: 1px solid #eee; }
+td.wg-val { text-align: right; font-family: monospace; }
+"""
+_PROFILE = bool(os.environ.get("WGDASH_PROFILE"))
 
 UNITS = {
     "phi": ("φ", "-", "packing fraction"),
@@ -87,7 +97,8 @@ class Dashboard:
                                                 label="Download shown curves (CSV)", button_type="success",
                                                 css_classes=["wg-download"], sizing_mode="stretch_width")
         self.plots = EOSPlots()
-        self.readout = pn.pane.HTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400)
+        self.readout = pn.pane.HTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
+                                    stylesheets=[TABLE_CSS])
         self.phase_info = pn.pane.HTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
         self._keys = {}
         self._curves = {}
@@ -207,6 +218,15 @@ class Dashboard:
         return None
 
     def update(self, coarse=False):
+        t0 = time.perf_counter()
+        try:
+            self._update(coarse)
+        finally:
+            self.last_update_ms = 1e3 * (time.perf_counter() - t0)
+            if _PROFILE:
+                print(f"wgdash update coarse={coarse} {self.last_update_ms:.1f} ms", file=sys.stderr, flush=True)
+
+    def _update(self, coarse=False):
         s, T, phi, conv, sc = self.values()
         P = self.plots
         ph = self._phase_data(s, conv, sc, coarse)

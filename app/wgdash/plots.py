@@ -83,7 +83,7 @@ class EOSPlots:
     def _iso(self):
         S = self.sources
         f = _fig("Isotherms P(φ)", "packing fraction φ", "pressure P [E_cb/d²]", "fig_isotherms",
-                 y_axis_type="log")
+                 y_axis_type="log", x_range=(0.0, 0.92))
         f.height = 420
         r = f.multi_line("xs", "ys", source=S["iso_family"], line_color="color", line_width=1.6,
                          legend_field="label")
@@ -131,7 +131,8 @@ class EOSPlots:
     def _ks_T(self):
         S = self.sources
         f = _fig("Bridges per particle vs T (selected φ)", "temperature T [E_cb]", "bridges per particle",
-                 "fig_ks_T", x_axis_type="log")
+                 "fig_ks_T", x_axis_type="log",
+                 x_range=(0.045, 2.1), y_range=(0.0, 6.2))
         for col, color, lab in (("K", "#1f77b4", "K (bridges)"), ("K_frozen", "#2ca02c", "K_frozen"),
                                 ("K_sites", "#ff7f0e", "K_sites")):
             f.line("T", col, source=S["ks_T"], line_color=color, line_width=2, legend_label=lab)
@@ -148,7 +149,7 @@ class EOSPlots:
     def _ratio(self):
         S = self.sources
         f = _fig("P / P_dry vs T (selected φ)", "temperature T [E_cb]", "P / P_dry", "fig_ratio",
-                 x_axis_type="log")
+                 x_axis_type="log", x_range=(0.045, 2.1))
         f.line("T", "ratio", source=S["ratio_T"], line_color="#9467bd", line_width=2, legend_label="P/P_dry")
         f.scatter("T", "ratio", source=S["ratio_state"], color="#9467bd", size=9)
         f.add_layout(Span(location=1.0, dimension="width", line_color="#888888", line_dash="dashed"))
@@ -175,7 +176,7 @@ class EOSPlots:
         f.add_layout(self.span_phimin)
         f.add_tools(HoverTool(tooltips=[("φ", "@phi{0.000}"), ("K_sites", "@K_sites{0.000}")], mode="vline",
                               renderers=[f.renderers[0]]))
-        _legend(f, "bottom_right")
+        _legend(f, "top_center")
         self.figs["ks_phi"] = f
 
     # 6 -----------------------------------------------------------------------------------
@@ -183,9 +184,11 @@ class EOSPlots:
         S = self.sources
         f = _fig("Critical point vs s_crit", "rupture length s_crit [d]", "T_c [E_cb]", "fig_critical_line",
                  x_range=(0.0, 0.155))
-        f.line("s", "T_c", source=S["cl_line"], line_color="#d62728", line_width=2, legend_label="T_c")
-        f.scatter("s", "T_c", source=S["cl_line"], color="#d62728", size=6)
-        f.scatter("s", "T_c", source=S["cl_state"], marker="star", color="#d62728", size=15)
+        tc = [f.line("s", "T_c", source=S["cl_line"], line_color="#d62728", line_width=2, legend_label="T_c"),
+              f.scatter("s", "T_c", source=S["cl_line"], color="#d62728", size=6),
+              f.scatter("s", "T_c", source=S["cl_state"], marker="star", color="#d62728", size=15)]
+        from bokeh.models import DataRange1d
+        f.y_range = DataRange1d(renderers=tc, start=0.0)   # T_c only; φ_c has its own axis
         from bokeh.models import LinearAxis, Range1d
         f.extra_y_ranges = {"phi": Range1d(0.78, 0.91)}
         f.add_layout(LinearAxis(y_range_name="phi", axis_label="φ_c"), "right")
@@ -200,7 +203,9 @@ class EOSPlots:
         f.add_layout(self.span_s)
         f.add_tools(HoverTool(tooltips=[("s_crit", "@s{0.000} d"), ("T_c", "@T_c{0.0000} E_cb"),
                                         ("φ_c", "@phi_c{0.0000}")], renderers=[f.renderers[1]]))
-        _legend(f, "bottom_left")
+        _legend(f, "top_left")
+        f.legend[0].orientation = "horizontal"
+        f.add_layout(f.legend[0], "below")
         self.cl_note = _note(f, "cl_note", x=10, y=60)
         self.figs["critical_line"] = f
 
