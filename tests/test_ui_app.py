@@ -15,10 +15,15 @@ CURVES = ["iso_family", "iso_selected", "iso_dry", "iso_ideal", "pd_state", "ks_
           "ks_phi0", "cl_line", "cl_scaling", "gab"]
 
 
+SERVER = {}
+
+
 @pytest.fixture(scope="session")
 def app_url():
     ARTIFACTS.mkdir(exist_ok=True)
-    proc, url = start_server(free_port())
+    port = free_port()
+    proc, url = start_server(port)
+    SERVER["log"] = ARTIFACTS / f"panel-serve-{port}.log"
     yield url
     stop_server(proc)
 
@@ -204,3 +209,12 @@ def test_two_sessions_are_independent(browser, app_url):
     finally:
         ctx_a.close()
         ctx_b.close()
+
+
+def test_server_log_has_no_application_errors(app_url):
+    """Runs last: no callback of any earlier session raised on the server."""
+    text = SERVER["log"].read_text()
+    bad = [ln for ln in text.splitlines()
+           if "Exception in callback" in ln or "Error running application handler" in ln
+           or "error handling message" in ln and "WebSocketClosedError" not in ln]
+    assert not bad, "\n".join(bad[:5])

@@ -121,11 +121,9 @@ def _repro_pane():
     if fut.done():
         fill()
     else:
-        pane.loading = True
 
         def done(f):
             def apply():
-                pane.loading = False
                 fill()
             if doc is not None:
                 doc.add_next_tick_callback(apply)

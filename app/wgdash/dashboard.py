@@ -104,6 +104,7 @@ class Dashboard:
         self._curves = {}
         self._phase_pending = None
         self._cl_shown = None
+        self._cl_waiting = set()
         self.updates = 0
         names = ("isotherms", "phase", "ks_T", "ratio", "ks_phi", "critical_line", "gab")
         self.panes = {k: pn.pane.Bokeh(self.plots.figs[k], sizing_mode="stretch_width",
@@ -201,16 +202,14 @@ class Dashboard:
         if self._phase_pending == key:
             return None
         self._phase_pending = key
-        for k in ("isotherms", "phase"):
-            self.panes[k].loading = True
+        # (Panel's `loading` spinner on a Bokeh pane raises in Panel 1.9.4: notes instead)
+        self.plots.iso_note.text = self.plots.pd_note.text = "computing the self-consistent spinodal …"
         doc = self.doc
 
         def done(f):
             def apply():
                 if self._phase_pending == key:
                     self._phase_pending = None
-                    for k in ("isotherms", "phase"):
-                        self.panes[k].loading = False
                     self.update(coarse=False)
             if doc is not None:
                 doc.add_next_tick_callback(apply)
@@ -355,8 +354,10 @@ class Dashboard:
         if self._cl_shown == key:
             return
         if not fut.done():
-            self.panes["critical_line"].loading = True
             P.cl_note.text = "computing the critical line …"
+            if key in self._cl_waiting:
+                return
+            self._cl_waiting.add(key)
             doc = self.doc
 
             def done(f):
@@ -365,7 +366,6 @@ class Dashboard:
             fut.add_done_callback(done)
             return
         cl = fut.result()
-        self.panes["critical_line"].loading = False
         self._cl_shown = key
         self._set("cl_line", key, {"s": _arr(cl["s"]), "T_c": _arr(cl["T_c"]), "phi_c": _arr(cl["phi_c"])})
         missing = cl["s"][~cl["found"]]

@@ -99,6 +99,8 @@ class LivePanel:
             sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
             tf.line("t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2, legend_label="theory")
             tf.legend.location = "top_left"
+            tf.legend.orientation = "horizontal"
+            tf.legend.background_fill_alpha = 0.5
             tf.legend.label_text_font_size = "8pt"
             tf.add_tools(HoverTool(tooltips=[("t", "@t{0.0}"), (col, f"@{col}{{0.000}}")], mode="vline",
                                    renderers=[tf.renderers[0]]))
