@@ -115,6 +115,20 @@ def test_convention_changes_phase_diagram(page, app_url, errors):
     assert not errors, errors
 
 
+def test_self_consistent_toggle(page, app_url, errors):
+    open_app(page, app_url, "?convention=per-dof&s_crit=0.07")
+    info0 = text_of(page, ".wg-cp")
+    cl0 = cds(page, "cl_line")
+    page.locator(".wg-selfconsistent input").first.click()
+    # the self-consistent spinodal and critical line are computed in a worker thread
+    new = wait_changed(page, lambda: text_of(page, ".wg-cp"), info0, timeout=60)
+    assert "self-consistent" in new and "T_c" in new
+    assert readout(page)["self_consistent"] == "yes"
+    wait_changed(page, lambda: cds(page, "cl_line"), cl0, timeout=90)
+    assert "self_consistent=true" in page.url
+    assert not errors, errors
+
+
 def test_url_round_trip_and_clamping(page, app_url, errors):
     open_app(page, app_url, "?s_crit=0.1&T=0.5&phi=0.6&convention=literal")
     ro = readout(page)
