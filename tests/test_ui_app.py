@@ -225,6 +225,30 @@ def test_two_sessions_are_independent(browser, app_url):
         ctx_b.close()
 
 
+def test_closing_a_session_stops_its_simulation(browser, app_url):
+    import re
+    import time
+
+    ctx = browser.new_context()
+    page = ctx.new_page()
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame")
+    page.locator(".wg-play button").first.click()
+    wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
+    before = SERVER["log"].read_text().count("wgdash: session destroyed")
+    ctx.close()
+    deadline = time.time() + 45
+    while time.time() < deadline:
+        text = SERVER["log"].read_text()
+        if text.count("wgdash: session destroyed") > before:
+            break
+        time.sleep(0.5)
+    stopped = re.findall(r"wgdash: session destroyed, callback stopped after (\d+) frames", text)
+    assert len(stopped) > before, "the closed session was not destroyed"
+    assert max(int(n) for n in stopped) >= 10
+
+
 def test_server_log_has_no_application_errors(app_url):
     """Runs last: no callback of any earlier session raised on the server."""
     text = SERVER["log"].read_text()

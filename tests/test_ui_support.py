@@ -46,7 +46,9 @@ def start_server(port, extra_env=None):
     env.update(extra_env or {})
     cmd = [sys.executable, "-m", "panel", "serve", str(ROOT / "app" / "app.py"), "--port", str(port),
            "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{port}",
-           f"--allow-websocket-origin=127.0.0.1:{port}", "--num-procs", "1"]
+           f"--allow-websocket-origin=127.0.0.1:{port}", "--num-procs", "1",
+           # destroy closed sessions within ~2 s, so that the tests can see their callbacks stop
+           "--check-unused-sessions", "1000", "--unused-session-lifetime", "1000"]
     log = open(ARTIFACTS / f"panel-serve-{port}.log", "w")
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     url = f"http://localhost:{port}/app"
