@@ -99,3 +99,17 @@ def test_critical_point_validates():
         wg.critical_point(0.5)
     with pytest.raises(ValueError, match="convention"):
         wg.critical_point(0.07, "x")
+
+
+@pytest.mark.parametrize("conv", wg.CONVENTIONS)
+@pytest.mark.parametrize("sc", [False, True])
+def test_critical_line_never_raises_over_capillary_regime(conv, sc):
+    # Robustness: every s_crit of the app's slider range (0.005-0.15) and beyond gives a verdict,
+    # with phi_c inside the theory's domain when found.
+    s = np.linspace(0.005, 0.2, 40 if not sc else 14)
+    for cp in wg.critical_line(s, conv, sc):
+        if cp.found:
+            lo, hi = wg.phi_valid_range(cp.s_crit)
+            assert lo < cp.phi_c < hi and 0.01 < cp.T_c < 3.0
+        else:
+            assert cp.T_c is None and cp.note
