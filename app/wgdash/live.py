@@ -18,10 +18,11 @@ from bokeh.plotting import figure
 
 import wetgran as wg
 
-#: Staircase steps of the bridge potential in the live animation: the cheapest that is still
-#: faithful (docs/performance-md.md: L1 deviation 0.035 from the n_steps = 32 limit, K and Z
-#: within ~3 %, ~0.8 ms per 1/30 frame at N = 500; n_steps = 1, the square well, has K 30 % high).
-LIVE_N_STEPS = 8
+#: Staircase steps of the bridge potential in the live animation, picked from the accuracy-vs-cost
+#: chart (docs/performance-md.md) and the browser fps (docs/performance.md): n_steps = 4 keeps K within
+#: 6 % of the fine-staircase limit (the square well n_steps = 1 is 30 % high) and runs N = 500 at
+#: 32.7 frames/s in headless Chromium; n_steps = 8 (K within 2 %) drops to 24 frames/s on 2 cores.
+LIVE_N_STEPS = 4
 
 from ._compat import LABEL, label
 
@@ -193,7 +194,7 @@ class LivePanel:
             f"{err}<div style='font-size:0.85em'>Driven by the sidebar: φ = {phi_md:.3f}{clamp}, s_crit = {s:.3f} d, "
             f"theory T = {T:.3f} E_cb; convention {conv_txt}. The dashed red lines are the theory's "
             f"m⟨v_x²⟩ = {self.ref['T']:.3f}, P = {p_ref:.4g} E_cb/d² and K = {k_ref:.3f} at this state "
-            f"({'self-consistent' if sc else 'leading order'}). Andersen thermostat, constant bridge force as an 8-step staircase, "
+            f"({'self-consistent' if sc else 'leading order'}). Andersen thermostat, constant bridge force as a 4-step staircase, "
             f"6 % polydispersity. Changing a slider restarts the simulation.</div>")
 
     def _draw_reference(self):
