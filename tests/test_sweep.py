@@ -14,15 +14,6 @@ from wetgran.sweep.cli import parse_list, parse_seeds
 from wetgran.sweep.tasks import fit_contact_slope
 
 
-@pytest.fixture(scope="module")
-def client():
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0",
-                           silence_logs=40)
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 def rows(path):

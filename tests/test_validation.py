@@ -16,15 +16,6 @@ from validation.run_all import STUDIES  # noqa: E402
 RESULTS = ROOT / "validation" / "results"
 
 
-@pytest.fixture(scope="module")
-def client():
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0",
-                           silence_logs=40)
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 def test_tiny_pipeline(tmp_path, client):
