@@ -73,6 +73,11 @@ def test_page_loads_and_every_plot_renders(page, app_url, errors):
     page.wait_for_selector(".wg-repro-table tr[data-id]", timeout=60_000)
     assert page.locator(".wg-repro-table tr[data-id]").count() >= 5
     page.screenshot(path=str(ARTIFACTS / "app-reproduction.png"), full_page=True)
+    _tab(page, "Validation")
+    page.wait_for_selector(".wg-val-table tbody tr", timeout=60_000)
+    assert page.locator(".wg-val-table").count() >= 4
+    assert page.locator(".wg-val-table tbody tr").count() >= 20
+    assert "±" in page.locator(".wg-val-table").first.inner_text()
     _tab(page, "About")
     page.wait_for_timeout(300)
     page.screenshot(path=str(ARTIFACTS / "app-about.png"))

@@ -113,3 +113,17 @@ def test_sessions_do_not_share_state():
     assert b.dash.T_w.value == 0.3
     assert a.live.sim is not b.live.sim
     assert a.dash.plots.sources["iso_selected"] is not b.dash.plots.sources["iso_selected"]
+
+
+def test_validation_tables_render_from_shipped_results():
+    # The Validation tab reads the tables shipped in validation/results (docs/validation.md).
+    from wgdash import validation as v
+    for title, fname, fig, cols in v.STUDIES:
+        path = v.RESULTS / fname
+        assert path.exists(), fname
+        html_, n = v.table_html(path, cols)
+        assert n > 0 and html_.count("<tr>") == n + 1
+    assert "Summary" in v.summary_markdown()
+    col = v.validation_tab()
+    col.fill()
+    assert len(col) > 5

@@ -14,6 +14,7 @@ from panel.theme.fast import Fast
 from . import theory as th
 from .dashboard import Dashboard
 from .live import LivePanel
+from .validation import validation_tab
 
 ABOUT = r"""
 ### The model
@@ -56,6 +57,7 @@ The view is in the URL (`?s_crit=…&T=…&phi=…&convention=…&self_consisten
 
 CSS = """
 .wg-readout-table td, .wg-readout-table th { padding: 1px 6px; border-bottom: 1px solid #eee; }
+.wg-val-table td, .wg-val-table th { padding: 2px 6px; border-bottom: 1px solid #ddd; }
 .wg-repro-table td, .wg-repro-table th { padding: 3px 6px; border-bottom: 1px solid #ddd; vertical-align: top; }
 """
 
@@ -151,12 +153,15 @@ def create_app():
                       P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout,
                                           sizing_mode="stretch_width"),
                       ncols=2, sizing_mode="stretch_width", css_classes=["wg-grid"])
+    val = validation_tab()
     eos = pn.Column(dash.phase_info, P["isotherms"], grid, sizing_mode="stretch_width", name="Equation of state")
     tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live.layout()),
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
+                   ("Validation", val),
                    ("About", pn.pane.Markdown(ABOUT, sizing_mode="stretch_width")),
                    sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
     tabs.param.watch(lambda e: live.show(e.new == 1), "active")
+    tabs.param.watch(lambda e: val.fill() if e.new == 3 else None, "active")
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,
         pn.pane.Markdown("#### Reading of the theory"), dash.conv_w, dash.sc_w,

@@ -1,0 +1,108 @@
+"""The "Validation" tab: the theory against direct simulation, from the result tables that
+`validation/` ships in `validation/results/` (no simulation is rerun here; see docs/validation.md)."""
+from __future__ import annotations
+
+import csv
+import html
+import math
+from pathlib import Path
+
+import panel as pn
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / "validation" / "results"
+IMG = ROOT / "docs" / "img"
+DOC = ROOT / "docs" / "validation.md"
+
+#: (title, csv file, figure, [(column, header, error column or None)]) of each study.
+STUDIES = [
+    ("1. Dry equation of state: P/(nT) and the contact value g_c", "s1_dry_eos.csv", "val-dry-eos.png",
+     [("phi", "φ", None), ("Z_sim", "P/(nT) MD", "Z_sim_err"), ("Z_theory", "P/(nT) theory", None),
+      ("dev_pct", "g_c theory/MD − 1 [%]", "dev_pct_err")]),
+    ("2. Near-contact slope Z = −g'(0)/(φ g(0)²)", "s2_contact_slope.csv", "val-contact-slope.png",
+     [("phi", "φ", None), ("Z_sim", "Z (g(0) from P)", "Z_sim_err"), ("Z_free", "Z (free fit)", "Z_free_err"),
+      ("Z_AO", "Z_AO", None), ("Z_corr", "Z_corr", None)]),
+    ("3. Sticky limit: frozen bridge coordination K against s_crit", "s3_sticky.csv", "val-sticky.png",
+     [("phi", "φ", None), ("s_crit", "s_crit [d]", None), ("K_sim", "K MD", "K_sim_err"),
+      ("K_sites_theory", "K_sites(φ_o, s_crit)", None)]),
+    ("4. Bridge coordination K(T) at φ = 0.75, s_crit = 0.07", "s4_k_vs_t.csv", "val-k-vs-t.png",
+     [("T_sim", "T MD = m⟨v_x²⟩ [E_cb]", "T_sim_err"), ("K_sim", "K MD", "K_sim_err"),
+      ("K_literal", "K theory", None), ("K_sites", "K_sites", None)]),
+    ("5. Driven isotherms P(φ) at s_crit = 0.07 (N = 512, thermostat rate 1)", "s5_isotherms.csv", "val-isotherms.png",
+     [("T_sim", "T MD [E_cb]", "T_sim_err"), ("phi", "φ", None), ("P_sim", "P MD [E_cb/d²]", "P_sim_err"),
+      ("P_literal", "P literal", None), ("P_perdof", "P per-dof", None), ("K_sim", "K MD", "K_sim_err")]),
+]
+
+
+def _num(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _fmt(v, err=None):
+    if v is None:
+        return "–"
+    digits = 4
+    if err is not None and err > 0:
+        digits = max(2, min(6, 2 - int(math.floor(math.log10(err)))))
+        return f"{v:.{digits}f} ± {err:.{digits}f}"
+    return f"{v:.{digits}g}"
+
+
+def table_html(path, columns):
+    """HTML table of the chosen columns (value ± error) of one result CSV."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    head = "".join(f"<th>{html.escape(h)}</th>" for _, h, _ in columns)
+    body = []
+    for r in rows:
+        cells = "".join(f"<td>{html.escape(_fmt(_num(r.get(c)), _num(r.get(e)) if e else None))}</td>"
+                        for c, _, e in columns)
+        body.append(f"<tr>{cells}</tr>")
+    return (f'<table class="wg-val-table" style="border-collapse:collapse;font-size:0.85em"><thead><tr>{head}'
+            f'</tr></thead><tbody>{"".join(body)}</tbody></table>'), len(rows)
+
+
+def summary_markdown():
+    """The "Summary" section of docs/validation.md (one source of truth for the verdicts)."""
+    try:
+        text = DOC.read_text()
+    except OSError:
+        return "docs/validation.md not found."
+    start = text.find("## Summary")
+    if start < 0:
+        return "No summary in docs/validation.md."
+    end = text.find("\n## ", start + 5)
+    return text[start:end if end > 0 else None].replace("## Summary", "### Summary", 1)
+
+
+def validation_tab():
+    """A Column that is filled on first display (cheap to create per session)."""
+    col = pn.Column(pn.pane.Markdown("loading the validation tables …"), sizing_mode="stretch_width",
+                    css_classes=["wg-validation"])
+
+    def fill():
+        if len(col) > 1:
+            return
+        items = [pn.pane.Markdown(
+            "Direct event-driven simulation of the same discs (`wetgran.md`) against the theory, run as "
+            "parameter sweeps on dask (`python -m wetgran sweep`, `make validate`). Error bars: one standard "
+            "error (block averages and seeds). Details and all tables: `docs/validation.md`.",
+            sizing_mode="stretch_width"),
+            pn.pane.Markdown(summary_markdown(), sizing_mode="stretch_width")]
+        for title, fname, fig, cols in STUDIES:
+            items.append(pn.pane.Markdown(f"### {title}"))
+            if (IMG / fig).exists():
+                items.append(pn.pane.PNG(str(IMG / fig), width=820 if fname.startswith("s5") else 560))
+            if (RESULTS / fname).exists():
+                tbl, n = table_html(RESULTS / fname, cols)
+                items.append(pn.pane.HTML(tbl, sizing_mode="stretch_width", css_classes=[f"wg-val-{fname[:2]}"]))
+            else:
+                items.append(pn.pane.Markdown(f"*{fname} has not been produced (run `make validate`).*"))
+        col.objects = items
+
+    col.fill = fill
+    return col
