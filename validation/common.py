@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import platform
 import time
 from pathlib import Path

@@ -8,7 +8,6 @@ the 2-worker LocalCluster, summed over resumed invocations); workers; speedup
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import pandas as pd
 

@@ -8,7 +8,6 @@ Z_theory = 1 + 2 phi g_c(phi) and gc_theory (merged contact value), gc_henderson
 in units of the error); phi_local_std (spread of the packing fraction coarse-grained on
 4 d cells: the homogeneous reference for study 5); runs, events, run_wall_s.
 """
-import numpy as np
 import pandas as pd
 
 import wetgran as wg

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import expit
 
-from .constants import D, PHI_J, VORONOI_NEIGHBOURS
+from .constants import VORONOI_NEIGHBOURS
 from .contact import contact_value, merge_weight
-from .domain import check_convention, check_phi, check_s_crit, check_temperature
+from .domain import check_phi, check_s_crit, check_temperature
 from ._kernels import bond_integral_nb
 from .quadrature import SWITCH, truncated_laplace
 from .tolerances import KSITES_DENOMINATOR_MIN, QUAD_ORDER
@@ -35,15 +35,16 @@ LOG8 = np.log(8.0)
 
 
 def boltzmann_beta(temperature, convention="literal"):
-    """Inverse temperature [1/E_cb] used in Boltzmann factors.
+    """Inverse temperature [1/E_cb] used in the bond Boltzmann factors.
 
     ``literal``: beta = 1/T (one temperature everywhere, as printed).
     ``per-dof``: beta = D/T, i.e. T = <m v.v> is the summed kinetic temperature and the
     Boltzmann factors use the temperature per degree of freedom T/D (theory notes 7).
+    The factor is the reading's ``bond`` entry (:mod:`wetgran.conventions`).
     """
-    check_convention(convention)
-    t = np.asarray(temperature, dtype=float)
-    return (D / t) if convention == "per-dof" else (1.0 / t)
+    from .conventions import reading
+
+    return reading(convention).bond / np.asarray(temperature, dtype=float)
 
 
 def gamma_vol(s):

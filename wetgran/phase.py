@@ -267,7 +267,7 @@ def spinodal(s_crit=0.07, convention="literal", self_consistent=False, n_points=
     T = cp.T_c - (cp.T_c - t_min) * (1.0 - u) ** 2
     T = T[:-1] if n_points > 1 else T
     lo, hi = _window(cp.s_crit)
-    phis, temps, lows, highs = np.linspace(lo, hi, 400), [], [], []
+    phis = np.linspace(lo, hi, 400)
     d1 = model.slope_curv(phis[None, :], T[:, None])[0]
     a_l, b_l, a_h, b_h, keep = [], [], [], [], []
     ic = np.searchsorted(phis, cp.phi_c)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .bridges import geometry, hysteretic_determinant, hysteretic_matrix, solve_bridges
+from .bridges import geometry, hysteretic_determinant, hysteretic_matrix
 from .constants import PHI_J
 from .correlation import isostatic_coordination
 from .depletion import z_1, z_2, z_3, z_ao, z_corr

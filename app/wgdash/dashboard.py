@@ -227,7 +227,6 @@ class Dashboard:
 
     def _update(self, coarse=False):
         s, T, phi, conv, sc = self.values()
-        P = self.plots
         ph = self._phase_data(s, conv, sc, coarse)
         if ph is None:
             ph = getattr(self, "_last_phase", None)
