@@ -249,6 +249,22 @@ def bond_remove_slot(i, m, bpart, bstep, nb):
 
 
 # ====================================================================== prediction
+
+@jit
+def _cell_exit(x, v, c, w, d0):
+    """Time until a particle at coordinate x with velocity v leaves cell c (width w) along one
+    axis, and the direction code d0 (upper wall) or d0 + 1 (lower wall); (INF, -1) at rest."""
+    if v > 0.0:
+        tc = ((c + 1) * w - x) / v
+        d = d0
+    elif v < 0.0:
+        tc = (c * w - x) / v
+        d = d0 + 1
+    else:
+        return INF, -1
+    return (tc if tc > 0.0 else 0.0), d
+
+
 @jit
 def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
             etime, etype, epart, estamp, fpar, ipar):
@@ -272,36 +288,13 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
     best = INF
     btype = EV_NONE
     bpartner = -1
-    if vxi > 0.0:
-        tc = ((cx + 1) * wx - xi) / vxi
-        d = 0
-    elif vxi < 0.0:
-        tc = (cx * wx - xi) / vxi
-        d = 1
-    else:
-        tc = INF
-        d = -1
-    if tc < 0.0:
-        tc = 0.0
-    if tc < best:
-        best = tc
-        btype = EV_CELL
-        bpartner = d
-    if vyi > 0.0:
-        tc = ((cy + 1) * wy - yi) / vyi
-        d = 2
-    elif vyi < 0.0:
-        tc = (cy * wy - yi) / vyi
-        d = 3
-    else:
-        tc = INF
-        d = -1
-    if tc < 0.0:
-        tc = 0.0
-    if tc < best:
-        best = tc
-        btype = EV_CELL
-        bpartner = d
+    for axis in range(2):  # the x (directions 0, 1) and y (directions 2, 3) cell walls
+        tc, d = _cell_exit(xi if axis == 0 else yi, vxi if axis == 0 else vyi,
+                           cx if axis == 0 else cy, wx if axis == 0 else wy, 2 * axis)
+        if tc < best:
+            best = tc
+            btype = EV_CELL
+            bpartner = d
 
     # --- bridged pairs (staircase)
     nst = ipar[I_NSTEPS]
