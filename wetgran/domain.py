@@ -2,12 +2,25 @@
 ``ValueError`` whose message names the parameter and its valid range."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .constants import PHI_J, S_CRIT_MAX
 from .tolerances import PHI_J_MARGIN
 
 CONVENTIONS = ("literal", "per-dof")
+
+
+def in_interval(x, lo=None, hi=None, lo_open=False, hi_open=False):
+    """True if the scalar x is finite and lies in the interval from lo to hi (None: unbounded;
+    ``lo_open``/``hi_open`` exclude the end).  Shared by the MD and sweep parameter checks."""
+    ok = math.isfinite(x)
+    if ok and lo is not None:
+        ok = x > lo if lo_open else x >= lo
+    if ok and hi is not None:
+        ok = x < hi if hi_open else x <= hi
+    return ok
 
 
 def _as_float_array(name, value):

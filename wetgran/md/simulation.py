@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..domain import in_interval
 from . import _kernels as K
 
 #: Capacity of the per-particle bond lists.  In 2D at most 7 discs (diameter ratio
@@ -84,12 +85,7 @@ def _check_range(name, value, lo, hi, lo_open, hi_open, text):
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a number in {text}, got {value!r}") from None
-    ok = math.isfinite(v)
-    if ok and lo is not None:
-        ok = v > lo if lo_open else v >= lo
-    if ok and hi is not None:
-        ok = v < hi if hi_open else v <= hi
-    if not ok:
+    if not in_interval(v, lo, hi, lo_open, hi_open):
         raise ValueError(f"{name} must be in {text}, got {value!r}")
     return v
 

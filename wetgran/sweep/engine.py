@@ -21,6 +21,7 @@ import time
 import traceback
 from dataclasses import dataclass, field
 
+from ..domain import in_interval
 from .tasks import MD_DEFAULTS, RUN_DEFAULTS, TASKS
 
 #: columns that lead every results file
@@ -74,12 +75,7 @@ def _check_value(name, v):
         if not math.isfinite(x) or x != int(x):
             raise GridError(f"{name} must be an integer, got {v!r}")
         x = int(x)
-    ok = math.isfinite(x)
-    if ok and lo is not None:
-        ok = x > lo if lo_open else x >= lo
-    if ok and hi is not None:
-        ok = x < hi if hi_open else x <= hi
-    if not ok:
+    if not in_interval(x, lo, hi, lo_open, hi_open):
         raise GridError(f"{name} must be in {_range_text(lo, hi, lo_open, hi_open)}, got {v!r}")
     return x
 
