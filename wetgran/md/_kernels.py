@@ -251,6 +251,15 @@ def bond_remove_slot(i, m, bpart, bstep, nb):
 # ====================================================================== prediction
 
 @jit
+def _neighbour_span(c, n):
+    """First cell index and count of the periodic neighbour span of cell c among n cells along
+    one axis: the 3 cells c-1, c, c+1, or all n cells when there are fewer than 3."""
+    if n >= 3:
+        return c - 1, 3
+    return 0, n
+
+
+@jit
 def _cell_exit(x, v, c, w, d0):
     """Time until a particle at coordinate x with velocity v leaves cell c (width w) along one
     axis, and the direction code d0 (upper wall) or d0 + 1 (lower wall); (INF, -1) at rest."""
@@ -341,10 +350,8 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
     # --- hard-core contacts with neighbours (3x3 cells; all cells if fewer than 3)
     lam = fpar[F_LAM] + fpar[F_GROW] * t
     gam = fpar[F_GROW]
-    nxr = 3 if ncx >= 3 else ncx
-    nyr = 3 if ncy >= 3 else ncy
-    sx = cx - 1 if ncx >= 3 else 0
-    sy = cy - 1 if ncy >= 3 else 0
+    sx, nxr = _neighbour_span(cx, ncx)
+    sy, nyr = _neighbour_span(cy, ncy)
     for oy in range(nyr):
         ccy = (sy + oy) % ncy
         for ox in range(nxr):
@@ -683,8 +690,6 @@ def rsa_kernel(pos, diam, Lx, Ly, rng, max_trials):
     wy = Ly / ncy
     head = -np.ones(ncx * ncy, dtype=np.int64)
     nxt = -np.ones(n, dtype=np.int64)
-    nxr = 3 if ncx >= 3 else ncx
-    nyr = 3 if ncy >= 3 else ncy
     for i in range(n):
         placed = False
         for trial in range(max_trials):
@@ -696,8 +701,8 @@ def rsa_kernel(pos, diam, Lx, Ly, rng, max_trials):
                 y -= Ly
             cx = min(int(x / wx), ncx - 1)
             cy = min(int(y / wy), ncy - 1)
-            sx = cx - 1 if ncx >= 3 else 0
-            sy = cy - 1 if ncy >= 3 else 0
+            sx, nxr = _neighbour_span(cx, ncx)
+            sy, nyr = _neighbour_span(cy, ncy)
             ok = True
             for oy in range(nyr):
                 if not ok:
@@ -739,10 +744,8 @@ def _fits(i, skip, dnew, lam, pos, diam, cell, head, nxt, fpar, ipar):
     c = cell[i]
     cx = c % ncx
     cy = c // ncx
-    nxr = 3 if ncx >= 3 else ncx
-    nyr = 3 if ncy >= 3 else ncy
-    sx = cx - 1 if ncx >= 3 else 0
-    sy = cy - 1 if ncy >= 3 else 0
+    sx, nxr = _neighbour_span(cx, ncx)
+    sy, nyr = _neighbour_span(cy, ncy)
     for oy in range(nyr):
         ccy = (sy + oy) % ncy
         for ox in range(nxr):
