@@ -60,6 +60,32 @@ JS_PROBE = """() => {
 }"""
 
 
+# timestamps of the websocket traffic (installed before the page loads), for the latency breakdown
+JS_WS_TRACE = """
+(() => {
+  const T = window.__wgws = {sends: [], recvs: []};
+  const Orig = window.WebSocket;
+  window.WebSocket = function (...a) {
+    const ws = new Orig(...a);
+    const send = ws.send.bind(ws);
+    ws.send = (d) => { T.sends.push(performance.now()); return send(d); };
+    ws.addEventListener('message', () => { T.recvs.push(performance.now()); });
+    return ws;
+  };
+  window.WebSocket.prototype = Orig.prototype;
+  Object.assign(window.WebSocket, {CONNECTING: 0, OPEN: 1, CLOSING: 2, CLOSED: 3});
+})();
+"""
+
+JS_BREAKDOWN = """() => {
+  const w = window.__wg, T = window.__wgws, t0 = w.t0;
+  const s = T.sends.filter(t => t >= t0), r = T.recvs.filter(t => t >= t0);
+  return {send: s.length ? s[0] - t0 : null, first_recv: r.length ? r[0] - t0 : null,
+          last_recv: r.length ? r[r.length - 1] - t0 : null, n_recv: r.length, n_send: s.length,
+          last_change: w.last_change - t0, paint: w.last_paint - t0};
+}"""
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -133,6 +159,7 @@ def measure_latency(srv, p, repeats=10):
         first = []
         for i in range(3):      # first render of fresh sessions (i = 0 is the server's first session)
             ctx = b.new_context(viewport={"width": 1500, "height": 1100})
+            ctx.add_init_script(JS_WS_TRACE)
             page = ctx.new_page()
             ready_ms, wall = open_app(page, srv.url)
             first.append(round(ready_ms))
@@ -141,7 +168,7 @@ def measure_latency(srv, p, repeats=10):
         out["first_render_ms"] = first
         page.wait_for_timeout(1500)
         page.evaluate(JS_PROBE)
-        lat = {}
+        lat, parts = {}, []
         for slider, keys in (("wg-slider-T", ("PageUp", "PageDown")), ("wg-slider-phi", ("PageDown", "PageUp")),
                              ("wg-slider-s", ("PageUp", "PageDown"))):
             handle = page.locator(f".{slider} .noUi-handle").first
@@ -156,12 +183,20 @@ def measure_latency(srv, p, repeats=10):
                                        polling=50)
                 w = page.evaluate("() => window.__wg")
                 vals.append(w["last_paint"] - w["t0"])
+                parts.append(page.evaluate(JS_BREAKDOWN))
             lat[slider] = vals
         allv = [v for vs in lat.values() for v in vs]
         out["latency_ms"] = {k: {"median": round(statistics.median(v), 1), "max": round(max(v), 1)}
                              for k, v in lat.items()}
         out["latency_ms"]["all"] = {"median": round(statistics.median(allv), 1), "max": round(max(allv), 1),
                                     "n": len(allv)}
+        # where the time goes (medians over all presses, ms after the key press): the slider's
+        # message leaves, the server's first and last reply arrive, Bokeh applies the last
+        # change, the browser paints
+        out["breakdown_ms"] = {k: round(statistics.median([q[k] for q in parts if q[k] is not None]), 1)
+                               for k in ("send", "first_recv", "last_recv", "last_change", "paint")}
+        out["breakdown_ms"]["messages_received"] = statistics.median([q["n_recv"] for q in parts])
+        out["breakdown_ms"]["messages_sent"] = statistics.median([q["n_send"] for q in parts])
     finally:
         b.close()
     return out

@@ -11,6 +11,7 @@ import wetgran as wg
 
 from panel.theme.fast import Fast
 
+from . import paintshim
 from . import theory as th
 from .dashboard import Dashboard
 from .live import LivePanel
@@ -145,6 +146,7 @@ def _destroyed(live):
 def create_app():
     """Build one session's template (call once per session)."""
     dash = Dashboard(_args())
+    paintshim.install(pn.state.curdoc)
     live = LivePanel(dash)
     dash.sync_location()
     pn.state.on_session_destroyed(lambda ctx: _destroyed(live))

@@ -14,7 +14,7 @@ import panel as pn
 import wetgran as wg
 
 from . import theory as th
-from ._compat import LABEL, label  # noqa: F401
+from ._compat import LABEL, TextHTML, label  # noqa: F401
 from .plots import FAMILY_COLORS, EOSPlots
 
 TABLE_CSS = """
@@ -23,6 +23,8 @@ td, th { padding: 1px 8px; border-bottom: 1px solid #eee; }
 td.wg-val { text-align: right; font-family: monospace; }
 """
 _PROFILE = bool(os.environ.get("WGDASH_PROFILE"))
+#: how long a coarse (dragging) request waits for the refined one of the same interaction [ms]
+COALESCE_MS = 15
 
 UNITS = {
     "phi": ("φ", "-", "packing fraction"),
@@ -91,15 +93,15 @@ class Dashboard:
         self.T_fine = pn.widgets.FloatInput(**label("T exact"), value=t0, step=0.001, start=th.T_RANGE[0],
                                             end=th.T_RANGE[1], format="0.000", width=110,
                                             css_classes=["wg-T-input"])
-        self.notice = pn.pane.HTML(self._notice_html(msg), css_classes=["wg-notice"], height=60,
+        self.notice = TextHTML(self._notice_html(msg), css_classes=["wg-notice"], height=60,
                                    sizing_mode="stretch_width")
         self.download = pn.widgets.FileDownload(callback=self.csv, filename="wetgran_curves.csv",
                                                 label="Download shown curves (CSV)", button_type="success",
                                                 css_classes=["wg-download"], sizing_mode="stretch_width")
         self.plots = EOSPlots()
-        self.readout = pn.pane.HTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
+        self.readout = TextHTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
                                     stylesheets=[TABLE_CSS])
-        self.phase_info = pn.pane.HTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
+        self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
         self._keys = {}
         self._curves = {}
         self._phase_pending = None
@@ -123,8 +125,13 @@ class Dashboard:
         self.update(coarse=False)
 
     def request(self, coarse):
-        """Coalesce the events of one interaction (a key press sends value and value_throttled
-        together; a drag sends bursts) into one update on the next tick of the event loop."""
+        """Coalesce the events of one interaction into one update on the next tick.
+
+        A key press or a click on the track sends ``value`` and then ``value_throttled``
+        (two messages, ~15 ms apart on the server); a drag sends a burst of ``value``.  The
+        first gives a coarse update at once; the refined one that follows sends only what
+        differs (``_set`` compares keys), which for T and φ is nothing, and for s_crit only
+        the refined phase data when they were not computed before."""
         if self.doc is None or not getattr(self.doc, "session_context", None):
             self.update(coarse)
             return
@@ -239,7 +246,17 @@ class Dashboard:
                 self._update_phase(ph, s, conv, sc, coarse)
             self._update_state(s, T, phi, conv, sc, ph)
             self._update_critical_line(conv, sc, s, ph)
+            self._fit_ranges()
         self.updates += 1
+
+    def _fit_ranges(self):
+        """Move the data-dependent axis ranges only where the shown data left them."""
+        S, R = self.plots.sources, self.plots.ranges
+        R["iso_y"].fit(*S["iso_family"].data["ys"], *(S[k].data["P"] for k in (
+            "iso_selected", "iso_dry", "iso_ideal", "iso_spinodal", "iso_critical")))
+        R["ratio_y"].fit(S["ratio_T"].data["ratio"], [0.0, 1.0])
+        R["gab_x"].fit(S["gab"].data["s"])
+        R["gab_y"].fit(S["gab"].data["g"], S["gab"].data["g_A"], S["gab"].data["g_B"], [0.0])
 
     def _update_phase(self, ph, s, conv, sc, coarse):
         P = self.plots
@@ -252,6 +269,8 @@ class Dashboard:
         labels = [f"T = {t:.3f}" + (" (T_c)" if cp.found and i == 2 else "") for i, t in enumerate(temps)]
         self._set("iso_family", key, {"xs": xs, "ys": ys, "label": labels, "color": FAMILY_COLORS[:len(temps)],
                                       "T": list(temps)})
+        self._set("iso_family_legend", tuple(labels), {"xs": [[]] * len(temps), "ys": [[]] * len(temps),
+                                                       "label": labels, "color": FAMILY_COLORS[:len(temps)]})
         self._curves["isotherm family"] = [("phi", f"P(T={t:.4f})", fam["phi"], row) for t, row in zip(temps, fam["P"])]
         self._set("iso_spinodal", key, {"phi": _arr(ph["dome_phi"]), "P": _arr(ph["dome_P"])})
         self._set("pd_spinodal", key, {"phi": _arr(ph["dome_phi"]), "T": _arr(ph["dome_T"])})
@@ -307,7 +326,7 @@ class Dashboard:
         self._set("ks_phi_state", (s, phi), {"phi": [phi], "K_sites": [ro["K_sites"]]})
         P.span_phimin.location = float(wg.phi_min(s))
         g = th.gab_curve(phi, s)
-        self._set("gab", (phi, s), {"s": _arr(g["s"]), "g_A": _arr(g["g_A"]), "g_B": _arr(g["g_B"]),
+        self._set("gab", (phi, float(g["s"][-1])), {"s": _arr(g["s"]), "g_A": _arr(g["g_A"]), "g_B": _arr(g["g_B"]),
                                     "g": _arr(g["g"])})
         P.range_box.right = s
         self._curves["selected isotherm"] = [("phi", f"P(T={T:.4f})", sel["phi"], sel["P"]),

@@ -24,7 +24,7 @@ import wetgran as wg
 #: 32.7 frames/s in headless Chromium; n_steps = 8 (K within 2 %) drops to 24 frames/s on 2 cores.
 LIVE_N_STEPS = 4
 
-from ._compat import LABEL, label
+from ._compat import LABEL, TextHTML, label
 
 PERIOD_MS = 25
 #: frames sent but not yet drawn by the browser before ticks pause (backpressure: a slow
@@ -73,7 +73,7 @@ class LivePanel:
                                                    button_style="outline", width=200)
         self.dt_w = pn.widgets.FloatSlider(**label("MD time per frame [d √(m/E_cb)]"), start=0.01, end=0.5,
                                            step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
-        self.status = pn.pane.HTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=40)
+        self.status = TextHTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=40)
         self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
         self.bridges = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []}, name="sim_bridges")
         self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")

@@ -5,11 +5,18 @@ Each source has a stable ``name`` (``Bokeh.documents[0].get_model_by_name(name)`
 browser tests)."""
 from __future__ import annotations
 
-from bokeh.models import BoxAnnotation, ColumnDataSource, HoverTool, Label, Span, Title
+import math
+
+import numpy as np
+from bokeh.models import BoxAnnotation, ColumnDataSource, CustomJS, HoverTool, Label, Range1d, Span, Title
 from bokeh.palettes import Viridis6
 from bokeh.plotting import figure
 
 TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
+#: render level of what marks the selected state (markers, T and s_crit lines).  BokehJS
+#: repaints only the overlay layer of a figure when nothing else in it changed, so moving
+#: the state redraws neither the curves nor the axes of the figures whose curves stay.
+MARK = "overlay"
 FAMILY_COLORS = list(Viridis6)
 
 
@@ -19,6 +26,88 @@ def _fig(title, x_label, y_label, name, x_axis_type="linear", y_axis_type="linea
                sizing_mode="stretch_width", min_width=320, toolbar_location="above", **kw)
     f.title.text_font_size = "11pt"
     return f
+
+
+def nice_bounds(lo, hi, log=False):
+    """Axis bounds around [lo, hi], rounded outward: whole decades on a log axis, multiples of
+    a 1-2-5 step (about five ticks) on a linear one."""
+    if log:
+        a, b = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
+        return 10.0 ** a, 10.0 ** max(b, a + 1)
+    if hi - lo <= 1e-12 * max(1.0, abs(hi)):
+        pad = max(0.1 * abs(hi), 1e-3)
+        lo, hi = lo - pad, hi + pad
+    raw = (hi - lo) / 5.0
+    mag = 10.0 ** math.floor(math.log10(raw))
+    step = next(m * mag for m in (1.0, 2.0, 5.0, 10.0) if m * mag >= raw)
+    return math.floor(lo / step) * step, math.ceil(hi / step) * step
+
+
+class StickyRange:
+    """A ``Range1d`` fitted to the data on the server, and only moved when it must be.
+
+    A browser-side ``DataRange1d`` recomputes the range on every data change; new tick labels
+    can change the axis size and then Bokeh lays the whole figure out again (tens of ms per
+    figure and slider step).  Here the bounds are nice numbers (:func:`nice_bounds`) and stay
+    as they are while the data stay inside and fill at least ``fill`` of them.  Once the user
+    pans or zooms, the range is theirs until they press reset (which returns to the last
+    fitted bounds)."""
+
+    def __init__(self, rng, log=False, fill=0.4):
+        self.rng, self.log, self.fill = rng, log, fill
+        self.bounds = None
+
+    def _user_moved(self):
+        if self.bounds is None:
+            return False
+        return not all(math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+                       for a, b in zip((self.rng.start, self.rng.end), self.bounds))
+
+    def _span(self, a, b):
+        return math.log10(b / a) if self.log else b - a
+
+    def fit(self, *arrays):
+        """Fit to the finite values (positive ones on a log axis) of ``arrays``; True if moved."""
+        v = np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in arrays] or [np.empty(0)])
+        v = v[np.isfinite(v) & (v > 0)] if self.log else v[np.isfinite(v)]
+        if v.size == 0 or self._user_moved():
+            return False
+        lo, hi = float(v.min()), float(v.max())
+        if self.bounds is not None:
+            a, b = self.bounds
+            if a <= lo and hi <= b and self._span(lo, hi) >= self.fill * self._span(a, b):
+                return False
+        a, b = nice_bounds(lo, hi, self.log)
+        self.bounds = (a, b)
+        self.rng.update(start=a, end=b, reset_start=a, reset_end=b)
+        return True
+
+
+def add(f, method, x, y, legend_label=None, **kw):
+    """``f.<method>(x, y, **kw)`` with its legend entry drawn by a proxy renderer.
+
+    A BokehJS legend re-renders its items (DOM) whenever anything its renderers reference
+    changes, data sources included, and that forces a style and layout pass of the page
+    (~10 ms per legend per update).  The proxy has the same look and an empty source that
+    never changes; its ``visible`` is linked in the browser to the real renderer, so
+    clicking the entry still hides the curve."""
+    r = getattr(f, method)(x, y, **kw)
+    if legend_label is not None:
+        style = {k: v for k, v in kw.items() if k not in ("source", "level")}
+        proxy = getattr(f, method)([], [], legend_label=legend_label, **style)
+        link_visible(proxy, r, f"{f.name}:{legend_label}")
+    return r
+
+
+#: the proxy's callback finds the real renderer by name: with the renderer itself in the
+#: callback's args, the legend would again depend on the renderer's data source
+_LINK_JS = "const r = cb_obj.document.get_model_by_name(name); if (r != null) r.visible = cb_obj.visible;"
+
+
+def link_visible(proxy, renderer, name):
+    """Show/hide ``renderer`` (named ``name``, unique in the document) with ``proxy``."""
+    renderer.name = name
+    proxy.js_on_change("visible", CustomJS(args={"name": name}, code=_LINK_JS))
 
 
 def src(name, **cols):
@@ -48,6 +137,7 @@ class EOSPlots:
         S = self.sources = {}
         for name, cols in {
             "iso_family": ("xs", "ys", "label", "color", "T"),
+            "iso_family_legend": ("xs", "ys", "label", "color"),
             "iso_selected": ("phi", "P"),
             "iso_dry": ("phi", "P"),
             "iso_ideal": ("phi", "P"),
@@ -71,6 +161,7 @@ class EOSPlots:
         }.items():
             S[name] = src(name, **{c: [] for c in cols})
         self.figs = {}
+        self.ranges = {}
         self._iso()
         self._phase()
         self._ks_T()
@@ -83,26 +174,30 @@ class EOSPlots:
     def _iso(self):
         S = self.sources
         f = _fig("Isotherms P(φ)", "packing fraction φ", "pressure P [E_cb/d²]", "fig_isotherms",
-                 y_axis_type="log", x_range=(0.0, 0.92))
+                 y_axis_type="log", x_range=(0.0, 0.92), y_range=Range1d(1e-3, 1e3))
+        self.ranges["iso_y"] = StickyRange(f.y_range, log=True, fill=0.6)
         f.height = 420
-        r = f.multi_line("xs", "ys", source=S["iso_family"], line_color="color", line_width=1.6,
-                         legend_field="label")
-        f.line("phi", "P", source=S["iso_selected"], line_color="black", line_width=3,
+        r = f.multi_line("xs", "ys", source=S["iso_family"], line_color="color", line_width=1.6)
+        # legend proxy (see `add`): its source changes only when the family's labels do
+        leg = f.multi_line("xs", "ys", source=S["iso_family_legend"], line_color="color", line_width=1.6,
+                           legend_field="label")
+        link_visible(leg, r, "fig_isotherms:family")
+        sel = add(f, "line", "phi", "P", source=S["iso_selected"], line_color="black", line_width=3,
                legend_label="selected T")
-        f.line("phi", "P", source=S["iso_dry"], line_color="#888888", line_dash="dashed", line_width=1.5,
+        add(f, "line", "phi", "P", source=S["iso_dry"], line_color="#888888", line_dash="dashed", line_width=1.5,
                legend_label="dry hard discs (selected T)")
-        f.line("phi", "P", source=S["iso_ideal"], line_color="#888888", line_dash="dotted", line_width=1.5,
+        add(f, "line", "phi", "P", source=S["iso_ideal"], line_color="#888888", line_dash="dotted", line_width=1.5,
                legend_label="ideal gas (selected T)")
-        f.line("phi", "P", source=S["iso_spinodal"], line_color="#d62728", line_dash="dashed", line_width=2,
+        add(f, "line", "phi", "P", source=S["iso_spinodal"], line_color="#d62728", line_dash="dashed", line_width=2,
                legend_label="spinodal")
-        f.scatter("phi", "P", source=S["iso_critical"], marker="star", size=16, color="#d62728",
+        add(f, "scatter", "phi", "P", source=S["iso_critical"], marker="star", size=16, color="#d62728",
                   legend_label="critical point")
-        f.scatter("phi", "P", source=S["iso_state"], marker="circle", size=9, color="black",
+        add(f, "scatter", "phi", "P", source=S["iso_state"], level=MARK, marker="circle", size=9, color="black",
                   line_color="white")
         f.add_tools(HoverTool(renderers=[r], tooltips=[("T", "@T{0.000} E_cb"), ("φ", "$data_x{0.000}"),
                                                        ("P", "$data_y{0.000e}")], line_policy="nearest"))
         f.add_tools(HoverTool(tooltips=[("φ", "$data_x{0.000}"), ("P", "$data_y{0.000e}")], mode="mouse",
-                              renderers=[f.renderers[1]]))
+                              renderers=[sel]))
         _legend(f)
         f.add_layout(f.legend[0], "right")
         self.iso_note = _note(f, "iso_note")
@@ -116,11 +211,11 @@ class EOSPlots:
         self.band = BoxAnnotation(left=0.71, right=0.71, fill_color="#999999", fill_alpha=0.15,
                                   name="pd_band")
         f.add_layout(self.band)
-        f.patch("phi", "T", source=S["pd_spinodal"], fill_color="#d62728", fill_alpha=0.12,
+        add(f, "patch", "phi", "T", source=S["pd_spinodal"], fill_color="#d62728", fill_alpha=0.12,
                 line_color="#d62728", line_width=2, legend_label="spinodal (unstable inside)")
-        f.scatter("phi", "T", source=S["pd_critical"], marker="star", size=16, color="#d62728",
+        add(f, "scatter", "phi", "T", source=S["pd_critical"], marker="star", size=16, color="#d62728",
                   legend_label="critical point")
-        f.scatter("phi", "T", source=S["pd_state"], marker="circle_cross", size=14, fill_color="white",
+        add(f, "scatter", "phi", "T", source=S["pd_state"], level=MARK, marker="circle_cross", size=14, fill_color="white",
                   line_color="black", line_width=2, legend_label="selected state")
         f.add_tools(HoverTool(tooltips=[("φ", "@phi{0.0000}"), ("T", "@T{0.0000} E_cb")]))
         _legend(f)
@@ -133,15 +228,16 @@ class EOSPlots:
         f = _fig("Bridges per particle vs T (selected φ)", "temperature T [E_cb]", "bridges per particle",
                  "fig_ks_T", x_axis_type="log",
                  x_range=(0.045, 2.1), y_range=(0.0, 6.2))
+        rs = []
         for col, color, lab in (("K", "#1f77b4", "K (bridges)"), ("K_frozen", "#2ca02c", "K_frozen"),
                                 ("K_sites", "#ff7f0e", "K_sites")):
-            f.line("T", col, source=S["ks_T"], line_color=color, line_width=2, legend_label=lab)
-            f.scatter("T", col, source=S["ks_T_state"], color=color, size=8)
-        self.span_T3 = Span(location=0.3, dimension="height", line_dash="dotted", line_color="black")
+            rs.append(add(f, "line", "T", col, source=S["ks_T"], line_color=color, line_width=2, legend_label=lab))
+            add(f, "scatter", "T", col, source=S["ks_T_state"], level=MARK, color=color, size=8)
+        self.span_T3 = Span(level=MARK, location=0.3, dimension="height", line_dash="dotted", line_color="black")
         f.add_layout(self.span_T3)
         f.add_tools(HoverTool(tooltips=[("T", "@T{0.000} E_cb"), ("K", "@K{0.000}"),
                                         ("K_frozen", "@K_frozen{0.000}"), ("K_sites", "@K_sites{0.000}")],
-                              mode="vline", renderers=[f.renderers[0]]))
+                              mode="vline", renderers=[rs[0]]))
         _legend(f, "top_right")
         self.figs["ks_T"] = f
 
@@ -149,15 +245,16 @@ class EOSPlots:
     def _ratio(self):
         S = self.sources
         f = _fig("P / P_dry vs T (selected φ)", "temperature T [E_cb]", "P / P_dry", "fig_ratio",
-                 x_axis_type="log", x_range=(0.045, 2.1))
-        f.line("T", "ratio", source=S["ratio_T"], line_color="#9467bd", line_width=2, legend_label="P/P_dry")
-        f.scatter("T", "ratio", source=S["ratio_state"], color="#9467bd", size=9)
+                 x_axis_type="log", x_range=(0.045, 2.1), y_range=Range1d(0.0, 1.2))
+        self.ranges["ratio_y"] = StickyRange(f.y_range)
+        r = add(f, "line", "T", "ratio", source=S["ratio_T"], line_color="#9467bd", line_width=2, legend_label="P/P_dry")
+        add(f, "scatter", "T", "ratio", source=S["ratio_state"], level=MARK, color="#9467bd", size=9)
         f.add_layout(Span(location=1.0, dimension="width", line_color="#888888", line_dash="dashed"))
         f.add_layout(Span(location=0.0, dimension="width", line_color="#cccccc"))
-        self.span_T4 = Span(location=0.3, dimension="height", line_dash="dotted", line_color="black")
+        self.span_T4 = Span(level=MARK, location=0.3, dimension="height", line_dash="dotted", line_color="black")
         f.add_layout(self.span_T4)
         f.add_tools(HoverTool(tooltips=[("T", "@T{0.000} E_cb"), ("P/P_dry", "@ratio{0.0000}")],
-                              mode="vline", renderers=[f.renderers[0]]))
+                              mode="vline", renderers=[r]))
         _legend(f, "bottom_right")
         self.figs["ratio"] = f
 
@@ -166,16 +263,16 @@ class EOSPlots:
         S = self.sources
         f = _fig("K_sites vs φ", "packing fraction φ", "K_sites", "fig_ks_phi", x_range=(0.0, 0.92),
                  y_range=(3.8, 6.2))
-        f.line("phi", "K_sites", source=S["ks_phi"], line_color="#ff7f0e", line_width=2,
+        r = add(f, "line", "phi", "K_sites", source=S["ks_phi"], line_color="#ff7f0e", line_width=2,
                legend_label="selected s_crit")
-        f.line("phi", "K_sites", source=S["ks_phi0"], line_color="black", line_dash="dashed", line_width=1.5,
+        add(f, "line", "phi", "K_sites", source=S["ks_phi0"], line_color="black", line_dash="dashed", line_width=1.5,
                legend_label="s_crit → 0")
-        f.scatter("phi", "K_sites", source=S["ks_phi_state"], color="#ff7f0e", size=9)
+        add(f, "scatter", "phi", "K_sites", source=S["ks_phi_state"], level=MARK, color="#ff7f0e", size=9)
         f.add_layout(Span(location=6.0, dimension="width", line_color="#888888", line_dash="dotted"))
         self.span_phimin = Span(location=0.08, dimension="height", line_color="#b00020", line_dash="dotted")
         f.add_layout(self.span_phimin)
         f.add_tools(HoverTool(tooltips=[("φ", "@phi{0.000}"), ("K_sites", "@K_sites{0.000}")], mode="vline",
-                              renderers=[f.renderers[0]]))
+                              renderers=[r]))
         _legend(f, "top_center")
         self.figs["ks_phi"] = f
 
@@ -184,25 +281,25 @@ class EOSPlots:
         S = self.sources
         f = _fig("Critical point vs s_crit", "rupture length s_crit [d]", "T_c [E_cb]", "fig_critical_line",
                  x_range=(0.0, 0.155))
-        tc = [f.line("s", "T_c", source=S["cl_line"], line_color="#d62728", line_width=2, legend_label="T_c"),
-              f.scatter("s", "T_c", source=S["cl_line"], color="#d62728", size=6),
-              f.scatter("s", "T_c", source=S["cl_state"], marker="star", color="#d62728", size=15)]
+        tc = [add(f, "line", "s", "T_c", source=S["cl_line"], line_color="#d62728", line_width=2, legend_label="T_c"),
+              add(f, "scatter", "s", "T_c", source=S["cl_line"], color="#d62728", size=6),
+              add(f, "scatter", "s", "T_c", source=S["cl_state"], level=MARK, marker="star", color="#d62728", size=15)]
         from bokeh.models import DataRange1d
         f.y_range = DataRange1d(renderers=tc, start=0.0)   # T_c only; φ_c has its own axis
         from bokeh.models import LinearAxis, Range1d
         f.extra_y_ranges = {"phi": Range1d(0.78, 0.91)}
         f.add_layout(LinearAxis(y_range_name="phi", axis_label="φ_c"), "right")
-        f.line("s", "phi_c", source=S["cl_line"], y_range_name="phi", line_color="#1f77b4", line_width=2,
+        add(f, "line", "s", "phi_c", source=S["cl_line"], y_range_name="phi", line_color="#1f77b4", line_width=2,
                legend_label="φ_c")
-        f.scatter("s", "phi_c", source=S["cl_line"], y_range_name="phi", color="#1f77b4", size=6)
-        f.line("s", "phi_c", source=S["cl_scaling"], y_range_name="phi", line_color="#1f77b4",
+        add(f, "scatter", "s", "phi_c", source=S["cl_line"], y_range_name="phi", color="#1f77b4", size=6)
+        add(f, "line", "s", "phi_c", source=S["cl_scaling"], y_range_name="phi", line_color="#1f77b4",
                line_dash="dashed", legend_label="scaling s_crit = 4(√(φ_J/φ_c) − 1)")
-        f.scatter("s", "phi_c", source=S["cl_state"], y_range_name="phi", marker="star", color="#1f77b4",
+        add(f, "scatter", "s", "phi_c", source=S["cl_state"], level=MARK, y_range_name="phi", marker="star", color="#1f77b4",
                   size=15)
-        self.span_s = Span(location=0.07, dimension="height", line_dash="dotted", line_color="black")
+        self.span_s = Span(level=MARK, location=0.07, dimension="height", line_dash="dotted", line_color="black")
         f.add_layout(self.span_s)
         f.add_tools(HoverTool(tooltips=[("s_crit", "@s{0.000} d"), ("T_c", "@T_c{0.0000} E_cb"),
-                                        ("φ_c", "@phi_c{0.0000}")], renderers=[f.renderers[1]]))
+                                        ("φ_c", "@phi_c{0.0000}")], renderers=[tc[1]]))
         _legend(f, "top_left")
         f.legend[0].orientation = "horizontal"
         f.add_layout(f.legend[0], "below")
@@ -212,15 +309,18 @@ class EOSPlots:
     # 7 -----------------------------------------------------------------------------------
     def _gab(self):
         S = self.sources
-        f = _fig("Near-contact pair correlation (selected φ)", "surface separation s [d]", "g(s)", "fig_gab")
-        self.range_box = BoxAnnotation(left=0.0, right=0.07, fill_color="#1f77b4", fill_alpha=0.15,
+        f = _fig("Near-contact pair correlation (selected φ)", "surface separation s [d]", "g(s)", "fig_gab",
+                 x_range=Range1d(0.0, 0.3), y_range=Range1d(0.0, 10.0))
+        self.ranges["gab_x"] = StickyRange(f.x_range, fill=0.9)
+        self.ranges["gab_y"] = StickyRange(f.y_range)
+        self.range_box = BoxAnnotation(level=MARK, left=0.0, right=0.07, fill_color="#1f77b4", fill_alpha=0.15,
                                        name="gab_range")
         f.add_layout(self.range_box)
-        f.line("s", "g", source=S["gab"], line_color="black", line_width=2.5, legend_label="g_A + g_B")
-        f.line("s", "g_A", source=S["gab"], line_color="#1f77b4", line_dash="dashed", legend_label="g_A")
-        f.line("s", "g_B", source=S["gab"], line_color="#ff7f0e", line_dash="dashed", legend_label="g_B")
+        r = add(f, "line", "s", "g", source=S["gab"], line_color="black", line_width=2.5, legend_label="g_A + g_B")
+        add(f, "line", "s", "g_A", source=S["gab"], line_color="#1f77b4", line_dash="dashed", legend_label="g_A")
+        add(f, "line", "s", "g_B", source=S["gab"], line_color="#ff7f0e", line_dash="dashed", legend_label="g_B")
         f.add_tools(HoverTool(tooltips=[("s", "@s{0.0000} d"), ("g_A+g_B", "@g{0.000}"), ("g_A", "@g_A{0.000}"),
-                                        ("g_B", "@g_B{0.000}")], mode="vline", renderers=[f.renderers[0]]))
+                                        ("g_B", "@g_B{0.000}")], mode="vline", renderers=[r]))
         _legend(f, "top_right")
         f.add_layout(Label(x=0.0, y=0.0, x_units="data", y_units="screen", text=" bridge range s < s_crit",
                            text_font_size="8pt", text_color="#1f77b4", name="gab_label"))

@@ -1,0 +1,56 @@
+"""A browser-side shim that takes two avoidable costs out of every BokehJS repaint.
+
+BokehJS 3.9 does two things on every paint of every renderer that cost the dashboard
+about 20-30 ms of the browser's main thread per slider step (docs/performance-app.md):
+
+1. Each scalar visual property (line colour, fill alpha, text font, ...) is first looked
+   up as a CSS variable, ``getComputedStyle(el).getPropertyValue("--bk-...")``, which
+   forces a style recalculation whenever the page's styles are dirty (upstream issue
+   bokeh/bokeh#15286, open).  The dashboard defines no ``--bk-*`` variables (neither do
+   Panel's templates), so the lookup always returns "" and the model's value is used.
+2. Each renderer rewrites its ``:host`` position stylesheet (``InlineStyleSheet``) even
+   when the text is the same, which dirties the styles again for the next lookup.
+
+The shim answers (1) with "" at once (what the lookup returns on this page anyway) and
+makes (2) skip identical rewrites.  Both leave what is drawn unchanged.  It is applied
+once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says whether it
+was applied ("applied", or why not), and it does nothing on a BokehJS without these
+internals.  Set ``WGDASH_PAINTSHIM=0`` to serve the app without it.
+"""
+from __future__ import annotations
+
+import os
+
+from bokeh.models import CustomJS
+
+SHIM_JS = """
+if (window.__wg_paintshim === undefined) {
+  window.__wg_paintshim = (() => {
+    try {
+      const req = window.Bokeh && window.Bokeh.require;
+      if (!req) return "no Bokeh.require";
+      const VP = req("core/visuals/visual").VisualProperties;
+      const SS = req("core/dom").InlineStyleSheet;
+      if (!VP || !SS || !VP.prototype._get_css_value || !SS.prototype._update) return "BokehJS internals differ";
+      VP.prototype._get_css_value = function () { return ""; };
+      const update = SS.prototype._update;
+      SS.prototype._update = function (css) {
+        if (this.el.textContent !== css) update.call(this, css);
+      };
+      return "applied";
+    } catch (e) {
+      return "not applied: " + e;
+    }
+  })();
+}
+"""
+
+
+def enabled():
+    return os.environ.get("WGDASH_PAINTSHIM", "1") != "0"
+
+
+def install(doc):
+    """Run the shim in the browser when ``doc`` (a Bokeh Document) is ready."""
+    if doc is not None and enabled():
+        doc.js_on_event("document_ready", CustomJS(code=SHIM_JS))
