@@ -261,3 +261,75 @@ def test_server_log_has_no_application_errors(app_url):
            if "Exception in callback" in ln or "Error running application handler" in ln
            or "error handling message" in ln and "WebSocketClosedError" not in ln]
     assert not bad, "\n".join(bad[:5])
+
+
+JS_CL_READY = ("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line'); const d = m.data;"
+               " const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }")
+
+# properties whose change makes BokehJS lay out the page again (LayoutDOMView.connect_signals)
+LAYOUT_PROPS = ["stylesheets", "css_classes", "width", "height", "min_width", "min_height", "max_width",
+                "max_height", "margin", "width_policy", "height_policy", "sizing_mode", "aspect_ratio",
+                "visible", "resizable"]
+
+
+@pytest.mark.parametrize("slider", ["wg-slider-T", "wg-slider-phi", "wg-slider-s"])
+def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
+    """A slider step must only replace data, move marks and set text: a changed layout
+    property (Panel's HTML pane re-sends its stylesheets, for one) re-lays-out the whole
+    page, 25-45 ms per step (docs/performance-app.md)."""
+    open_app(page, app_url)
+    page.wait_for_timeout(1000)
+    page.evaluate("() => { window.__wgev = []; Bokeh.documents[0].on_change((e) => {"
+                  " if (e.model && e.attr) window.__wgev.push([e.model.type, e.attr]); }); }")
+    ro0 = readout(page)
+    press_slider(page, slider, "PageUp")
+    wait_changed(page, lambda: readout(page), ro0)
+    page.wait_for_timeout(800)
+    events = page.evaluate("() => window.__wgev")
+    assert any(attr == "data" for _, attr in events), events      # the step did arrive
+    bad = [(t, a) for t, a in events if a in LAYOUT_PROPS]
+    assert not bad, bad
+    assert not errors, errors
+
+
+def test_legend_entry_hides_its_curve_and_paint_shim_is_applied(page, app_url, errors):
+    open_app(page, app_url)
+    page.wait_for_function("() => window.__wg_paintshim !== undefined", timeout=30_000)
+    assert page.evaluate("() => window.__wg_paintshim") == "applied"
+    # the legend shows a proxy renderer; clicking its entry hides the real (named) curve
+    vis = lambda: page.evaluate("() => Bokeh.documents[0].get_model_by_name('fig_ks_T:K_frozen').visible")  # noqa: E731
+    assert vis() is True
+    item = page.locator(".bk-item", has_text="K_frozen").first
+    item.click()
+    wait_changed(page, vis, True)
+    item.click()
+    wait_changed(page, vis, False)
+    assert not errors, errors
+
+
+def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
+    """Same pixels with and without the BokehJS shim (a second server without it)."""
+    pil = pytest.importorskip("PIL.Image")
+    import io
+
+    port = free_port()
+    proc, url0 = start_server(port, {"WGDASH_PAINTSHIM": "0"})
+    try:
+        shots = []
+        for url in (app_url, url0):
+            ctx = browser.new_context(viewport={"width": 1500, "height": 1100})
+            pg = ctx.new_page()
+            open_app(pg, url)
+            pg.wait_for_function(JS_CL_READY, timeout=90_000)      # the critical line is computed
+            pg.wait_for_timeout(2000)
+            want = "applied" if url == app_url else None
+            assert pg.evaluate("() => window.__wg_paintshim ?? null") == want
+            pg.mouse.move(0, 0)
+            shots.append([pil.open(io.BytesIO(pg.screenshot())).convert("RGB")])   # the whole EOS tab view
+            ctx.close()
+        for a, b in zip(*shots):
+            assert a.size == b.size
+            diff = sum(abs(x - y) for pa, pb in zip(a.getdata(), b.getdata()) for x, y in zip(pa, pb))
+            assert diff == 0, f"pixel difference {diff}"
+    finally:
+        stop_server(proc)

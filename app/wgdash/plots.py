@@ -88,13 +88,14 @@ def add(f, method, x, y, legend_label=None, **kw):
 
     A BokehJS legend re-renders its items (DOM) whenever anything its renderers reference
     changes, data sources included, and that forces a style and layout pass of the page
-    (~10 ms per legend per update).  The proxy has the same look and an empty source that
-    never changes; its ``visible`` is linked in the browser to the real renderer, so
+    (~10 ms per legend per update).  The proxy has the same look and a one-point (NaN)
+    source that never changes; its ``visible`` is linked in the browser to the real renderer, so
     clicking the entry still hides the curve."""
     r = getattr(f, method)(x, y, **kw)
     if legend_label is not None:
         style = {k: v for k, v in kw.items() if k not in ("source", "level")}
-        proxy = getattr(f, method)([], [], legend_label=legend_label, **style)
+        # one NaN point: nothing is drawn in the frame, but the legend has a row to style its icon
+        proxy = getattr(f, method)([math.nan], [math.nan], legend_label=legend_label, **style)
         link_visible(proxy, r, f"{f.name}:{legend_label}")
     return r
 
