@@ -186,10 +186,27 @@ def measure_latency(srv, p, repeats=10):
                 parts.append(page.evaluate(JS_BREAKDOWN))
             lat[slider] = vals
         allv = [v for vs in lat.values() for v in vs]
+        # s_crit to values never shown before (one slider step each, ~1 s apart as when a
+        # user steps through them): the phase data are new, unless prefetched meanwhile
+        handle = page.locator(".wg-slider-s .noUi-handle").first
+        handle.focus()
+        fresh = []
+        for k in range(repeats):
+            page.wait_for_timeout(1000)
+            page.evaluate("() => { window.__wg.last_paint = 0; window.__wg.changes = 0; }")
+            handle.press("ArrowRight")
+            page.wait_for_function("() => window.__wg.changes > 0 && window.__wg.last_paint > 0 &&"
+                                   " performance.now() - window.__wg.last_change > 400", timeout=30_000,
+                                   polling=50)
+            w = page.evaluate("() => window.__wg")
+            fresh.append(w["last_paint"] - w["t0"])
+
         out["latency_ms"] = {k: {"median": round(statistics.median(v), 1), "max": round(max(v), 1)}
                              for k, v in lat.items()}
         out["latency_ms"]["all"] = {"median": round(statistics.median(allv), 1), "max": round(max(allv), 1),
                                     "n": len(allv)}
+        out["latency_ms"]["wg-slider-s new values"] = {"median": round(statistics.median(fresh), 1),
+                                                       "max": round(max(fresh), 1)}
         # where the time goes (medians over all presses, ms after the key press): the slider's
         # message leaves, the server's first and last reply arrive, Bokeh applies the last
         # change, the browser paints

@@ -198,3 +198,26 @@ def test_value_and_value_throttled_give_one_refined_update():
     d.request(coarse=True)
     fake.run()
     assert calls == [False, True]
+
+
+def test_prefetch_computes_the_neighbouring_s_crit_values():
+    import time
+
+    from wgdash import theory as th
+
+    s = 0.093
+    keys = th.prefetch_phase(s, "per-dof")
+    expected = {(th.snap(s + d * th.S_STEP, th.S_STEP, *th.S_RANGE), "per-dof", False)
+                for k in range(1, th.PREFETCH_STEPS + 1) for d in (k, -k)}
+    assert set(keys) <= expected and th.PREFETCH_STEPS == 2
+    deadline = time.time() + 60
+    while time.time() < deadline and not expected <= set(th._PHASE_DONE):
+        time.sleep(0.05)
+    assert expected <= set(th._PHASE_DONE)
+    # what was prefetched is what the dashboard would compute itself
+    for key in expected:
+        assert th._PHASE_DONE[key]["cp"].T_c == th.phase(*key, 40)["cp"].T_c
+    assert th.prefetch_phase(s, "per-dof") == []       # nothing twice
+    # the edge of the slider range: neighbours are clamped into it
+    keys = th.prefetch_phase(th.S_RANGE[1], "literal")
+    assert all(th.S_RANGE[0] <= k[0] <= th.S_RANGE[1] for k in keys)

@@ -248,6 +248,8 @@ class Dashboard:
             self._update_critical_line(conv, sc, s, ph)
             self._fit_ranges()
         self.updates += 1
+        if not coarse and not sc:
+            th.prefetch_phase(s, conv)
 
     def _fit_ranges(self):
         """Move the data-dependent axis ranges only where the shown data left them."""

@@ -7,6 +7,7 @@ sessions is safe.  No physics lives here; it only decides *which* points to eval
 from __future__ import annotations
 
 import math
+import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from functools import lru_cache
@@ -286,3 +287,39 @@ def phase_future(s_crit, convention, self_consistent, n_points=40):
                 _PHASE_FUTS.clear()
             fut = _PHASE_FUTS[key] = _EXEC.submit(phase, *key)
     return fut
+
+
+# --------------------------------------------------------------------------- prefetch
+#: s_crit slider steps on each side of the shown value whose phase data are computed ahead
+PREFETCH_STEPS = 0 if os.environ.get("WGDASH_PREFETCH") == "0" else 2
+_PREFETCH = ThreadPoolExecutor(max_workers=1, thread_name_prefix="wgdash-prefetch")
+_PREFETCHING: set = set()
+
+
+def _prefetch_one(key):
+    try:
+        phase_best(*key, coarse=False)
+    except Exception:  # noqa: BLE001 - a failed guess only costs the cache entry
+        pass
+    finally:
+        with _LOCK:
+            _PREFETCHING.discard(key)
+
+
+def prefetch_phase(s_crit, convention):
+    """Compute the refined phase data of the neighbouring s_crit slider values in the
+    background (a new s_crit costs 60-300 ms; with this a key press or a short drag
+    finds them ready).  Only for the plain reading: self-consistent data have their own
+    worker.  Returns the keys submitted."""
+    out = []
+    for k in range(1, PREFETCH_STEPS + 1):
+        for s in (s_crit + k * S_STEP, s_crit - k * S_STEP):
+            s = snap(s, S_STEP, *S_RANGE)
+            key = (s, convention, False)
+            with _LOCK:
+                if key in _PHASE_DONE or key in _PREFETCHING:
+                    continue
+                _PREFETCHING.add(key)
+            _PREFETCH.submit(_prefetch_one, key)
+            out.append(key)
+    return out
