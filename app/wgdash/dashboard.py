@@ -23,8 +23,6 @@ td, th { padding: 1px 8px; border-bottom: 1px solid #eee; }
 td.wg-val { text-align: right; font-family: monospace; }
 """
 _PROFILE = bool(os.environ.get("WGDASH_PROFILE"))
-#: how long a coarse (dragging) request waits for the refined one of the same interaction [ms]
-COALESCE_MS = 15
 
 UNITS = {
     "phi": ("φ", "-", "packing fraction"),
