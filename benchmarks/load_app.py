@@ -152,6 +152,17 @@ def open_app(page, url, query=""):
     return ready_ms, time.time() - t
 
 
+def press_and_wait(page, handle, key):
+    """Press ``key`` on a slider handle; the latency [ms] from the key press to the paint
+    after the last shown change, once settled (a change arrived, none for 400 ms)."""
+    page.evaluate("() => { window.__wg.last_paint = 0; window.__wg.changes = 0; }")
+    handle.press(key)
+    page.wait_for_function("() => window.__wg.changes > 0 && window.__wg.last_paint > 0 &&"
+                           " performance.now() - window.__wg.last_change > 400", timeout=30_000, polling=50)
+    w = page.evaluate("() => window.__wg")
+    return w["last_paint"] - w["t0"]
+
+
 def measure_latency(srv, p, repeats=10):
     b = _browser(p)
     out = {}
@@ -175,14 +186,7 @@ def measure_latency(srv, p, repeats=10):
             handle.focus()
             vals = []
             for k in range(repeats):
-                page.evaluate("() => { window.__wg.last_paint = 0; window.__wg.changes = 0; }")
-                handle.press(keys[k % 2])
-                # settled: a change arrived and nothing changed for 400 ms
-                page.wait_for_function("() => window.__wg.changes > 0 && window.__wg.last_paint > 0 &&"
-                                       " performance.now() - window.__wg.last_change > 400", timeout=30_000,
-                                       polling=50)
-                w = page.evaluate("() => window.__wg")
-                vals.append(w["last_paint"] - w["t0"])
+                vals.append(press_and_wait(page, handle, keys[k % 2]))
                 parts.append(page.evaluate(JS_BREAKDOWN))
             lat[slider] = vals
         allv = [v for vs in lat.values() for v in vs]
@@ -193,13 +197,7 @@ def measure_latency(srv, p, repeats=10):
         fresh = []
         for k in range(repeats):
             page.wait_for_timeout(1000)
-            page.evaluate("() => { window.__wg.last_paint = 0; window.__wg.changes = 0; }")
-            handle.press("ArrowRight")
-            page.wait_for_function("() => window.__wg.changes > 0 && window.__wg.last_paint > 0 &&"
-                                   " performance.now() - window.__wg.last_change > 400", timeout=30_000,
-                                   polling=50)
-            w = page.evaluate("() => window.__wg")
-            fresh.append(w["last_paint"] - w["t0"])
+            fresh.append(press_and_wait(page, handle, "ArrowRight"))
 
         out["latency_ms"] = {k: {"median": round(statistics.median(v), 1), "max": round(max(v), 1)}
                              for k, v in lat.items()}
