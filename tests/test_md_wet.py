@@ -35,12 +35,14 @@ def test_energy_bookkeeping_with_thermostat(n_steps):
     assert 0 < o["bridges_per_particle"] < 6
 
 
-def test_free_cooling_dissipates_and_clusters():
-    sim = Simulation(n=400, phi=0.3, temperature=50.0, free_cooling=True, seed=3)
+@pytest.mark.parametrize("bridge, events", [("constant-force", 1_500_000), ("square-well", 300_000)])
+def test_free_cooling_dissipates_and_clusters(bridge, events):
+    sim = Simulation(n=400, phi=0.3, temperature=50.0, free_cooling=True, seed=3, bridge=bridge)
+    assert sim.bridge == bridge
     e0 = sim.kinetic_energy()
     sizes0 = sim.clusters()[1]
     assert sizes0.max() == 1
-    sim.run(events=300_000)
+    sim.run(events=events)
     o = sim.observables()
     assert o["temperature_instant"] < 0.1 * 50.0
     assert o["dissipated_energy"] > 0.5 * e0

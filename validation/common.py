@@ -87,7 +87,8 @@ def group(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
             ec = c + "_err" if c + "_err" in g else c.removeprefix("measured_") + "_err"
             err = g[ec] if ec in g else None
             row[c], row[c + "_err"] = mean_sem(g[c].to_numpy(), None if err is None else err.to_numpy())
-        row["events"] = int(g["events_total"].sum()) if "events_total" in g else int(g["measured_events"].sum())
+        ev = "events_total" if "events_total" in g else ("measured_events" if "measured_events" in g else "events")
+        row["events"] = int(g[ev].sum())
         row["run_wall_s"] = float(g["wall_time"].sum())
         out.append(row)
     return pd.DataFrame(out)
@@ -95,4 +96,5 @@ def group(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
 
 def events_total(df: pd.DataFrame) -> pd.Series:
     """All events of a md_run row: equilibration + measurement."""
-    return df["measured_events"] + df.get("events_equilibrate", 0)
+    ev = df["measured_events"] if "measured_events" in df else df["events"]
+    return ev + df.get("events_equilibrate", 0)

@@ -27,3 +27,10 @@ KSITES_DENOMINATOR_MIN: float = 1e-9
 FD_REL_STEP: float = 1e-5
 #: Distance from phi_J below which inputs are refused [-]. (g_c ~ 1/(phi_J - phi).)
 PHI_J_MARGIN: float = 1e-9
+#: Staircase steps of the constant-force bridge (E_cb s/s_crit on [0, s_crit)) for
+#: quantitative MD runs [-].  From the dense-regime convergence chart in
+#: docs/performance-md.md (``benchmarks/bench_staircase.py``): the cheapest n_steps whose
+#: K, P, T and largest-cluster fraction agree with n_steps = 32 within their block errors.
+MD_N_STEPS: int = 8
+#: Staircase steps of the live animation (cheapest still faithful; stated on screen).
+LIVE_N_STEPS: int = 4

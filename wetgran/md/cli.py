@@ -11,8 +11,10 @@ import math
 import sys
 import time
 
+from ..tolerances import MD_N_STEPS
+
 # Keys printed (in this order) when --json is not given.
-_SUMMARY = ("n", "phi", "temperature", "temperature_sum", "pressure", "compressibility",
+_SUMMARY = ("n", "phi", "bridge", "n_steps", "temperature", "temperature_sum", "pressure", "compressibility",
             "bridges_per_particle", "events", "collisions", "ruptures", "events_per_second",
             "energy_drift", "max_overlap")
 
@@ -37,8 +39,13 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object (all observables)")
     p.add_argument("--s-crit", dest="s_crit", type=float, default=0.07,
                    help="bridge rupture separation in (0, 0.2] (default 0.07)")
-    p.add_argument("--n-steps", dest="n_steps", type=int, default=1,
-                   help="steps of the staircase bridge potential (default 1: square well)")
+    p.add_argument("--bridge", choices=("constant-force", "square-well"), default=None,
+                   help="bridge model: constant-force (default, the paper's model: force E_cb/s_crit "
+                        "between contact and rupture) or square-well (hysteretic square well, a "
+                        "different model; also implied by --n-steps 1)")
+    p.add_argument("--n-steps", dest="n_steps", type=int, default=None,
+                   help="steps of the staircase that writes the constant force (default "
+                        f"{MD_N_STEPS}, the converged staircase; must be 1 or omitted with --bridge square-well)")
     p.add_argument("--thermostat-rate", dest="thermostat_rate", type=float, default=1.0,
                    help="Andersen kicks per particle per unit time (default 1)")
     p.add_argument("--free-cooling", dest="free_cooling", action="store_true",
@@ -77,7 +84,7 @@ def main(args) -> int:
             raise ValueError(f"equilibrate_events must be an integer >= 0, got {eq}")
         t0 = time.perf_counter()
         sim = Simulation(n=args.n, phi=args.phi, temperature=args.temperature,
-                         s_crit=args.s_crit, n_steps=args.n_steps, dry=args.dry,
+                         s_crit=args.s_crit, n_steps=args.n_steps, bridge=args.bridge, dry=args.dry,
                          delta=args.delta, mass_scaling=args.mass_scaling,
                          thermostat_rate=args.thermostat_rate, free_cooling=args.free_cooling,
                          seed=args.seed)

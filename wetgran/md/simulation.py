@@ -13,6 +13,7 @@ import numpy as np
 
 from ..domain import in_interval
 from . import _kernels as K
+from .bridge_model import bridge_of, resolve_bridge
 
 #: Capacity of the per-particle bond lists.  In 2D at most 7 discs (diameter ratio
 #: <= 1.22, s_crit <= 0.2) fit within bridge range of a disc, so 10 is never reached.
@@ -299,8 +300,10 @@ class Simulation:
         Target (and initial) temperature T > 0, meaning m<v_x^2> = T.
     s_crit : float
         Rupture separation of a bridge in (0, 0.2] (units of the mean diameter).
-    n_steps : int
-        Number of equal steps of the staircase potential (>= 1; 1 = square well).
+    n_steps : int or None
+        Number of equal steps of the staircase that writes the constant-force potential
+        E_cb s/s_crit [-]: >= 2 for ``bridge="constant-force"`` (default
+        :data:`wetgran.tolerances.MD_N_STEPS`, the converged staircase); 1 for the square well.
     dry : bool
         No bridges (elastic hard discs).
     delta : float
@@ -315,13 +318,18 @@ class Simulation:
         Box aspect ratio Lx/Ly in [0.25, 4].
     seed : int
         Seed (>= 0) of the initial state and of the in-kernel random-number generator.
+    bridge : str
+        ``"constant-force"`` (default: the paper's model, constant force E_cb/s_crit between
+        contact and rupture) or ``"square-well"`` (the hysteretic square well, a different
+        model); see :mod:`wetgran.md.bridge_model`.  Ignored (reported as ``"none"``) when dry.
     """
 
     def __init__(self, n: int = 1024, phi: float = 0.5, temperature: float = 1.0,
-                 s_crit: float = 0.07, n_steps: int = 1, dry: bool = False,
+                 s_crit: float = 0.07, n_steps: int | None = None, dry: bool = False,
                  delta: float = 0.06, mass_scaling: bool = False,
                  thermostat_rate: float = 1.0, free_cooling: bool = False,
-                 aspect: float = 1.0, seed: int = 0, *, _state: MDState | None = None):
+                 aspect: float = 1.0, seed: int = 0, *, bridge: str | None = None,
+                 _state: MDState | None = None):
         if _state is not None:
             self._st = _state
             self._wall = 0.0
@@ -330,7 +338,9 @@ class Simulation:
         phi = _check_range("phi", phi, 0.0, PHI_MAX, True, False, f"(0, {PHI_MAX}]")
         temperature = _check_range("temperature", temperature, 0.0, None, True, False, "(0, inf)")
         s_crit = _check_range("s_crit", s_crit, 0.0, 0.2, True, False, "(0, 0.2]")
-        n_steps = _check_int("n_steps", n_steps, 1)
+        if n_steps is not None:
+            n_steps = _check_int("n_steps", n_steps, 1)
+        _, n_steps = resolve_bridge(bridge, n_steps)
         delta = _check_range("delta", delta, 0.0, 0.2, False, True, "[0, 0.2)")
         aspect = _check_range("aspect", aspect, 0.25, 4.0, False, False, "[0.25, 4]")
         seed = _check_int("seed", seed, 0)
@@ -512,8 +522,8 @@ class Simulation:
     # --------------------------------------------------------------------- factories
     @classmethod
     def from_arrays(cls, positions, velocities, diameters, box, *, masses=None, bonds=None,
-                    bond_steps=None, s_crit=0.07, n_steps=1, dry=False, temperature=1.0,
-                    thermostat_rate=1.0, free_cooling=True, seed=0) -> "Simulation":
+                    bond_steps=None, s_crit=0.07, n_steps=None, dry=False, temperature=1.0,
+                    thermostat_rate=1.0, free_cooling=True, seed=0, bridge=None) -> "Simulation":
         """A simulation from explicit arrays (few-body tests, custom set-ups).
 
         ``bonds`` is an (M,2) list of bridged pairs, ``bond_steps`` their step intervals
@@ -523,7 +533,9 @@ class Simulation:
         n = pos.shape[0]
         _check_int("n", n, 2)
         s_crit = _check_range("s_crit", s_crit, 0.0, 0.2, True, False, "(0, 0.2]")
-        n_steps = _check_int("n_steps", n_steps, 1)
+        if n_steps is not None:
+            n_steps = _check_int("n_steps", n_steps, 1)
+        _, n_steps = resolve_bridge(bridge, n_steps)
         temperature = _check_range("temperature", temperature, 0.0, None, True, False, "(0, inf)")
         if not free_cooling:
             thermostat_rate = _check_range("thermostat_rate", thermostat_rate, 0.0, None, True,
@@ -574,6 +586,11 @@ class Simulation:
     @property
     def n_steps(self) -> int:
         return int(self._st.ipar[K.I_NSTEPS])
+
+    @property
+    def bridge(self) -> str:
+        """The bridge model: "constant-force", "square-well" or "none" (dry)."""
+        return bridge_of(self.n_steps, self.dry)
 
     @property
     def s_crit(self) -> float:
@@ -776,11 +793,13 @@ class Simulation:
             "phi": self.phi,
             "box": [Lx, Ly],
             "dry": bool(self.dry),
+            "bridge": self.bridge,
             "n_steps": self.n_steps,
             "s_crit": self.s_crit,
             "temperature_target": self.temperature_target,
             "time": self.time,
-            "elapsed": float(t),
+            "time_measured": float(t),
+            "elapsed": float(t),     # alias of time_measured (simulated time), kept one release
             "temperature": float(T),
             "temperature_sum": float(2 * T),
             "temperature_instant": float((kin_now[0] + kin_now[1]) / (2 * n)),
@@ -846,4 +865,4 @@ class Simulation:
 
     def __repr__(self) -> str:
         return (f"Simulation(n={self.n}, phi={self.phi:.4f}, dry={self.dry}, "
-                f"n_steps={self.n_steps}, s_crit={self.s_crit}, time={self.time:.4g})")
+                f"bridge={self.bridge!r}, n_steps={self.n_steps}, s_crit={self.s_crit}, time={self.time:.4g})")

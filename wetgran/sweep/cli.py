@@ -75,7 +75,12 @@ def build_points(args) -> list[dict]:
     else:
         grid["seed"] = parse_seeds(args.seeds)
     fixed = {"events": args.events, "blocks": args.blocks, "equilibrate": args.equilibrate,
-             "dry": bool(args.dry), "free_cooling": bool(args.free_cooling), "n_steps": args.n_steps}
+             "dry": bool(args.dry), "free_cooling": bool(args.free_cooling)}
+    if not args.dry:
+        if args.bridge is not None:
+            fixed["bridge"] = args.bridge
+        if args.n_steps is not None:
+            fixed["n_steps"] = args.n_steps
     if args.dry and args.s_crit is not None:
         raise GridError("--s-crit has no meaning with --dry")
     if args.dry and args.free_cooling:
@@ -127,7 +132,10 @@ def register(subparsers) -> None:
     p.add_argument("--events", type=int, default=200_000, help="measured events per run (default 200000)")
     p.add_argument("--blocks", type=int, default=10, help="measurement blocks for the error bars (default 10)")
     p.add_argument("--equilibrate", type=int, default=50_000, help="events discarded before measuring (default 50000)")
-    p.add_argument("--n-steps", type=int, default=1, help="steps of the staircase bridge potential (default 1)")
+    p.add_argument("--bridge", choices=("constant-force", "square-well"), default=None,
+                   help="bridge model (default constant-force, the paper's model; square-well is a different model)")
+    p.add_argument("--n-steps", type=int, default=None,
+                   help="steps of the constant-force staircase (default: the converged wetgran.tolerances.MD_N_STEPS)")
     p.add_argument("--dry", action="store_true", help="dry hard discs (no bridges)")
     p.add_argument("--free-cooling", action="store_true", help="no thermostat (NVE when --dry)")
     p.add_argument("--out", default="sweep.csv", help="results CSV, appended and resumed (default sweep.csv)")

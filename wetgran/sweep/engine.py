@@ -22,7 +22,7 @@ import traceback
 from dataclasses import dataclass, field
 
 from ..domain import in_interval
-from .tasks import MD_DEFAULTS, RUN_DEFAULTS, TASKS
+from .tasks import MD_DEFAULTS, RUN_DEFAULTS, TASKS, model_params
 
 #: columns that lead every results file
 META_COLUMNS = ["key", "task", "status", "error", "wall_time", "worker", "finished_at"]
@@ -42,7 +42,10 @@ _SPEC = {
     "events": ("int", 1, None, False, False),
     "blocks": ("int", 1, None, False, False),
     "equilibrate": ("int", 0, None, False, False),
+    "measure_time": ("float", 0.0, None, True, False),
+    "equilibrate_time": ("float", 0.0, None, False, False),
     "dry": ("bool",), "free_cooling": ("bool",), "mass_scaling": ("bool",),
+    "bridge": ("choice", "constant-force", "square-well", "none"),
 }
 
 
@@ -59,6 +62,10 @@ def _range_text(lo, hi, lo_open, hi_open):
 def _check_value(name, v):
     spec = _SPEC.get(name)
     if spec is None:
+        return v
+    if spec[0] == "choice":
+        if v not in spec[1:]:
+            raise GridError(f"{name} must be one of {', '.join(spec[1:])}, got {v!r}")
         return v
     if spec[0] == "bool":
         if isinstance(v, str) and v.lower() in ("true", "false", "1", "0"):
@@ -137,7 +144,15 @@ def expand_grid(grid: dict, fixed: dict | None = None, task: str = "md") -> list
     # md: every parameter explicit, so that the key of a point does not depend on which were defaulted
     base = {**MD_DEFAULTS, **RUN_DEFAULTS} if task == "md" else {}
     for combo in itertools.product(*(axes[n] for n in names)):
-        p = {**base, **fixed, **dict(zip(names, combo))}
+        given = {**fixed, **dict(zip(names, combo))}
+        p = {**base, **given}
+        if task in ("md", "free_cooling"):
+            if given.get("bridge") == "none":
+                given.pop("bridge")
+            try:
+                p.update(model_params({**{k: v for k, v in given.items() if v is not None}, "dry": p.get("dry", False)}))
+            except ValueError as exc:
+                raise GridError(str(exc)) from None
         _check_point(p, task)
         points.append(p)
     return points
@@ -326,6 +341,12 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
     keyed = []
     seen = set()
     for p in points:
+        if task in ("md", "free_cooling"):
+            # the bridge model is always explicit in a row (and in its key)
+            try:
+                p = {**p, **model_params(p)}
+            except ValueError as exc:
+                raise GridError(str(exc)) from None
         k = point_key(p, task)
         if k in seen:
             continue

@@ -17,6 +17,8 @@ import time
 
 import numpy as np
 
+from ..tolerances import MD_N_STEPS
+
 #: observables averaged over blocks (time-weighted) and given a standard error ``<name>_err``
 BLOCK_MEAN = ("temperature", "temperature_sum", "pressure", "compressibility", "bridges_per_particle")
 #: observables summed over blocks (event counters)
@@ -27,8 +29,11 @@ FINAL = ("time", "temperature_instant", "bridges_per_particle_instant", "bridges
          "kinetic_energy", "potential_energy", "dissipated_energy", "thermostat_work", "energy_drift", "max_overlap")
 
 #: MD parameters a grid may set, with defaults (passed to wetgran.md.Simulation)
+#: (bridge: "constant-force" with the converged staircase MD_N_STEPS, the paper's model; dry
+#: points are normalised to bridge = "none" by the grid expansion)
 MD_DEFAULTS = dict(n=256, phi=0.5, temperature=1.0, s_crit=0.07, seed=0, dry=False, delta=0.06,
-                   thermostat_rate=1.0, free_cooling=False, n_steps=1, mass_scaling=False)
+                   thermostat_rate=1.0, free_cooling=False, bridge="constant-force", n_steps=MD_N_STEPS,
+                   mass_scaling=False)
 #: run-control parameters of md_run, with defaults
 RUN_DEFAULTS = dict(events=200_000, blocks=10, equilibrate=50_000)
 
@@ -69,7 +74,28 @@ def _make_sim(p):
     kw = {k: p[k] for k in MD_DEFAULTS}
     if kw["free_cooling"] and not kw["thermostat_rate"]:
         kw["thermostat_rate"] = 0.0
+    if kw["dry"]:
+        kw["bridge"], kw["n_steps"] = None, None
     return Simulation(**kw)
+
+
+def model_params(params: dict) -> dict:
+    """``bridge`` and ``n_steps`` of a grid point, resolved from what the point *gives*.
+
+    Dry points get ``bridge = "none"`` (``n_steps`` 1, unused); wet points the named model
+    (default constant force) with its default staircase (MD_N_STEPS, or 1 for the square well).
+    Raises ValueError for a contradictory pair (e.g. square-well with n_steps 8).
+    """
+    from wetgran.md.bridge_model import resolve_bridge
+    if bool(params.get("dry", MD_DEFAULTS["dry"])):
+        return {"bridge": "none", "n_steps": 1}
+    b, k = resolve_bridge(params.get("bridge"), params.get("n_steps"))
+    return {"bridge": b, "n_steps": k}
+
+
+def _model(sim) -> dict:
+    """The bridge model a run actually used (recorded in every result row)."""
+    return {"bridge_used": sim.bridge, "n_steps_used": sim.n_steps}
 
 
 def _cluster_stats(sim):
@@ -95,27 +121,41 @@ def local_density_spread(sim, cell: float = 4.0) -> float:
 
 
 def md_run(params: dict) -> dict:
-    """One MD run: ``equilibrate`` events, then ``events`` events in ``blocks`` blocks.
+    """One MD run: equilibrate, then measure in ``blocks`` blocks.
 
+    Run length by events (``equilibrate`` events, then ``events`` events) or, when
+    ``measure_time`` is given, by simulated time (``equilibrate_time`` then ``measure_time``
+    time units) -- the fair choice when comparing bridge models whose event rates differ.
     Returns the block means (time-weighted) of :data:`BLOCK_MEAN` with standard errors
     ``*_err`` (SEM over blocks), the summed counters :data:`BLOCK_SUM`, the final-state
-    values :data:`FINAL`, cluster statistics of the bridge network (wet runs), the
-    initialisation method and the engine's events_per_second.
+    values :data:`FINAL`, cluster statistics of the bridge network (wet runs; the largest
+    cluster fraction also per block, with its error), the initialisation method, the bridge
+    model used and the engine's events_per_second.
     """
-    p = {**MD_DEFAULTS, **RUN_DEFAULTS, **params}
+    p = {**MD_DEFAULTS, **RUN_DEFAULTS, **params, **model_params(params)}
     t0 = time.perf_counter()
     sim = _make_sim(p)
     t_init = time.perf_counter() - t0
-    if p["equilibrate"]:
-        sim.run(events=int(p["equilibrate"]))
+    by_time = p.get("measure_time") is not None
+    ev_eq = 0
+    if by_time:
+        if p.get("equilibrate_time"):
+            ev_eq = sim.run(time=float(p["equilibrate_time"]))
+    elif p["equilibrate"]:
+        ev_eq = sim.run(events=int(p["equilibrate"]))
     blocks = int(p["blocks"])
     per = max(1, int(p["events"]) // blocks)
-    obs_b = []
+    obs_b, lcf = [], []
     t1 = time.perf_counter()
     for _ in range(blocks):
         sim.reset_measurements()
-        sim.run(events=per)
+        if by_time:
+            sim.run(time=float(p["measure_time"]) / blocks)
+        else:
+            sim.run(events=per)
         obs_b.append(sim.observables())
+        if not p["dry"]:
+            lcf.append(_cluster_stats(sim)["largest_cluster_fraction"])
     t_meas = time.perf_counter() - t1
     w = [o["elapsed"] for o in obs_b]
     out = {}
@@ -133,10 +173,13 @@ def md_run(params: dict) -> dict:
     out["init_method"] = getattr(sim, "init_method", "")
     if not p["dry"]:
         out.update(_cluster_stats(sim))
+        out["largest_cluster_fraction_mean"], out["largest_cluster_fraction_err"] = _block_stats(lcf, w)
     out["phi_local_std"] = local_density_spread(sim)
     out["engine_hash"] = engine_hash()
-    out["events_equilibrate"] = int(p["equilibrate"])
+    out.update(_model(sim))
+    out["events_equilibrate"] = int(ev_eq if by_time else p["equilibrate"])
     out["events_per_second"] = out["events"] / t_meas if t_meas > 0 else float("nan")
+    out["events_per_time"] = out["events"] / out["elapsed"] if out["elapsed"] > 0 else float("nan")
     out["wall_init"] = t_init
     return out
 
@@ -151,7 +194,7 @@ def md_free_cooling(params: dict) -> dict:
     window with the spread, T at the end, cluster statistics and event counts.
     """
     p = {**MD_DEFAULTS, "temperature": 50.0, "free_cooling": True, "thermostat_rate": 0.0,
-         "chunk": 20, "window": 5, "tol": 2e-3, "max_events": 20_000_000, **params}
+         "chunk": 20, "window": 5, "tol": 2e-3, "max_events": 20_000_000, **params, **model_params(params)}
     p["free_cooling"] = True
     sim = _make_sim(p)
     n = sim.n
@@ -180,7 +223,7 @@ def md_free_cooling(params: dict) -> dict:
            "frozen": frozen, "events": total, "chunks": len(hist_k), "time": sim.time,
            "temperature_final": o["temperature_instant"], "time_to_T_half": t_half,
            "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "bond_overflows": o["bond_overflows"],
-           "engine_hash": engine_hash()}
+           "engine_hash": engine_hash(), **_model(sim)}
     out.update(_cluster_stats(sim))
     return out
 
@@ -221,6 +264,7 @@ def md_contact_slope(params: dict) -> dict:
     p = {**MD_DEFAULTS, "dry": True, "free_cooling": True, "delta": 0.0, "temperature": 1.0, "equilibrate": 100_000,
          "samples": 2000, "blocks": 10, "dt": 0.3, "s_max": 0.4, "bins": 40, "s_fit": 0.25, **params}
     p["dry"] = True
+    p.update(model_params(p))
     sim = _make_sim(p)
     sim.run(events=int(p["equilibrate"]))
     n = sim.n
