@@ -8,10 +8,10 @@ the 2-worker LocalCluster, summed over resumed invocations); workers; speedup
 """
 from __future__ import annotations
 
-
 import pandas as pd
 
 from . import common
+from .studies import STUDIES
 
 
 def _events(study, df):
@@ -21,7 +21,6 @@ def _events(study, df):
 
 
 def write_cost(size="full", root=None):
-    from .run_all import STUDIES
     rows = []
     cost_log = None
     for st in STUDIES.values():
