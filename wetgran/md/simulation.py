@@ -7,266 +7,18 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, fields
+from dataclasses import fields
 
 import numpy as np
 
-from ..domain import in_interval
 from . import _kernels as K
 from .bridge_model import bridge_of, resolve_bridge
-
-#: Capacity of the per-particle bond lists.  In 2D at most 7 discs (diameter ratio
-#: <= 1.22, s_crit <= 0.2) fit within bridge range of a disc, so 10 is never reached.
-MAX_BONDS = 10
+from .initial import (PHI_LATTICE, PHI_RSA, CompressionError, initial_positions, ls_grow, maxwell,  # noqa: F401
+                      morton_order)
+from .state import MAX_BONDS, MDState, _check_int, _check_range, _new_state, _seed_rng_state  # noqa: F401
 
 PHI_MAX = 0.89
-#: Random insertion directly up to this packing fraction; above, insertion at this
-#: fraction with shrunken discs (or a perturbed triangular lattice above PHI_LATTICE)
-#: followed by Lubachevsky-Stillinger growth to the target.
-PHI_RSA = 0.35
-PHI_LATTICE = 0.70
-
 _STATE_VERSION = 1
-
-
-@dataclass
-class MDState:
-    """Structure-of-arrays state of the engine (everything needed to continue bitwise)."""
-
-    pos: np.ndarray      # (N,2) positions at local times tloc
-    vel: np.ndarray      # (N,2)
-    tloc: np.ndarray     # (N,)
-    diam: np.ndarray     # (N,)
-    mass: np.ndarray     # (N,)
-    cell: np.ndarray     # (N,) int64
-    head: np.ndarray     # (ncells,) int64
-    nxt: np.ndarray      # (N,) int64
-    prv: np.ndarray      # (N,) int64
-    bpart: np.ndarray    # (N, MAX_BONDS) int64 partner or -1
-    bstep: np.ndarray    # (N, MAX_BONDS) int64 step interval k of the bond
-    nb: np.ndarray       # (N,) int64 number of bonds
-    ecount: np.ndarray   # (N,) int64 event counters
-    heap: np.ndarray     # (N+1,) int64
-    hpos: np.ndarray     # (N+1,) int64
-    etime: np.ndarray    # (N+1,) float64
-    etype: np.ndarray    # (N+1,) int64
-    epart: np.ndarray    # (N+1,) int64
-    estamp: np.ndarray   # (N+1,) int64
-    rng: np.ndarray      # (1,) uint64 xorshift state
-    fpar: np.ndarray     # float parameters (see _kernels.F_*)
-    ipar: np.ndarray     # int parameters (see _kernels.I_*)
-    acc: np.ndarray      # float accumulators (see _kernels.A_*)
-    cnt: np.ndarray      # int counters (see _kernels.C_*)
-    meta: np.ndarray     # float: [energy_initial, phi, delta, thermostat_rate_per_particle,
-                         #         mass_scaling, free_cooling, dry, temperature, seed]
-
-    def args(self):
-        s = self
-        return (s.pos, s.vel, s.tloc, s.diam, s.mass, s.cell, s.head, s.nxt, s.prv,
-                s.bpart, s.bstep, s.nb, s.ecount, s.heap, s.hpos, s.etime, s.etype,
-                s.epart, s.estamp, s.rng, s.fpar, s.ipar, s.acc, s.cnt)
-
-    def predict_args(self):
-        s = self
-        return (s.pos, s.vel, s.tloc, s.diam, s.cell, s.head, s.nxt, s.bpart, s.bstep,
-                s.nb, s.ecount, s.heap, s.hpos, s.etime, s.etype, s.epart, s.estamp,
-                s.rng, s.fpar, s.ipar)
-
-    def copy(self) -> "MDState":
-        return MDState(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
-
-
-class CompressionError(ValueError):
-    """The requested packing fraction could not be reached for this n / box (a ValueError:
-    the parameter combination is invalid)."""
-
-
-def _check_range(name, value, lo, hi, lo_open, hi_open, text):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number in {text}, got {value!r}") from None
-    if not in_interval(v, lo, hi, lo_open, hi_open):
-        raise ValueError(f"{name} must be in {text}, got {value!r}")
-    return v
-
-
-def _check_int(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _seed_rng_state(gen: np.random.Generator) -> np.ndarray:
-    s = np.uint64(0)
-    while s == 0:
-        s = gen.integers(1, 2**63, dtype=np.uint64)
-    return np.array([s], dtype=np.uint64)
-
-
-def _cells_for(L: float, width_min: float) -> int:
-    return max(1, int(L / (width_min * (1.0 + 1e-6))))
-
-
-def _new_state(pos, vel, diam, mass, box, *, s_crit, n_steps, dry, temperature, rate_pp,
-               free_cooling, rng_state, bonds=None, bond_steps=None, lam=1.0, grow=0.0,
-               meta=None) -> MDState:
-    n = pos.shape[0]
-    Lx, Ly = float(box[0]), float(box[1])
-    dmax = float(diam.max())
-    ncx = _cells_for(Lx, dmax)
-    ncy = _cells_for(Ly, dmax)
-    fpar = np.zeros(K.NFPAR)
-    fpar[K.F_LX] = Lx
-    fpar[K.F_LY] = Ly
-    fpar[K.F_SCRIT] = s_crit
-    fpar[K.F_ECB] = 1.0
-    fpar[K.F_T] = temperature
-    fpar[K.F_RATE] = 0.0 if free_cooling else rate_pp * n
-    fpar[K.F_WX] = Lx / ncx
-    fpar[K.F_WY] = Ly / ncy
-    fpar[K.F_GROW] = grow
-    fpar[K.F_LAM] = lam
-    ipar = np.zeros(K.NIPAR, dtype=np.int64)
-    ipar[K.I_N] = n
-    ipar[K.I_NSTEPS] = n_steps
-    ipar[K.I_WET] = 0 if dry else 1
-    ipar[K.I_NCX] = ncx
-    ipar[K.I_NCY] = ncy
-    ipar[K.I_MAXB] = MAX_BONDS
-    pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
-    pos[:, 0] %= Lx
-    pos[:, 1] %= Ly
-    pos[pos[:, 0] >= Lx, 0] = 0.0   # x % L can round up to L
-    pos[pos[:, 1] >= Ly, 1] = 0.0
-    st = MDState(
-        pos=pos,
-        vel=np.ascontiguousarray(vel, dtype=np.float64).copy(),
-        tloc=np.zeros(n),
-        diam=np.ascontiguousarray(diam, dtype=np.float64).copy(),
-        mass=np.ascontiguousarray(mass, dtype=np.float64).copy(),
-        cell=np.zeros(n, dtype=np.int64),
-        head=-np.ones(ncx * ncy, dtype=np.int64),
-        nxt=-np.ones(n, dtype=np.int64),
-        prv=-np.ones(n, dtype=np.int64),
-        bpart=-np.ones((n, MAX_BONDS), dtype=np.int64),
-        bstep=np.zeros((n, MAX_BONDS), dtype=np.int64),
-        nb=np.zeros(n, dtype=np.int64),
-        ecount=np.zeros(n, dtype=np.int64),
-        heap=np.arange(n + 1, dtype=np.int64),
-        hpos=np.arange(n + 1, dtype=np.int64),
-        etime=np.full(n + 1, np.inf),
-        etype=np.zeros(n + 1, dtype=np.int64),
-        epart=-np.ones(n + 1, dtype=np.int64),
-        estamp=np.zeros(n + 1, dtype=np.int64),
-        rng=rng_state,
-        fpar=fpar,
-        ipar=ipar,
-        acc=np.zeros(K.NACC),
-        cnt=np.zeros(K.NCNT, dtype=np.int64),
-        meta=np.zeros(9) if meta is None else np.asarray(meta, dtype=np.float64).copy(),
-    )
-    if bonds is not None and len(bonds):
-        bonds = np.asarray(bonds, dtype=np.int64).reshape(-1, 2)
-        steps = np.zeros(len(bonds), dtype=np.int64) if bond_steps is None else np.asarray(bond_steps, dtype=np.int64)
-        for (i, j), k in zip(bonds, steps):
-            if dry:
-                raise ValueError("bonds given for a dry system")
-            if not 0 <= k < n_steps:
-                raise ValueError(f"bond_steps must be in [0, n_steps-1], got {k}")
-            for a, b in ((i, j), (j, i)):
-                m = st.nb[a]
-                if m >= MAX_BONDS:
-                    raise ValueError(f"particle {a} has more than {MAX_BONDS} bonds")
-                st.bpart[a, m] = b
-                st.bstep[a, m] = k
-                st.nb[a] += 1
-        st.cnt[K.C_NBONDS] = len(bonds)
-    K.cells_build(st.pos, st.cell, st.head, st.nxt, st.prv, st.fpar, st.ipar)
-    K.predict_all(*st.predict_args())
-    return st
-
-
-def _reduced_shortest(u, v):
-    """Length of the shortest vector of the 2D lattices with bases (u[k], v[k])."""
-    u = u.copy()
-    v = v.copy()
-    for _ in range(100):
-        nu = (u * u).sum(1)
-        nv = (v * v).sum(1)
-        sw = nv < nu
-        u[sw], v[sw] = v[sw].copy(), u[sw].copy()
-        nu = (u * u).sum(1)
-        m = np.round((u * v).sum(1) / nu)
-        if not np.any(m):
-            break
-        v = v - m[:, None] * u
-    return np.sqrt(np.minimum((u * u).sum(1), (v * v).sum(1)))
-
-
-def _best_lattice(ns, Lx, Ly):
-    """Best near-triangular lattice with exactly ``ns`` sites in the periodic box.
-
-    Enumerates all lattices containing the box lattice with index ``ns`` (basis
-    (Lx/a, 0), (-b Lx/(a d), Ly/d) with a d = ns, 0 <= b < d) and returns
-    (quality, (a, d, b)), quality = shortest lattice vector / ideal triangular spacing.
-    """
-    a_tri = math.sqrt(2 * Lx * Ly / (math.sqrt(3) * ns))
-    best = (-1.0, (1, ns, 0))
-    for a in range(1, ns + 1):
-        if ns % a:
-            continue
-        d = ns // a
-        b = np.arange(d)
-        u = np.stack([np.full(d, Lx / a), np.zeros(d)], 1)
-        v = np.stack([-b * Lx / (a * d), np.full(d, Ly / d)], 1)
-        short = _reduced_shortest(u, v)
-        k = int(np.argmax(short))
-        if short[k] > best[0]:
-            best = (float(short[k]), (a, d, int(b[k])))
-    return best[0] / a_tri, best[1]
-
-
-def _lattice_sites(n, Lx, Ly, gen):
-    """Sites of a near-perfect triangular lattice for ``n`` discs in the box.
-
-    Chooses the number of sites ns >= n (a few vacancies at most) that maximises the
-    attainable close-packing fraction 0.9069 q^2 n / ns, q the lattice quality, then
-    removes ns - n random sites.
-    """
-    best = None
-    for ns in range(n, n + max(8, min(int(0.04 * n), 60)) + 1):
-        q, abd = _best_lattice(ns, Lx, Ly)
-        score = q * q * n / ns
-        if best is None or score > best[0]:
-            best = (score, ns, abd)
-        if q > 0.9995 and ns == n:
-            break
-    _, ns, (a, d, b) = best
-    k1, k2 = np.meshgrid(np.arange(a), np.arange(d))
-    k1 = k1.ravel()
-    k2 = k2.ravel()
-    x = np.mod(k1 / a - k2 * b / (a * d) + 0.25 / a, 1.0) * Lx
-    y = (k2 + 0.5) / d * Ly
-    sites = np.stack([x, y], 1)
-    keep = np.sort(gen.choice(ns, size=n, replace=False))
-    return sites[keep]
-
-
-def _morton_order(pos, Lx, Ly, width):
-    """Permutation sorting particles along a Z-order curve of cells ``width`` wide."""
-    cx = np.clip((np.mod(pos[:, 0], Lx) / width).astype(np.int64), 0, 2**15 - 1)
-    cy = np.clip((np.mod(pos[:, 1], Ly) / width).astype(np.int64), 0, 2**15 - 1)
-    key = np.zeros(len(pos), dtype=np.int64)
-    for b in range(15):
-        key |= ((cx >> b) & 1) << (2 * b)
-        key |= ((cy >> b) & 1) << (2 * b + 1)
-    return np.argsort(key, kind="stable")
 
 
 def _nan_to_none(x):
@@ -372,19 +124,19 @@ class Simulation:
                 f"n too small for phi={phi}: the periodic box side must be at least "
                 f"max(3 d_max, 2 (d_max + s_crit)) = {nmin_side:.3f}; need n >= {int(math.ceil(need))}, got {n}")
 
-        pos, lam0, method = self._initial_positions(gen, diam, Lx, Ly, phi)
-        vel = self._maxwell(gen, mass, temperature)
+        pos, lam0, method = initial_positions(gen, diam, Lx, Ly, phi)
+        vel = maxwell(gen, mass, temperature)
         meta = np.array([0.0, phi, delta, rate, float(mass_scaling), float(bool(free_cooling)),
                          float(dry), temperature, float(seed)])
         rng_state = _seed_rng_state(gen)
         if lam0 < 1.0:
             lattice = phi > PHI_LATTICE
             slow = math.sqrt(max(phi - 0.012, 0.0) / phi) if lattice and phi > 0.86 else None
-            pos = self._ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen,
+            pos = ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen,
                                 rate=0.005 if lattice else 0.02, swaps=200 if lattice else 10,
                                 slow_from=slow)
         # spatial (Morton) order of the particle indices: neighbours close in memory
-        order = _morton_order(pos, Lx, Ly, dmax)
+        order = morton_order(pos, Lx, Ly, dmax)
         pos, vel, diam, mass = pos[order], vel[order], diam[order], mass[order]
         self._st = _new_state(pos, vel, diam, mass, (Lx, Ly), s_crit=s_crit, n_steps=n_steps,
                               dry=dry, temperature=temperature, rate_pp=rate,
@@ -394,131 +146,6 @@ class Simulation:
         self._wall = 0.0
 
     # ------------------------------------------------------------------ initialisation
-    @staticmethod
-    def _maxwell(gen, mass, T):
-        n = mass.shape[0]
-        v = gen.standard_normal((n, 2)) * np.sqrt(T / mass)[:, None]
-        p = (mass[:, None] * v).sum(0) / mass.sum()
-        v -= p
-        ksum = float((mass[:, None] * v * v).sum())
-        if ksum > 0:
-            v *= math.sqrt(2 * n * T / ksum)
-        return v
-
-    @staticmethod
-    def _initial_positions(gen, diam, Lx, Ly, phi):
-        n = diam.shape[0]
-        if phi <= PHI_RSA:
-            lam0, method = 1.0, "random insertion"
-        elif phi <= PHI_LATTICE:
-            lam0, method = math.sqrt(PHI_RSA / phi), "random insertion + LS growth"
-        else:
-            lam0, method = None, "perturbed triangular lattice + LS growth"
-        if lam0 is not None:
-            return Simulation._rsa(gen, diam, Lx, Ly, lam0), lam0, method
-        # perturbed triangular lattice commensurate with the box (few vacancies)
-        pos = _lattice_sites(n, Lx, Ly, gen)
-        amp = 0.002
-        pos = pos + gen.uniform(-amp, amp, size=pos.shape)
-        pos[:, 0] %= Lx
-        pos[:, 1] %= Ly
-        pos[pos[:, 0] >= Lx, 0] = 0.0   # x % L can round up to L
-        pos[pos[:, 1] >= Ly, 1] = 0.0
-        ax = ay = math.sqrt(Lx * Ly / n)
-        # largest scale without overlaps
-        from scipy.spatial import cKDTree
-        tree = cKDTree(pos, boxsize=(Lx, Ly))
-        pairs = tree.query_pairs(1.5 * max(ax, ay) + float(diam.max()), output_type="ndarray")
-        d = pos[pairs[:, 0]] - pos[pairs[:, 1]]
-        d[:, 0] -= Lx * np.round(d[:, 0] / Lx)
-        d[:, 1] -= Ly * np.round(d[:, 1] / Ly)
-        r = np.sqrt((d * d).sum(1))
-        sig = 0.5 * (diam[pairs[:, 0]] + diam[pairs[:, 1]])
-        lam0 = min(1.0, 0.999 * float(np.min(r / sig)))
-        return pos, lam0, method
-
-    @staticmethod
-    def _rsa(gen, diam, Lx, Ly, lam0):
-        n = diam.shape[0]
-        st = np.array([gen.integers(1, 2**63, dtype=np.uint64)], dtype=np.uint64)
-        order = np.argsort(-diam, kind="stable")
-        buf = np.zeros((n, 2))
-        placed = K.rsa_kernel(buf, np.ascontiguousarray(diam[order] * lam0), Lx, Ly, st, 1000000)
-        if placed < n:
-            raise RuntimeError(f"random insertion failed after placing {placed} of {n} discs")
-        pos = np.zeros((n, 2))
-        pos[order] = buf
-        return pos
-
-    @staticmethod
-    def _ls_grow(pos, vel, diam, mass, box, lam0, T, gen, rate=0.02, max_events=None, swaps=10,
-                 chunk_cap=2000, slow_from=None):
-        """Lubachevsky-Stillinger growth of the diameter scale from lam0 to 1 (dry, exact).
-
-        Velocities are rescaled to T and diameter swaps attempted every half time unit.
-        From the diameter scale ``slow_from`` on, the growth rate is divided by 5 and the
-        swap effort multiplied by 10.  A chunk needing more than ``chunk_cap`` events per
-        particle means the packing has jammed.
-        """
-        n = pos.shape[0]
-        st = _new_state(pos, vel, diam, mass, box, s_crit=0.07, n_steps=1, dry=True,
-                        temperature=T, rate_pp=0.0, free_cooling=True,
-                        rng_state=_seed_rng_state(gen), lam=lam0, grow=rate)
-        if max_events is None:
-            max_events = 10000 * n + 10**6
-        total = 0
-        chunk_t = 0.5
-        cap = chunk_cap * n
-        rate_min = rate * 1e-3
-        while st.fpar[K.F_LAM] < 1.0:
-            remaining = (1.0 - st.fpar[K.F_LAM]) / rate
-            last = remaining <= chunk_t
-            dt = remaining if last else chunk_t
-            if slow_from is not None and st.fpar[K.F_LAM] >= slow_from:
-                # final approach to a dense target: grow slowly, swap a lot
-                rate *= 0.2
-                swaps *= 3
-                st.fpar[K.F_GROW] = rate
-                slow_from = None
-                K.predict_all(*st.predict_args())
-                continue
-            done = K.run_kernel(*st.args(), cap, dt)
-            total += done
-            if done >= cap and rate > rate_min and total < max_events:
-                # nearly jammed: slow down further and swap harder
-                rate *= 0.3
-                swaps = min(2 * swaps, 3000)
-                st.fpar[K.F_GROW] = rate
-                last = False
-            elif done >= cap or total >= max_events:
-                phi_now = float(np.sum(np.pi * diam**2 / 4)) * st.fpar[K.F_LAM] ** 2 / (box[0] * box[1])
-                phi_target = phi_now / st.fpar[K.F_LAM] ** 2
-                raise CompressionError(
-                    f"phi={phi_target:.4g} cannot be reached for n={n}: compression (Lubachevsky-"
-                    f"Stillinger growth with diameter swaps) jammed at phi={phi_now:.4f}; this "
-                    f"periodic box fits no dense enough triangular crystal. Use phi <= "
-                    f"{math.floor((phi_now - 0.002) * 1000) / 1000:.3f}, another n (e.g. 1000, 2000, 4096) "
-                    f"or another aspect")
-            if last:
-                st.fpar[K.F_LAM] = 1.0
-            # rescale velocities to T (growth heats the system), remove drift, re-predict
-            v = st.vel
-            m = st.mass    # swaps exchange masses together with diameters
-            v -= (m[:, None] * v).sum(0) / m.sum()
-            ks = float((m[:, None] * v * v).sum())
-            v *= math.sqrt(2 * n * T / ks)
-            if last:
-                break
-            # diameter swaps let the packing relax its size mismatch (no overlaps created)
-            K.swap_sweep(st.pos, st.diam, st.mass, st.cell, st.head, st.nxt, st.fpar,
-                         st.ipar, st.rng, swaps * n)
-            st.ecount += 1
-            K.predict_all(*st.predict_args())
-        vel[:] = st.vel
-        diam[:] = st.diam
-        mass[:] = st.mass
-        return st.pos.copy()
-
     # --------------------------------------------------------------------- factories
     @classmethod
     def from_arrays(cls, positions, velocities, diameters, box, *, masses=None, bonds=None,
