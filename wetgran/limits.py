@@ -1,4 +1,8 @@
-"""Validity limits of the leading-order theory."""
+"""Validity limits of the leading-order theory: the density domain at each s_crit.
+
+Built on the athermal bridge geometry (:mod:`wetgran.bridge_geometry`), without its
+domain check; :mod:`wetgran.bridges` imports this module for the check's message.
+"""
 from __future__ import annotations
 
 from functools import lru_cache
@@ -6,9 +10,10 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
+from .bridge_geometry import ksites_denominator, raw_geometry
 from .constants import PHI_J
-from .domain import check_s_crit
 from .constants import VORONOI_NEIGHBOURS as K_SITES_MAX
+from .domain import check_s_crit
 from .tolerances import KSITES_DENOMINATOR_MIN
 
 
@@ -18,8 +23,6 @@ def phi_pole(s_crit):
     There the denominator 1 - gamma_u gamma_vol/(1 + gamma_pass) of ExactContactLimit
     vanishes (phi g_c ~ s_crit/2): the leading order in s_crit breaks down.
     """
-    from .bridges import ksites_denominator
-
     s = np.atleast_1d(check_s_crit(s_crit)).astype(float)
     out = np.empty_like(s)
     for i, si in enumerate(s):
@@ -43,24 +46,20 @@ def phi_min(s_crit):
 
 @lru_cache(maxsize=4096)
 def _phi_min_scalar(s):
-    from .bridges import geometry
-
     lo = phi_pole(s) * (1.0 + 1e-9) + 1e-15
-    f = lambda p: float(geometry(p, s, check=False).K_sites) - K_SITES_MAX
+    f = lambda p: float(raw_geometry(p, s).K_sites) - K_SITES_MAX
     return brentq(f, lo, 0.5, xtol=1e-14)
 
 
 @lru_cache(maxsize=4096)
 def _phi_max_scalar(s):
-    from .bridges import geometry
-
     x = np.geomspace(0.06, 2e-9, 400)
-    k = geometry(PHI_J - x, np.full_like(x, s), check=False).K_sites
+    k = raw_geometry(PHI_J - x, np.full_like(x, s)).K_sites
     over = np.nonzero(k >= K_SITES_MAX)[0]
     if over.size == 0:
         return PHI_J
     j = over[0]  # first (lowest phi) crossing
-    f = lambda xx: float(geometry(PHI_J - xx, s, check=False).K_sites) - K_SITES_MAX
+    f = lambda xx: float(raw_geometry(PHI_J - xx, s).K_sites) - K_SITES_MAX
     return PHI_J - brentq(f, x[j], x[j - 1], xtol=1e-16, rtol=1e-14)
 
 
