@@ -21,13 +21,13 @@ from .depletion import z_1, z_2, z_3, z_ao, z_corr
 from .domain import CONVENTIONS
 from .eos import WetState, pressure, pressure_dry, pressure_ideal, state
 from .limits import phi_max, phi_min, phi_pole, phi_valid_range
-from .phase import CriticalPoint, Spinodal, critical_line, critical_point, ordering_band, s_bar_scaling, spinodal
+from .phase import Binodal, CriticalPoint, Spinodal, binodal, critical_line, critical_point, ordering_band, s_bar_scaling, spinodal
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "CONVENTIONS", "CriticalPoint", "D", "E_CB", "PHI_J", "PHI_MAX", "PHI_O", "S_CRIT_MAX", "Spinodal", "WetState",
-    "boltzmann_beta", "contact_value", "critical_line", "critical_point", "g_A", "g_B", "g_dense", "g_dilute",
+    "Binodal", "CONVENTIONS", "CriticalPoint", "D", "E_CB", "PHI_J", "PHI_MAX", "PHI_O", "S_CRIT_MAX", "Spinodal", "WetState",
+    "binodal", "boltzmann_beta", "contact_value", "critical_line", "critical_point", "g_A", "g_B", "g_dense", "g_dilute",
     "g_near_contact", "gamma_pass", "gamma_u", "gamma_vol", "hysteretic_determinant", "hysteretic_matrix",
     "isostatic_coordination", "k_sites", "merge_weight", "phi_max", "number_density", "ordering_band", "phi_min", "phi_pole",
     "phi_valid_range", "pressure", "pressure_dry", "pressure_factor_dry", "pressure_ideal", "s_bar_scaling",

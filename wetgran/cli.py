@@ -1,4 +1,4 @@
-"""Command line interface: ``python -m wetgran {state,critical,isotherm,spinodal,critical-line,reproduce,md}``.
+"""Command line interface: ``python -m wetgran {state,critical,isotherm,spinodal,binodal,critical-line,reproduce,md}``.
 
 The JSON outputs are a contract read by other tools (see README).  Bad input exits with
 code 2 and a one-line message naming the parameter and its valid range; NaN is never
@@ -135,6 +135,26 @@ def cmd_spinodal(args):
     _write_csv(args, ["temperature", "phi_low", "phi_high"], rows)
 
 
+def cmd_binodal(args):
+    from .phase import binodal
+
+    if args.points < 2:
+        raise CliError("--points must be >= 2")
+    b = binodal(args.s_crit, args.convention, args.self_consistent, n_points=args.points, t_min=args.t_min)
+    if args.json:
+        print(_dump(b.to_dict()))
+        return
+    print(f"# binodal at s_crit = {b.critical.s_crit:g} ({b.critical.convention}"
+          f"{', self-consistent' if args.self_consistent else ''}) -- {b.label}")
+    if not b.found:
+        print(f"# found: false -- {b.note}")
+        return
+    print(f"# {b.note}")
+    print("temperature,phi_gas,phi_dense,pressure_coex")
+    for row in zip(b.temperature, b.phi_gas, b.phi_dense, b.pressure):
+        print(",".join(f"{float(v):.10g}" for v in row))
+
+
 def cmd_critical_line(args):
     from .phase import critical_line
 
@@ -181,6 +201,13 @@ def build_parser():
     sp.add_argument("--points", type=int, default=40)
     sp.add_argument("--out", default=None)
     sp.set_defaults(func=cmd_spinodal)
+    b = sub.add_parser("binodal", help="equal-area (Maxwell) construction on P(v): the equilibrium analogue of "
+                       "the binodal (the system is driven)")
+    _common(b)
+    b.add_argument("--points", type=int, default=40, help="temperatures from --t-min to T_c (>= 2, default 40)")
+    b.add_argument("--t-min", type=float, default=None, help="lowest temperature [E_cb], > 0 and < T_c (default 0.01)")
+    b.add_argument("--json", action="store_true")
+    b.set_defaults(func=cmd_binodal)
     cl = sub.add_parser("critical-line", help="CSV of T_c, phi_c against s_crit")
     _common(cl, s_crit=False)
     cl.add_argument("--s-min", type=float, default=0.005)

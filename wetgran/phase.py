@@ -1,4 +1,5 @@
-"""Phase behaviour of the equation of state: spinodal, critical point, critical line.
+"""Phase behaviour of the equation of state: spinodal, critical point, critical line, and the
+equal-area (Maxwell) binodal as an equilibrium analogue.
 
 Paper: the spinodal dP/dphi = 0 and the critical point where also d2P/dphi2 = 0
 (Fig. chpEqStGraphicSchleife and its inset), the critical point against s_crit with the
@@ -20,13 +21,13 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
-from .constants import M0, PHI_J, PHI_O
+from .constants import M0, PHI_J, PHI_O, number_density
 from .contact import pressure_factor_dry_derivative
 from .conventions import reading
 from .domain import check_s_crit
 from .eos import pressure
 from .limits import phi_max, phi_min
-from .tolerances import CRITICAL_XTOL, QUAD_ORDER
+from .tolerances import BINODAL_GL_NODES, BINODAL_PTOL, CRITICAL_XTOL, QUAD_ORDER
 
 #: Temperature range scanned for critical points [E_cb].
 T_SCAN = (0.01, 3.0)
@@ -305,3 +306,166 @@ def critical_line(s_crit_values, convention="literal", self_consistent=False, or
 def s_bar_scaling(phi_c):
     """The paper's scaling line: s_crit = 4 (sqrt(phi_J/phi_c) - 1) [d] (Fig. chpEqStKritPkt)."""
     return 4.0 * (np.sqrt(PHI_J / np.asarray(phi_c)) - 1.0)
+
+
+#: What the Maxwell construction is (and is not): printed by the CLI and stored in Binodal.label.
+BINODAL_LABEL = ("equilibrium analogue: equal-area (Maxwell) construction on P(v), v = 1/n; the system is driven "
+                 "(no free energy, no detailed balance), so this is not a thermodynamic prediction of coexistence")
+
+
+@dataclass(frozen=True)
+class Binodal:
+    """Equal-area (Maxwell) construction on the isotherms P(v), v = 1/n [d^2] -- the
+    *equilibrium analogue* of a binodal.  The paper's system is driven (energy is fed by
+    the thermostat and lost in bridge rupture), so there is no free energy and this is not a
+    thermodynamic prediction; it is the curve an equilibrium fluid with the same EOS
+    (FinalPressureExpression) would have, for comparison with simulated coexistence.
+
+    Arrays of equal length, ordered by temperature, ending at the critical point:
+    temperature [E_cb], phi_gas and phi_dense [-] (the coexisting packing fractions),
+    pressure [E_cb/d^2] (P_coex), spinodal_low / spinodal_high [-] (the spinodal at the same T).
+    ``found`` is False (empty arrays) where the reading has no wet loop; ``note`` says why,
+    or where the curve was cut (e.g. the gas end leaves the theory's domain).
+    """
+
+    critical: CriticalPoint
+    temperature: np.ndarray
+    phi_gas: np.ndarray
+    phi_dense: np.ndarray
+    pressure: np.ndarray
+    spinodal_low: np.ndarray
+    spinodal_high: np.ndarray
+    found: bool
+    note: str
+    label: str = BINODAL_LABEL
+
+    @property
+    def v_gas(self):
+        """Area per particle 1/n of the gas end [d^2]."""
+        return 1.0 / number_density(self.phi_gas)
+
+    @property
+    def v_dense(self):
+        """Area per particle 1/n of the dense end [d^2]."""
+        return 1.0 / number_density(self.phi_dense)
+
+    def curve(self):
+        """(phi, T) of the closed coexistence dome, gas branch up, dense branch down."""
+        phi = np.concatenate([self.phi_gas, self.phi_dense[::-1]])
+        T = np.concatenate([self.temperature, self.temperature[::-1]])
+        return phi, T
+
+    def to_dict(self):
+        return {"s_crit": self.critical.s_crit, "convention": self.critical.convention,
+                "self_consistent": self.critical.self_consistent, "found": self.found, "note": self.note,
+                "label": self.label, "T_c": self.critical.T_c, "phi_c": self.critical.phi_c, "P_c": self.critical.P_c,
+                "temperature": self.temperature.tolist(), "phi_gas": self.phi_gas.tolist(),
+                "phi_dense": self.phi_dense.tolist(), "pressure": self.pressure.tolist()}
+
+
+def _gl_integral(f, a, b, n):
+    """int_a^b f(x) dx by n-node Gauss-Legendre (f vectorised)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    h = 0.5 * (b - a)
+    return float(h * np.dot(w, f(0.5 * (a + b) + h * x)))
+
+
+def _equal_area_residual(model, T, p_star, phi_g, phi_d, cuts, n):
+    """int_{v_d}^{v_g} (P - p_star) dv = int_{phi_g}^{phi_d} (P(phi) - p_star) pi/(4 phi^2) dphi
+    [E_cb], split at ``cuts`` (the spinodal points) so that every piece is smooth."""
+    f = lambda x: (model.p(x, T) - p_star) / (number_density(x) * x)  # dv/dphi = -1/(n phi)
+    knots = [phi_g] + [c for c in sorted(cuts) if phi_g < c < phi_d] + [phi_d]
+    return sum(_gl_integral(f, a, b, n) for a, b in zip(knots[:-1], knots[1:]))
+
+
+def _branch_root(model, T, p_star, a, b):
+    """phi in [a, b] with P(phi, T) = p_star (P monotone on [a, b]), or None if not bracketed."""
+    fa = float(model.p(a, T)) - p_star
+    fb = float(model.p(b, T)) - p_star
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    if fa * fb > 0:
+        return None
+    return brentq(lambda x: float(model.p(x, T)) - p_star, a, b, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+
+
+def _gas_bracket(model, T, phi_s1, lo):
+    """[a, phi_s1]: the stable low-density branch below the spinodal point phi_s1, from the
+    domain edge ``lo`` up; if P is not monotone there (the dry ordering loop near phi_o, or
+    the literal reading's cluster-gas region next to phi_min), the branch starts above the
+    highest point of negative slope below phi_s1."""
+    grid = np.linspace(lo, phi_s1, 2001)
+    slope = np.diff(model.p(grid, T))[:-2]  # the last steps reach the spinodal's flat top
+    neg = np.nonzero(slope < 0)[0]
+    return (lo if neg.size == 0 else float(grid[neg[-1] + 1])), bool(neg.size)
+
+
+def binodal(s_crit=0.07, convention="per-dof", self_consistent=False, n_points=40, t_min=None, critical=None,
+            order=QUAD_ORDER):
+    """Equal-area (Maxwell) construction on P(v), v = 1/n, below the wet critical point -- the
+    equilibrium analogue of the binodal (the system is driven; see :class:`Binodal`).
+
+    For each temperature T [E_cb] from ``t_min`` (default: the lowest T of the critical-point
+    scan, T_SCAN[0] = 0.01) up to T_c (spaced densely near T_c), solves
+    P(phi_gas) = P(phi_dense) = P_coex and int_{v_dense}^{v_gas} (P - P_coex) dv = 0 with P the
+    pressure of FinalPressureExpression at this s_crit [d] and convention ('literal' or
+    'per-dof').  The construction is made on the wet loop that closes at the critical point
+    (above the dry hard-disc ordering band, theory notes 8); the ordering loop near phi_o is
+    never taken for it.  Temperatures whose gas end would leave the domain (phi < phi_min) are
+    dropped (``note`` says so).  n_points >= 2.  Returns :class:`Binodal`.
+    """
+    if not (isinstance(n_points, (int, np.integer)) and n_points >= 2):
+        raise ValueError(f"n_points must be an integer >= 2, got {n_points!r}")
+    if t_min is not None and not (np.isfinite(t_min) and t_min > 0):
+        raise ValueError(f"t_min must be > 0 [E_cb] (and below T_c), got {t_min!r}")
+    cp = critical or critical_point(s_crit, convention, self_consistent, order)
+    empty = np.empty(0)
+    if not cp.found:
+        return Binodal(cp, empty, empty, empty, empty, empty, empty, False,
+                       f"no van der Waals loop at s_crit = {cp.s_crit:g} ({cp.convention}): {cp.note}; "
+                       "no Maxwell construction (the dry ordering loop near phi_o is not the wet transition)")
+    t_min = T_SCAN[0] if t_min is None else float(t_min)
+    if t_min >= cp.T_c:
+        raise ValueError(f"t_min must be below T_c = {cp.T_c:.6g} [E_cb], got {t_min!r}")
+    sp = spinodal(cp.s_crit, convention, self_consistent, n_points=n_points, t_min=t_min, critical=cp, order=order)
+    model = _Model(cp.s_crit, convention, self_consistent, order)
+    dom_lo = phi_min(cp.s_crit) + 1e-6
+    _, hi = _window(cp.s_crit)
+    n_gl = BINODAL_GL_NODES
+    rows, notes = [], []
+    for T, s1, s2 in zip(sp.temperature[:-1], sp.phi_low[:-1], sp.phi_high[:-1]):
+        T, s1, s2 = float(T), float(s1), float(s2)
+        p_max, p_min = float(model.p(s1, T)), float(model.p(s2, T))
+        g_lo, ordering = _gas_bracket(model, T, s1, dom_lo)
+
+        def roots(p_star):
+            pg = _branch_root(model, T, p_star, g_lo, s1)
+            pd = _branch_root(model, T, p_star, s2, hi)
+            return pg, pd
+
+        def resid(p_star):
+            pg, pd = roots(p_star)
+            if pg is None or pd is None:
+                return None
+            return _equal_area_residual(model, T, p_star, pg, pd, (s1, s2), n_gl)
+
+        # the residual falls monotonically with p_star (d/dp* = -(v_g - v_d) < 0)
+        a = max(p_min, float(model.p(g_lo, T)))
+        ra, rb = resid(a), resid(p_max)
+        if ra is None or rb is None or ra < 0 or rb > 0:
+            notes.append(f"T = {T:.4g}: no equal-area pressure with the gas end inside the domain"
+                         + (" (gas branch bounded by a negative-slope region)" if ordering else ""))
+            continue
+        p_co = brentq(lambda p: resid(p), a, p_max, xtol=BINODAL_PTOL, rtol=4 * np.finfo(float).eps)
+        pg, pd = roots(p_co)
+        rows.append((T, pg, pd, p_co, s1, s2))
+    if not rows:
+        return Binodal(cp, empty, empty, empty, empty, empty, empty, False,
+                       "a wet loop exists but no equal-area construction fits the domain; " + "; ".join(notes))
+    arr = np.array(rows + [(cp.T_c, cp.phi_c, cp.phi_c, cp.P_c, cp.phi_c, cp.phi_c)])
+    note = "equal-area construction on the wet loop, closing at the critical point"
+    if notes:
+        note += f"; {len(notes)} temperature(s) dropped: " + "; ".join(notes)
+    return Binodal(cp, *(arr[:, k].copy() for k in range(6)), True, note)

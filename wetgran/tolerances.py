@@ -34,3 +34,11 @@ PHI_J_MARGIN: float = 1e-9
 MD_N_STEPS: int = 8
 #: Staircase steps of the live animation (cheapest still faithful; stated on screen).
 LIVE_N_STEPS: int = 4
+#: Gauss-Legendre nodes per sub-interval of the equal-area integral int P dv of the
+#: Maxwell construction (:func:`wetgran.phase.binodal`); P(phi) is analytic on the tie line,
+#: 64 nodes integrate it to ~1e-13 relative (checked against scipy.quad in tests/test_binodal.py).
+BINODAL_GL_NODES: int = 64
+#: Absolute tolerance on the coexistence pressure of the Maxwell construction [E_cb/d^2].
+BINODAL_PTOL: float = 1e-11
+#: Relative tolerance used in tests for the equal-area condition (residual / (P_coex (v_g - v_d))).
+BINODAL_AREA_RTOL: float = 1e-8
