@@ -490,6 +490,17 @@ class Simulation:
         with np.load(path) as f:
             return cls.from_state({k: f[k] for k in f.files})
 
+    def write_gsd(self, path, mode: str = "a", state: bool = True) -> int:
+        """Append a HOOMD-blue GSD frame (mode "a"; "w" overwrites); see :mod:`wetgran.md.trajectory`."""
+        from .trajectory import write_gsd
+        return write_gsd(self, path, mode=mode, state=state)
+
+    @classmethod
+    def from_gsd(cls, path, frame: int = -1, **overrides) -> "Simulation":
+        """Continue from a GSD frame (bitwise if it holds the engine state); see :mod:`wetgran.md.trajectory`."""
+        from .trajectory import from_gsd
+        return from_gsd(cls, path, frame, **overrides)
+
     def __repr__(self) -> str:
         return (f"Simulation(n={self.n}, phi={self.phi:.4f}, dry={self.dry}, "
                 f"bridge={self.bridge!r}, n_steps={self.n_steps}, s_crit={self.s_crit}, time={self.time:.4g})")
