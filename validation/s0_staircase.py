@@ -7,11 +7,16 @@ two seeds, each run 40 time units of equilibration then 120 time units measured 
 n_steps = 1 is the square well (bridge = "square-well"), n_steps >= 2 the constant-force staircase.
 Columns of results/s0_staircase.csv: phi, T_target, n_steps, bridge; T_sim (T_x), T_sum; K_sim, P_sim,
 LCF (largest-cluster fraction, block mean), each with ``_err``; events_per_time (cost), cpu_per_time_s;
-dK_sigma, dP_sigma, dT_sigma, dLCF_sigma: (value - value at n_steps = 32) / combined error;
-agrees (all four within 2 combined errors); runs, events, run_wall_s.
+dK_sigma, dP_sigma, dT_sigma, dLCF_sigma: (value - value at n_steps = 32) / combined error (NaN where both errors vanish,
+e.g. LCF = 1 exactly); chi2 (sum of the squared deviations of this row); runs, events, run_wall_s.
+:func:`convergence` tabulates, per n_steps, the deviations over all (phi, T): max |dev|, chi2,
+degrees of freedom and the p-value; an n_steps *agrees with n_steps = 32* when no deviation
+exceeds 3 combined errors and the chi2 p-value is above 0.05 (24 comparisons: a 2-sigma cut on
+each would fail a converged staircase by chance about two times in three).
 """
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from . import common
 
@@ -60,19 +65,38 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
                 continue
             ref = ref.iloc[0]
             err = np.hypot(r[q + "_err"], ref[q + "_err"])
-            vals.append((r[q] - ref[q]) / err if err > 0 else 0.0)
+            vals.append((r[q] - ref[q]) / err if err > 0 else np.nan)
         t[e] = vals
-        agree.append(np.abs(t[e]) <= 2.0)
-    t["agrees"] = np.logical_and.reduce(agree)
+        agree.append(e)
+    t["chi2"] = np.nansum(t[agree].to_numpy() ** 2, axis=1)
     cols = ["phi", "T_target", "n_steps", "bridge", "T_sim", "T_sim_err", "T_sum", "K_sim", "K_sim_err", "P_sim",
             "P_sim_err", "LCF", "LCF_err", "events_per_time", "cpu_per_time_s", "dK_sigma", "dP_sigma", "dT_sigma",
-            "dLCF_sigma", "agrees", "runs", "events", "run_wall_s"]
+            "dLCF_sigma", "chi2", "runs", "events", "run_wall_s"]
     return t[cols]
 
 
+SIGMA_COLS = ("dK_sigma", "dP_sigma", "dT_sigma", "dLCF_sigma")
+
+
+def convergence(table: pd.DataFrame) -> pd.DataFrame:
+    """Per n_steps: max |deviation|, chi2, dof, p-value against n_steps = 32, relative cost, agrees."""
+    rows = []
+    for k, g in table.groupby("n_steps"):
+        if k == FINEST:
+            continue
+        d = g[list(SIGMA_COLS)].to_numpy().ravel()
+        d = d[np.isfinite(d)]
+        chi2 = float(np.sum(d**2))
+        p = float(stats.chi2.sf(chi2, d.size)) if d.size else float("nan")
+        cost = float((g["events_per_time"].to_numpy() /
+                      table[table["n_steps"] == FINEST]["events_per_time"].to_numpy()).mean())
+        rows.append(dict(n_steps=int(k), max_abs_sigma=float(np.max(np.abs(d))), chi2=chi2, dof=int(d.size),
+                         p_value=p, cost_vs_32=cost, agrees=bool(np.max(np.abs(d)) <= 3.0 and p > 0.05)))
+    return pd.DataFrame(rows)
+
+
 def default_n_steps(table: pd.DataFrame) -> int:
-    """The cheapest n_steps that agrees with n_steps = 32 at every (phi, T) of the table."""
-    for k in sorted(table["n_steps"].unique()):
-        if k >= 2 and bool(table[table["n_steps"] == k]["agrees"].all()):
-            return int(k)
-    return FINEST
+    """The cheapest n_steps (>= 2) that agrees with n_steps = 32 (see :func:`convergence`); 32 if none."""
+    c = convergence(table)
+    ok = c[(c["n_steps"] >= 2) & c["agrees"]]
+    return int(ok["n_steps"].min()) if len(ok) else FINEST

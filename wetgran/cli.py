@@ -218,11 +218,11 @@ def build_parser():
     r = sub.add_parser("reproduce", help="table of the paper's numeric claims against this implementation")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_reproduce)
-    for mod in ("md", "sweep"):  # subcommands contributed by sub-packages
+    for mod in ("md.cli", "md.coexist_cli", "sweep.cli"):  # subcommands contributed by sub-packages
         try:
-            register = __import__(f"wetgran.{mod}.cli", fromlist=["register"]).register
+            register = __import__(f"wetgran.{mod}", fromlist=["register"]).register
         except ImportError as exc:
-            if exc.name not in (f"wetgran.{mod}", f"wetgran.{mod}.cli"):
+            if exc.name not in (f"wetgran.{mod.split('.')[0]}", f"wetgran.{mod}"):
                 raise
             continue
         register(sub)

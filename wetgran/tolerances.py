@@ -29,9 +29,11 @@ FD_REL_STEP: float = 1e-5
 PHI_J_MARGIN: float = 1e-9
 #: Staircase steps of the constant-force bridge (E_cb s/s_crit on [0, s_crit)) for
 #: quantitative MD runs [-].  From the dense-regime convergence chart in
-#: docs/performance-md.md (``benchmarks/bench_staircase.py``): the cheapest n_steps whose
-#: K, P, T and largest-cluster fraction agree with n_steps = 32 within their block errors.
-MD_N_STEPS: int = 8
+#: docs/performance-md.md (validation study 0, ``python -m validation.run_all s0``): the
+#: cheapest n_steps whose K, P, T and largest-cluster fraction agree with n_steps = 32 at
+#: phi = 0.6, 0.75, 0.85 and T = 0.12, 0.25 (no deviation above 3 sigma, chi2 p = 0.11);
+#: n_steps = 8 fails on T (up to 5.7 sigma, 2-3 % low), at half the cost.
+MD_N_STEPS: int = 16
 #: Staircase steps of the live animation (cheapest still faithful; stated on screen).
 LIVE_N_STEPS: int = 4
 #: Gauss-Legendre nodes per sub-interval of the equal-area integral int P dv of the

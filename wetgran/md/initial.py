@@ -116,11 +116,16 @@ def maxwell(gen, mass, T):
         v *= math.sqrt(2 * n * T / ksum)
     return v
 
-def initial_positions(gen, diam, Lx, Ly, phi):
+#: homogeneous starts: "auto" (lattice above PHI_LATTICE) or "random" (insertion + growth at any phi)
+INITS = ("auto", "random")
+
+
+def initial_positions(gen, diam, Lx, Ly, phi, init="auto"):
+    """Positions of a homogeneous start and the diameter scale lam0 to grow from (1: none)."""
     n = diam.shape[0]
     if phi <= PHI_RSA:
         lam0, method = 1.0, "random insertion"
-    elif phi <= PHI_LATTICE:
+    elif phi <= PHI_LATTICE or init == "random":
         lam0, method = math.sqrt(PHI_RSA / phi), "random insertion + LS growth"
     else:
         lam0, method = None, "perturbed triangular lattice + LS growth"
@@ -227,3 +232,71 @@ def ls_grow(pos, vel, diam, mass, box, lam0, T, gen, rate=0.02, max_events=None,
     mass[:] = st.mass
     return st.pos.copy()
 
+
+
+def slab_positions(gen, diam, Lx, Ly, phi_slab, phi_gas, temperature=1.0):
+    """A dense, disordered slab across the box (normal x, centred at Lx/2) next to a dilute gas.
+
+    The slab is a hard-disc fluid packing at ``phi_slab`` (<= PHI_LATTICE: random insertion +
+    Lubachevsky-Stillinger growth in its own periodic w x Ly box, so it is amorphous and free to
+    find its own density once the bridges act); the gas fills the rest of the box by random
+    sequential insertion at the packing fraction that conserves the number of discs
+    (``phi_gas`` is the target; the slab width w follows from it).  No overlaps, no bridges.
+    Returns (positions (N,2), slab half-width [d]).
+    """
+    n = diam.shape[0]
+    area_mean = float(np.mean(np.pi * diam**2 / 4.0))
+    A = Lx * Ly
+    phi_mean = n * area_mean / A
+    if not phi_gas < phi_mean < phi_slab:
+        raise ValueError(f"phi (mean packing fraction) must lie between the gas ({phi_gas}) and slab "
+                         f"({phi_slab}) start values, got {phi_mean:.4g}")
+    if phi_slab > PHI_LATTICE:
+        raise ValueError(f"phi_slab must be <= {PHI_LATTICE} (a fluid packing), got {phi_slab}")
+    n_s = int(round((n / phi_gas - A / area_mean) / (1.0 / phi_gas - 1.0 / phi_slab)))
+    n_s = min(max(n_s, 16), n)
+    dmax = float(diam.max())
+    idx = gen.permutation(n)
+    slab_idx, gas_idx = idx[:n_s], idx[n_s:]
+    ds = diam[slab_idx]
+    width = float(np.sum(np.pi * ds**2 / 4.0)) / (phi_slab * Ly)
+    if width > Lx - 4 * dmax:
+        raise ValueError(f"the slab ({width:.1f} d) does not fit the box (Lx = {Lx:.1f} d): lower phi or raise aspect")
+    sp, lam0, _ = initial_positions(gen, ds, width, Ly, phi_slab)
+    if lam0 < 1.0:
+        ds_work = ds.copy()
+        sp = ls_grow(sp, maxwell(gen, np.ones(n_s), temperature), ds_work, np.ones(n_s), (width, Ly), lam0,
+                     temperature, gen)
+        ds = ds_work          # growth swaps diameters among the slab's discs
+        diam = diam.copy()
+        diam[slab_idx] = ds
+    # open the periodic packing at x = 0 / width: removing neighbours creates no overlap
+    sp = np.array(sp, float)
+    sp[:, 0] = np.mod(sp[:, 0], width)
+    pos = np.zeros((n, 2))
+    pos[slab_idx, 0] = sp[:, 0] + Lx / 2 - width / 2
+    pos[slab_idx, 1] = sp[:, 1]
+    # gas: random sequential insertion outside the slab (periodic in both directions)
+    lo, hi = Lx / 2 + width / 2 + 0.6 * dmax, Lx / 2 - width / 2 - 0.6 * dmax + Lx
+    pa = pos[slab_idx].copy()
+    pd_ = ds.copy()
+    gas_set = set(gas_idx.tolist())
+    order = [i for i in np.argsort(-diam, kind="stable") if i in gas_set]
+    for i in order:
+        for _ in range(100000):
+            x = gen.uniform(lo, hi) % Lx
+            y = gen.uniform(0.0, Ly)
+            dx = pa[:, 0] - x
+            dy = pa[:, 1] - y
+            dx -= Lx * np.round(dx / Lx)
+            dy -= Ly * np.round(dy / Ly)
+            if np.all(dx * dx + dy * dy > (0.5 * (pd_ + diam[i])) ** 2 * (1 + 1e-9)):
+                break
+        else:
+            raise RuntimeError("gas insertion failed: the gas region is too full")
+        pos[i] = (x, y)
+        pa = np.vstack([pa, [x, y]])
+        pd_ = np.append(pd_, diam[i])
+    pos[:, 0] %= Lx
+    pos[:, 1] %= Ly
+    return pos, diam, width / 2

@@ -12,10 +12,12 @@ from dataclasses import fields
 import numpy as np
 
 from . import _kernels as K
+from . import pairhist as _pairhist
 from .bridge_model import bridge_of, resolve_bridge
-from .initial import (PHI_LATTICE, PHI_RSA, CompressionError, initial_positions, ls_grow, maxwell,  # noqa: F401
-                      morton_order)
+from .initial import (INITS, PHI_LATTICE, PHI_RSA, CompressionError, initial_positions, ls_grow,  # noqa: F401
+                      maxwell, morton_order)
 from .state import MAX_BONDS, MDState, _check_int, _check_range, _new_state, _seed_rng_state  # noqa: F401
+from . import limits
 
 PHI_MAX = 0.89
 _STATE_VERSION = 1
@@ -67,13 +69,17 @@ class Simulation:
     free_cooling : bool
         No thermostat (NVE for ``dry``; cooling by ruptures otherwise).
     aspect : float
-        Box aspect ratio Lx/Ly in [0.25, 4].
+        Box aspect ratio Lx/Ly in [1/6, 6].
     seed : int
         Seed (>= 0) of the initial state and of the in-kernel random-number generator.
     bridge : str
         ``"constant-force"`` (default: the paper's model, constant force E_cb/s_crit between
         contact and rupture) or ``"square-well"`` (the hysteretic square well, a different
         model); see :mod:`wetgran.md.bridge_model`.  Ignored (reported as ``"none"``) when dry.
+    init : str
+        Homogeneous start above phi = 0.70: ``"auto"`` (perturbed triangular lattice + growth)
+        or ``"random"`` (random insertion + Lubachevsky-Stillinger growth with swaps: an
+        amorphous, not lattice-born start; may jam above phi ~ 0.84).
     """
 
     def __init__(self, n: int = 1024, phi: float = 0.5, temperature: float = 1.0,
@@ -81,7 +87,7 @@ class Simulation:
                  delta: float = 0.06, mass_scaling: bool = False,
                  thermostat_rate: float = 1.0, free_cooling: bool = False,
                  aspect: float = 1.0, seed: int = 0, *, bridge: str | None = None,
-                 _state: MDState | None = None):
+                 init: str = "auto", _state: MDState | None = None):
         if _state is not None:
             self._st = _state
             self._wall = 0.0
@@ -94,8 +100,9 @@ class Simulation:
             n_steps = _check_int("n_steps", n_steps, 1)
         _, n_steps = resolve_bridge(bridge, n_steps)
         delta = _check_range("delta", delta, 0.0, 0.2, False, True, "[0, 0.2)")
-        aspect = _check_range("aspect", aspect, 0.25, 4.0, False, False, "[0.25, 4]")
+        aspect = _check_range("aspect", aspect, 1 / 6, 6.0, False, False, "[1/6, 6]")
         seed = _check_int("seed", seed, 0)
+        limits.check_new(n, phi, temperature)   # memory and initialisation time (LimitError)
         if free_cooling:
             rate = float(thermostat_rate) if thermostat_rate is not None else 0.0
         else:
@@ -124,13 +131,15 @@ class Simulation:
                 f"n too small for phi={phi}: the periodic box side must be at least "
                 f"max(3 d_max, 2 (d_max + s_crit)) = {nmin_side:.3f}; need n >= {int(math.ceil(need))}, got {n}")
 
-        pos, lam0, method = initial_positions(gen, diam, Lx, Ly, phi)
+        if init not in INITS:
+            raise ValueError(f"init must be one of {', '.join(repr(i) for i in INITS)}, got {init!r}")
+        pos, lam0, method = initial_positions(gen, diam, Lx, Ly, phi, init)
         vel = maxwell(gen, mass, temperature)
         meta = np.array([0.0, phi, delta, rate, float(mass_scaling), float(bool(free_cooling)),
                          float(dry), temperature, float(seed)])
         rng_state = _seed_rng_state(gen)
         if lam0 < 1.0:
-            lattice = phi > PHI_LATTICE
+            lattice = phi > PHI_LATTICE and init == "auto"
             slow = math.sqrt(max(phi - 0.012, 0.0) / phi) if lattice and phi > 0.86 else None
             pos = ls_grow(pos, vel, diam, mass, (Lx, Ly), lam0, temperature, gen,
                                 rate=0.005 if lattice else 0.02, swaps=200 if lattice else 10,
@@ -237,8 +246,9 @@ class Simulation:
             raise ValueError("run() needs events or time")
         max_ev = np.iinfo(np.int64).max if events is None else _check_int("events", events, 0)
         t_end = np.inf if time is None else _check_range("time", time, 0.0, None, False, False, "[0, inf)")
+        limits.check_continue(self, events, time)
         t0 = _time.perf_counter()
-        nev = K.run_kernel(*self._st.args(), max_ev, t_end)
+        nev = self._kernel(max_ev, t_end)
         self._wall += _time.perf_counter() - t0
         return int(nev)
 
@@ -247,8 +257,9 @@ class Simulation:
         dt = float(dt)
         if not (dt >= 0.0 and dt < math.inf):
             raise ValueError(f"dt must be in [0, inf), got {dt!r}")
+        limits.check_continue(self, None, dt)
         t0 = _time.perf_counter()
-        nev = K.run_kernel(*self._st.args(), np.iinfo(np.int64).max, float(dt))
+        nev = self._kernel(np.iinfo(np.int64).max, float(dt))
         self._wall += _time.perf_counter() - t0
         return int(nev)
 
@@ -275,6 +286,32 @@ class Simulation:
                   K.C_THERMO, K.C_CELL, K.C_STALE):
             c[k] = 0
         self._wall = 0.0
+        if getattr(self, "_ph", None) is not None:
+            _pairhist.reset(self._ph)
+
+    # ------------------------------------------------------------------ pair histogram
+    def _kernel(self, max_ev, t_end):
+        ph = getattr(self, "_ph", None)
+        if ph is None:
+            return K.run_kernel(*self._st.args(), max_ev, t_end)
+        return K.run_kernel_ph(*self._st.args(), max_ev, t_end, ph)
+
+    def start_pair_histogram(self, s_max: float = 0.3, bins: int = 60) -> None:
+        """Accumulate the exact time-averaged near-contact pair histogram in the event loop
+        from now on (s in [0, s_max) [d], ``bins`` equal bins); the trajectory is unchanged.
+        ``reset_measurements()`` also restarts it.  See :mod:`wetgran.md.pairhist`."""
+        self._ph = _pairhist.new_histogram(self._st, s_max, bins)
+
+    def stop_pair_histogram(self) -> None:
+        self._ph = None
+
+    def pair_histogram(self) -> dict:
+        """Time-averaged g(s) since start/reset: dict with ``s`` (bin centres [d]), ``g`` [-],
+        ``pair_time`` (pair-time per bin [time]), ``mean_pairs`` [-], ``ideal`` [-], ``time``,
+        ``edges``, ``segments`` (see :func:`wetgran.md.pairhist.result`)."""
+        if getattr(self, "_ph", None) is None:
+            raise ValueError("pair histogram is off: call start_pair_histogram(s_max, bins) first")
+        return _pairhist.result(self._st, self._ph)
 
     # ------------------------------------------------------------------ observables
     def bond_pairs(self) -> np.ndarray:

@@ -325,4 +325,35 @@ def _echo_task(params: dict) -> dict:
     return {"x": float(params.get("phi", 0.0)) * float(params.get("temperature", 0.0)), "pid": os.getpid()}
 
 
-TASKS = {"md": md_run, "free_cooling": md_free_cooling, "contact_slope": md_contact_slope, "_echo": _echo_task}
+#: parameters of a coexistence (slab) run, with defaults (wetgran.md.coexist)
+COEXIST_DEFAULTS = dict(n=4096, temperature=0.1, s_crit=0.07, aspect=4.0, phi=0.4, seed=0, thermostat_rate=1.0,
+                        delta=0.06, time=200.0, equilibrate=None, blocks=8, dt_sample=1.0)
+
+
+def md_coexist(params: dict) -> dict:
+    """One slab run (wetgran.md.coexist): the coexistence state, without the profile arrays
+    (the profile is returned as space-separated strings ``profile_phi`` / ``profile_phi_err``)."""
+    from wetgran.md.coexist import measure, slab_simulation
+    p = {**COEXIST_DEFAULTS, **params}
+    model = model_params({k: v for k, v in params.items() if k in ("bridge", "n_steps")})
+    sim = slab_simulation(n=int(p["n"]), temperature=float(p["temperature"]), s_crit=float(p["s_crit"]),
+                          aspect=float(p["aspect"]), phi=float(p["phi"]), seed=int(p["seed"]),
+                          bridge=model["bridge"], n_steps=model["n_steps"], delta=float(p["delta"]),
+                          thermostat_rate=float(p["thermostat_rate"]))
+    eq = p["equilibrate"]
+    res = measure(sim, time=float(p["time"]), equilibrate=None if eq in (None, "") else float(eq),
+                  blocks=int(p["blocks"]), dt_sample=float(p["dt_sample"]))
+    d = res.to_dict(profile=True)
+    out = {k: v for k, v in d.items() if not isinstance(v, list)}
+    out["box_x"], out["box_y"] = d["box"]
+    out["profile_phi"] = " ".join(f"{v:.5f}" for v in d["profile_phi"])
+    out["profile_phi_err"] = " ".join(f"{v:.5f}" for v in d["profile_phi_err"])
+    out["profile_tx"] = " ".join(f"{v:.5f}" for v in d["profile_tx"])
+    out["profile_dx"] = d["profile_x"][1] - d["profile_x"][0]
+    out["engine_hash"] = engine_hash()
+    out.update(_model(sim))
+    return out
+
+
+TASKS = {"md": md_run, "free_cooling": md_free_cooling, "contact_slope": md_contact_slope, "coexist": md_coexist,
+         "_echo": _echo_task}

@@ -1,0 +1,364 @@
+"""Gas-liquid coexistence of the driven wet discs: slab runs and their profiles.
+
+A dense disordered slab spanning an elongated periodic box (normal along x, aspect Lx/Ly in
+[2, 6]) is started in contact with a dilute gas (:func:`slab_simulation`) and run under the Andersen
+thermostat; :func:`measure` then samples, in the frame of the slab's centre of mass,
+
+* the packing-fraction profile phi(x) (blocks -> standard errors) and from its plateaus
+  phi_gas and phi_dense; a two-interface tanh fit gives the interface width;
+* the kinetic temperature of each phase (T_x = m<v_x^2>, T_sum = <m v.v>): the dense phase
+  dissipates more, so the two need not be equal; the state's T is the gas's;
+* the normal (P_xx) and tangential (P_yy) pressure from the exact virial of the whole box:
+  in a planar slab in mechanical balance P_xx is uniform and equals the normal pressure;
+  P_yy is the tangential pressure averaged over the box;
+* the hexatic order of the dense phase, |psi_6| (freud), and its mobility (lateral diffusion).
+
+Results live in :class:`CoexistenceResult` (computed once, then read as attributes; plotting
+is elsewhere).  Units: d = 1, E_cb = 1, m = 1.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .initial import maxwell, morton_order, slab_positions
+from .state import _check_int, _check_range
+
+#: the aspect ratios Lx/Ly a coexistence box may have [-]
+ASPECT_RANGE = (2.0, 6.0)
+#: the start: disordered fluid slab and gas packing fractions [-] (the run relaxes both)
+PHI_SLAB_START = 0.70
+PHI_GAS_START = 0.03
+#: mean packing fraction of the box [-] (inside the coexistence region at low T)
+PHI_MEAN_DEFAULT = 0.4
+#: heuristic classes of the dense phase by its global hexatic order |Psi_6|
+PSI6_LIQUID_MAX = 0.3
+PSI6_CRYSTAL_MIN = 0.7
+
+
+@dataclass
+class CoexistenceResult:
+    """Measured coexistence state; NaN where a quantity is undefined (e.g. not separated)."""
+
+    separated: bool
+    phi_gas: float
+    phi_gas_err: float
+    phi_dense: float
+    phi_dense_err: float
+    temperature_gas: float          # T_x = m<v_x^2> of the gas [E_cb]
+    temperature_gas_err: float
+    temperature_gas_sum: float      # T_sum = <m v.v> of the gas [E_cb]
+    temperature_dense: float
+    temperature_dense_err: float
+    temperature_dense_sum: float
+    temperature: float              # T_x of the whole box [E_cb]
+    pressure_normal: float          # P_xx [E_cb/d^2]
+    pressure_normal_err: float
+    pressure_tangential: float      # P_yy, box average [E_cb/d^2]
+    pressure_tangential_err: float
+    psi6_dense: float               # |<psi_6>| over the dense plateau (global hexatic order)
+    psi6_dense_local: float         # <|psi_6,j|> over the dense plateau
+    dense_phase: str                # "wet liquid", "hexatic-like", "crystal-like" or "none"
+    dense_diffusion: float          # lateral (y) diffusion coefficient of dense-phase discs [d^2/time]
+    interface_width: float          # tanh width xi of the fitted profile [d]
+    slab_half_width: float          # [d]
+    bridges_per_particle: float
+    n: int
+    aspect: float
+    box: list
+    s_crit: float
+    temperature_target: float
+    thermostat_rate: float
+    bridge: str
+    n_steps: int
+    seed: int
+    time_measured: float
+    time_equilibrate: float
+    blocks: int
+    events: int
+    wall_s: float
+    profile_x: list = field(repr=False, default_factory=list)
+    profile_phi: list = field(repr=False, default_factory=list)
+    profile_phi_err: list = field(repr=False, default_factory=list)
+    profile_tx: list = field(repr=False, default_factory=list)
+
+    def to_dict(self, profile: bool = False) -> dict:
+        d = asdict(self)
+        if not profile:
+            for k in ("profile_x", "profile_phi", "profile_phi_err", "profile_tx"):
+                d.pop(k)
+        return d
+
+
+def check_aspect(aspect) -> float:
+    lo, hi = ASPECT_RANGE
+    return _check_range("aspect", aspect, lo, hi, False, False, f"[{lo:g}, {hi:g}]")
+
+
+def slab_simulation(n: int = 4096, temperature: float = 0.1, s_crit: float = 0.07, aspect: float = 4.0,
+                    phi: float = PHI_MEAN_DEFAULT, seed: int = 0, *, bridge: str | None = None,
+                    n_steps: int | None = None, delta: float = 0.06, thermostat_rate: float = 1.0,
+                    phi_slab: float = PHI_SLAB_START, phi_gas: float = PHI_GAS_START):
+    """A :class:`~wetgran.md.Simulation` started from a disordered dense slab in contact with a gas.
+
+    Parameters
+    ----------
+    n : int
+        Number of discs (>= 256).
+    temperature : float
+        Thermostat target T_x = m<v_x^2> [E_cb], > 0.
+    s_crit : float
+        Rupture separation [d] in (0, 0.2].
+    aspect : float
+        Box aspect ratio Lx/Ly in [2, 6] (the slab normal is x).
+    phi : float
+        Mean packing fraction of the box [-], between the start values of gas and slab.
+    bridge, n_steps :
+        Bridge model (default the paper's constant force, converged staircase).
+    """
+    from .simulation import Simulation
+
+    n = _check_int("n", n, 256)
+    temperature = _check_range("temperature", temperature, 0.0, None, True, False, "(0, inf)")
+    s_crit = _check_range("s_crit", s_crit, 0.0, 0.2, True, False, "(0, 0.2]")
+    aspect = check_aspect(aspect)
+    phi = _check_range("phi", phi, phi_gas, phi_slab, True, True, f"({phi_gas:g}, {phi_slab:g})")
+    delta = _check_range("delta", delta, 0.0, 0.2, False, True, "[0, 0.2)")
+    seed = _check_int("seed", seed, 0)
+    thermostat_rate = _check_range("thermostat_rate", thermostat_rate, 0.0, None, True, False, "(0, inf)")
+    gen = np.random.default_rng(seed)
+    diam = gen.permutation(1.0 + delta * ((np.arange(n) + 0.5) / n - 0.5))
+    mass = np.ones(n)
+    area = float(np.sum(np.pi * diam**2 / 4.0)) / phi
+    Ly = math.sqrt(area / aspect)
+    Lx = aspect * Ly
+    pos, diam, _ = slab_positions(gen, diam, Lx, Ly, phi_slab, phi_gas, temperature=1.0)
+    vel = maxwell(gen, mass, temperature)
+    order = morton_order(pos, Lx, Ly, float(diam.max()))
+    sim = Simulation.from_arrays(pos[order], vel[order], diam[order], (Lx, Ly), masses=mass[order],
+                                 s_crit=s_crit, n_steps=n_steps, bridge=bridge, temperature=temperature,
+                                 thermostat_rate=thermostat_rate, free_cooling=False,
+                                 seed=int(gen.integers(0, 2**31)))
+    sim._st.meta[2] = delta
+    sim._st.meta[8] = seed
+    sim.init_method = f"fluid slab (phi {phi_slab:g}) + gas (phi ~{phi_gas:g}), aspect {aspect:g}"
+    return sim
+
+
+def _slab_centre(x, w, Lx):
+    """Centre of the densest region: the circular mean of the disc areas' x (the uniform gas
+    adds nothing to it)."""
+    th = 2 * np.pi * x / Lx
+    c = np.sum(w * np.cos(th))
+    s = np.sum(w * np.sin(th))
+    return (math.atan2(s, c) % (2 * np.pi)) * Lx / (2 * np.pi)
+
+
+def _tanh_profile(x, pg, pd, h, xi, c):
+    return pg + 0.5 * (pd - pg) * (np.tanh((x - (c - h)) / xi) - np.tanh((x - (c + h)) / xi))
+
+
+def _fit_profile(xc, phi, Lx):
+    from scipy.optimize import curve_fit
+    p0 = [float(np.min(phi)), float(np.max(phi)), Lx / 4, 1.5, Lx / 2]
+    try:
+        popt, _ = curve_fit(_tanh_profile, xc, phi, p0=p0, maxfev=20000,
+                            bounds=([0, 0, 0.5, 0.05, Lx / 2 - Lx / 4], [0.95, 0.95, Lx / 2, Lx / 4, Lx / 2 + Lx / 4]))
+        return popt
+    except (RuntimeError, ValueError):
+        return None
+
+
+def _sem(x):
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.std(x, ddof=1) / math.sqrt(x.size)) if x.size > 1 else float("nan")
+
+
+def _mean(x):
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if x.size else float("nan")
+
+
+def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: int = 8,
+            dt_sample: float = 1.0, bin_width: float = 1.0, psi6_every: int = 5,
+            progress=None) -> CoexistenceResult:
+    """Run a slab simulation and measure its coexistence state (see the module docstring).
+
+    Parameters
+    ----------
+    time : float
+        Measured simulated time [time units], split into ``blocks`` blocks.
+    equilibrate : float
+        Simulated time run first [time units] (default time/4).
+    dt_sample : float
+        Time between profile samples [time units].
+    bin_width : float
+        Width of the profile bins [d] (rounded to divide Lx).
+    progress : callable(fraction) or None
+    """
+    import time as _time
+
+    time = _check_range("time", time, 0.0, None, True, False, "(0, inf)")
+    equilibrate = time / 4 if equilibrate is None else _check_range("equilibrate", equilibrate, 0.0, None,
+                                                                    False, False, "[0, inf)")
+    blocks = _check_int("blocks", blocks, 2)
+    t0 = _time.perf_counter()
+    st = sim._st
+    n = sim.n
+    Lx, Ly = sim.box
+    nb = max(8, int(round(Lx / bin_width)))
+    edges = np.linspace(0.0, Lx, nb + 1)
+    xc = 0.5 * (edges[1:] + edges[:-1])
+    bin_area = Ly * Lx / nb
+    area_i = np.pi * st.diam**2 / 4.0
+    events = 0
+    if equilibrate > 0:
+        events += sim.run(time=equilibrate)
+    per_block = time / blocks
+    samples = max(2, int(round(per_block / dt_sample)))
+    dt = per_block / samples
+    prof_b, kx_b, ky_b, cnt_b, pxx_b, pyy_b, k_b, psi_b, psil_b, dif_b = [], [], [], [], [], [], [], [], [], []
+    mask_hist = []   # per-block dense/gas masks for the phase temperatures are made after the fit
+    done = 0
+    for b in range(blocks):
+        sim.reset_measurements()
+        prof = np.zeros(nb)
+        kx = np.zeros(nb)
+        ky = np.zeros(nb)
+        cnt = np.zeros(nb)
+        psi_c = np.zeros(nb, complex)
+        psi_a = np.zeros(nb)
+        psi_n = np.zeros(nb)
+        disp = np.zeros((n, 2))
+        prev = None
+        start_bins = None
+        for k in range(samples):
+            events += sim.advance(dt)
+            p = st.pos
+            x = np.mod(p[:, 0], Lx)
+            c = _slab_centre(x, area_i, Lx)
+            xs = np.mod(x - c + Lx / 2, Lx)
+            ib = np.minimum((xs / Lx * nb).astype(np.int64), nb - 1)
+            prof += np.bincount(ib, weights=area_i, minlength=nb)
+            v = st.vel
+            kx += np.bincount(ib, weights=st.mass * v[:, 0] ** 2, minlength=nb)
+            ky += np.bincount(ib, weights=st.mass * v[:, 1] ** 2, minlength=nb)
+            cnt += np.bincount(ib, minlength=nb)
+            if prev is not None:
+                d = p - prev
+                d[:, 0] -= Lx * np.round(d[:, 0] / Lx)
+                d[:, 1] -= Ly * np.round(d[:, 1] / Ly)
+                disp += d
+            else:
+                start_bins = ib.copy()
+            prev = p.copy()
+            if psi6_every and k % psi6_every == 0:
+                psi = _psi6(p, Lx, Ly)
+                if psi is not None:
+                    psi_c += np.bincount(ib, weights=psi.real, minlength=nb) + 1j * np.bincount(ib, weights=psi.imag, minlength=nb)
+                    psi_a += np.bincount(ib, weights=np.abs(psi), minlength=nb)
+                    psi_n += np.bincount(ib, minlength=nb)
+            done += 1
+            if progress is not None:
+                progress(done / (blocks * samples))
+        o = sim.observables()
+        prof_b.append(prof / (samples * bin_area))
+        kx_b.append(kx)
+        ky_b.append(ky)
+        cnt_b.append(cnt)
+        pxx_b.append(o["pressure_tensor"][0][0])
+        pyy_b.append(o["pressure_tensor"][1][1])
+        k_b.append(o["bridges_per_particle"])
+        psi_b.append((psi_c, psi_n))
+        psil_b.append((psi_a, psi_n))
+        dif_b.append((start_bins, disp, samples * dt))
+        mask_hist.append(o["temperature"])
+    prof_b = np.array(prof_b)
+    mean_prof = prof_b.mean(0)
+    sym = 0.5 * (mean_prof + mean_prof[::-1])   # the slab is centred: symmetrise about Lx/2
+    fit = _fit_profile(xc, sym, Lx)
+    sep = False
+    pg = pd_ = xi = h = float("nan")
+    pg_e = pd_e = float("nan")
+    dense_m = gas_m = np.zeros(nb, bool)
+    if fit is not None:
+        pgf, pdf, h, xi, cfit = (float(v) for v in fit)
+        r = np.abs(xc - cfit)
+        dense_m = r < h - 3 * xi
+        gas_m = r > h + 3 * xi
+        if dense_m.sum() >= 2 and gas_m.sum() >= 2:
+            dv = prof_b[:, dense_m].mean(1)
+            gv = prof_b[:, gas_m].mean(1)
+            pd_, pd_e, pg, pg_e = _mean(dv), _sem(dv), _mean(gv), _sem(gv)
+            contrast = pd_ - pg
+            sep = bool(contrast > max(0.05, 5 * math.hypot(pd_e, pg_e)) and xi < h / 2)
+        else:
+            pg, pd_ = pgf, pdf
+    kx_b, ky_b, cnt_b = np.array(kx_b), np.array(ky_b), np.array(cnt_b)
+
+    def phase_T(m):
+        if not m.any():
+            return float("nan"), float("nan"), float("nan")
+        c = cnt_b[:, m].sum(1)
+        tx = kx_b[:, m].sum(1) / np.maximum(c, 1)
+        ts = (kx_b[:, m] + ky_b[:, m]).sum(1) / np.maximum(c, 1)
+        return _mean(tx), _sem(tx), _mean(ts)
+
+    tg, tg_e, tg_s = phase_T(gas_m)
+    td, td_e, td_s = phase_T(dense_m)
+    psi6 = psi6l = float("nan")
+    if dense_m.any():
+        num = sum(abs(c[dense_m].sum()) for c, _ in psi_b)
+        den = sum(nn[dense_m].sum() for _, nn in psi_b)
+        psi6 = float(num / den) if den > 0 else float("nan")
+        num = sum(a[dense_m].sum() for a, _ in psil_b)
+        psi6l = float(num / den) if den > 0 else float("nan")
+    phase = "none"
+    if sep and math.isfinite(psi6):
+        phase = ("wet liquid" if psi6 < PSI6_LIQUID_MAX else
+                 "crystal-like" if psi6 >= PSI6_CRYSTAL_MIN else "hexatic-like")
+    diff = float("nan")
+    if dense_m.any():
+        ds = []
+        for sb, disp, tt in dif_b:
+            sel = dense_m[sb]
+            if sel.sum() > 10:
+                dy = disp[sel, 1] - disp[sel, 1].mean()
+                ds.append(float(np.mean(dy**2)) / (2 * tt))
+        diff = _mean(ds)
+    tx_prof = (kx_b.sum(0) / np.maximum(cnt_b.sum(0), 1))
+    o = sim.observables()
+    return CoexistenceResult(
+        separated=sep, phi_gas=pg, phi_gas_err=pg_e, phi_dense=pd_, phi_dense_err=pd_e,
+        temperature_gas=tg, temperature_gas_err=tg_e, temperature_gas_sum=tg_s,
+        temperature_dense=td, temperature_dense_err=td_e, temperature_dense_sum=td_s,
+        temperature=_mean(mask_hist),
+        pressure_normal=_mean(pxx_b), pressure_normal_err=_sem(pxx_b),
+        pressure_tangential=_mean(pyy_b), pressure_tangential_err=_sem(pyy_b),
+        psi6_dense=psi6, psi6_dense_local=psi6l, dense_phase=phase, dense_diffusion=diff,
+        interface_width=float(xi), slab_half_width=float(h), bridges_per_particle=_mean(k_b),
+        n=n, aspect=float(Lx / Ly), box=[Lx, Ly], s_crit=sim.s_crit, temperature_target=sim.temperature_target,
+        thermostat_rate=float(st.meta[3]), bridge=sim.bridge, n_steps=sim.n_steps, seed=int(st.meta[8]),
+        time_measured=float(time), time_equilibrate=float(equilibrate), blocks=blocks, events=int(events),
+        wall_s=_time.perf_counter() - t0,
+        profile_x=xc.tolist(), profile_phi=mean_prof.tolist(),
+        profile_phi_err=(prof_b.std(0, ddof=1) / math.sqrt(blocks)).tolist(), profile_tx=tx_prof.tolist())
+
+
+def _psi6(pos, Lx, Ly):
+    """Per-disc hexatic order psi_6,j (6 nearest neighbours), freud; None if freud is missing."""
+    try:
+        import freud
+    except ImportError:  # pragma: no cover - freud is a dependency
+        return None
+    box = freud.box.Box(Lx=Lx, Ly=Ly, is2D=True)
+    p = np.zeros((pos.shape[0], 3), dtype=np.float32)
+    p[:, 0] = np.mod(pos[:, 0], Lx) - Lx / 2
+    p[:, 1] = np.mod(pos[:, 1], Ly) - Ly / 2
+    h = freud.order.Hexatic(k=6)
+    h.compute(system=(box, p), neighbors={"num_neighbors": 6})
+    return np.asarray(h.particle_order)
