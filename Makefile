@@ -6,6 +6,12 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 SUDO   := $(shell [ "$$(id -u)" = "0" ] || echo sudo)
 PORT   ?= 5006
+# `make serve` listens on loopback and accepts websocket connections only from its own
+# origin.  Serving to a network is explicit: make serve ADDRESS=0.0.0.0 ORIGIN=host.example:5006
+# (ORIGIN: comma-separated host[:port] list, as the browser's address bar shows it).
+ADDRESS ?= 127.0.0.1
+ORIGIN  ?= localhost:$(PORT),127.0.0.1:$(PORT)
+comma  := ,
 
 .PHONY: setup chromium serve test reproduce bench validate clean
 
@@ -22,7 +28,8 @@ chromium:
 	@[ -x /usr/bin/chromium ] || { $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq chromium; }
 
 serve: $(STAMP)
-	$(BIN)/panel serve app/app.py --address 0.0.0.0 --port $(PORT) --allow-websocket-origin='*' --num-procs 1
+	$(BIN)/panel serve app/app.py --address $(ADDRESS) --port $(PORT) --num-procs 1 \
+	  $(foreach o,$(subst $(comma), ,$(ORIGIN)),--allow-websocket-origin='$(o)')
 
 reproduce: $(STAMP)
 	$(BIN)/python -m wetgran reproduce

@@ -1,7 +1,9 @@
 """wetgran dashboard: ``panel serve app/app.py`` (see docs/app.md).
 
 Each browser session runs this script and gets its own widgets, figures, simulation and
-periodic callback; the only thing shared is the read-only theory cache.
+periodic callback; the only things shared are the read-only theory cache and the
+session and simulation counters of ``wgdash.capacity`` (beyond their caps a new session
+gets a "busy, try again" page).
 """
 import os
 import sys
@@ -16,9 +18,19 @@ except ImportError:  # running from a checkout without `pip install -e .`
 
 import panel as pn  # noqa: E402
 
-from wgdash import create_app  # noqa: E402
+from wgdash import capacity, create_app  # noqa: E402
 from wgdash import theory  # noqa: E402
 
 pn.extension(notifications=False)
 theory.warm_up()
-create_app().servable(title="wetgran dashboard")
+_slot = capacity.admit_session()
+if _slot is None:   # the server is at its session cap: a light page, no figures, no simulation
+    pn.pane.HTML(capacity.busy_page_html(), sizing_mode="stretch_width",
+                 css_classes=["wg-busy-page"]).servable(title="wetgran dashboard (busy)")
+else:
+    try:
+        _app = create_app()
+    except Exception:
+        capacity.SESSIONS.release(_slot)
+        raise
+    _app.servable(title="wetgran dashboard")

@@ -2,7 +2,7 @@
 
     python benchmarks/load_app.py latency   # slider-to-redraw latency and first render
     python benchmarks/load_app.py fps       # live simulation frames per second, N = 100, 500, 2000
-    python benchmarks/load_app.py load      # 20 concurrent sessions playing; server memory
+    python benchmarks/load_app.py load      # 50 concurrent sessions against the caps; memory, busy page
     python benchmarks/load_app.py all
 
 Every run is bounded in count and time (see the options) and prints one JSON document
@@ -93,10 +93,17 @@ def free_port():
 
 
 class Server:
-    def __init__(self):
+    """``panel serve`` on 127.0.0.1 only (never another interface), with the given caps."""
+
+    def __init__(self, max_sessions=None, max_simulations=None):
         self.port = free_port()
         env = dict(os.environ)
         env.setdefault("PYTHONPATH", str(ROOT))
+        self.max_sessions, self.max_simulations = max_sessions, max_simulations
+        if max_sessions:
+            env["WGDASH_MAX_SESSIONS"] = str(max_sessions)
+        if max_simulations:
+            env["WGDASH_MAX_SIMULATIONS"] = str(max_simulations)
         cmd = [sys.executable, "-m", "panel", "serve", str(ROOT / "app" / "app.py"), "--port", str(self.port),
                "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{self.port}", "--num-procs", "1",
                "--check-unused-sessions", "2000", "--unused-session-lifetime", "2000"]
@@ -104,6 +111,7 @@ class Server:
         self.log = open(self.log_path, "w")
         self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
         self.url = f"http://localhost:{self.port}/app"
+        assert "--address" in cmd and cmd[cmd.index("--address") + 1] == "127.0.0.1"   # loopback only
         deadline = time.time() + 120
         while time.time() < deadline:
             try:
@@ -255,74 +263,106 @@ JS_ACKED = "() => { const m = Bokeh.documents[0].get_model_by_name('sim_ack'); i
     " const d = m.data; const v = d instanceof Map ? d.get('n') : d['n']; return v[0]; }"
 
 
-def measure_load(srv, p, sessions=20, seconds=60.0, n=500, render=False):
-    """``sessions`` browser sessions play at once.  Without ``render`` each page goes back to
-    the equation-of-state tab after pressing play: the server still advances, snapshots
-    and sends every frame and the page still receives and acknowledges it, but Chromium
-    does not draw it (on a 2-core machine 20 drawing pages starve everything else)."""
+def _admitted(page, url, timeout_ms=120_000):
+    """Open ``url``; True if the server admitted the session (the dashboard renders), False
+    if it answered with its busy page."""
+    page.goto(url)
+    page.locator(".wg-busy, .wg-readout-table").first.wait_for(timeout=timeout_ms)
+    if page.locator(".wg-busy").count():
+        return False
+    page.wait_for_function(JS_READY, timeout=timeout_ms, polling=200)
+    return True
+
+
+def _readout_T(page):
+    return page.locator(".wg-readout-table tr[data-key='temperature'] .wg-val").first.text_content()
+
+
+def measure_load(srv, p, sessions=50, seconds=30.0, render=False, deadline=None):
+    """``sessions`` browser sessions at once against a server capped at ``srv.max_sessions``
+    sessions and ``srv.max_simulations`` running simulations.  Each session opens with its
+    own T in the URL; beyond the cap the busy page must be shown.  Every admitted session
+    checks that its readout shows its own T, then presses play: beyond the simulation cap
+    the panel must say busy.  Without ``render`` each page goes back to the equation-of-state
+    tab after pressing play (the server still advances, snapshots and sends every frame and
+    the page acknowledges it, but Chromium does not draw it: 2 cores).  ``deadline``
+    (time.time()) stops the run early; what was measured until then is reported."""
+    deadline = deadline or time.time() + 900
     b = _browser(p)
-    out = {"sessions": sessions, "seconds": seconds, "n": n}
-    pages = []
+    out = {"sessions": sessions, "seconds": seconds, "max_sessions": srv.max_sessions,
+           "max_simulations": srv.max_simulations, "url": srv.url, "completed": False}
+    pages, busy_pages = [], []
     try:
+        time.sleep(4.0)    # the server's start-up probe was a session: let it be destroyed
         out["rss_idle_mb"] = round(srv.rss_mb(), 1)
-        c_idle, t_idle = srv.cpu_s(), time.time()
-        time.sleep(5.0)
-        out["server_cpu_fraction_idle"] = round((srv.cpu_s() - c_idle) / (time.time() - t_idle), 3)
         t_open = time.time()
-        for i in range(sessions):          # open every session first, then start them all
+        for i in range(sessions):          # open every session, keep them all open
+            if time.time() > deadline:
+                out["stopped_early"] = f"deadline while opening session {i + 1}"
+                return out
             ctx = b.new_context(viewport={"width": 1280, "height": 900})
             page = ctx.new_page()
-            open_app(page, srv.url, f"?T={0.2 + 0.01 * i:.2f}")
+            T = f"{0.2 + 0.01 * i:.2f}"
+            ok = _admitted(page, srv.url + f"?T={T}")
+            (pages if ok else busy_pages).append((ctx, page, T))
+            print(f"session {i + 1}/{sessions}: {'admitted' if ok else 'busy page'}", file=sys.stderr, flush=True)
+        out["open_all_s"] = round(time.time() - t_open, 1)
+        out["admitted"], out["busy_pages"] = len(pages), len(busy_pages)
+        out["busy_page_beyond_cap"] = (len(pages) == min(sessions, srv.max_sessions)
+                                       and len(busy_pages) == sessions - len(pages))
+        out["rss_all_open_mb"] = round(srv.rss_mb(), 1)
+        out["own_state"] = sum(1 for _, pg, T in pages if float(_readout_T(pg)) == float(T))
+        playing, refused = [], 0
+        for ctx, page, T in pages:
             page.locator(".bk-tab", has_text="Live simulation").first.click()
             page.wait_for_selector(".wg-frame", timeout=120_000)
-            pages.append((ctx, page))
-            print(f"session {i + 1}/{sessions} open", file=sys.stderr, flush=True)
-        out["open_all_s"] = round(time.time() - t_open, 1)
-        out["rss_all_open_mb"] = round(srv.rss_mb(), 1)
-        for _, page in pages:
             page.locator(".wg-play button").first.click()
+            page.wait_for_timeout(300)
+            if page.locator(".wg-sim-busy").count():
+                refused += 1
+            else:
+                playing.append(page)
             if not render:
                 page.locator(".bk-tab", has_text="Equation of state").first.click()
-        time.sleep(5.0)
-        out["rss_playing_mb"] = round(srv.rss_mb(), 1)
+        out["simulations_started"], out["simulations_refused_busy"] = len(playing), refused
+        out["simulation_cap_held"] = len(playing) == min(len(pages), srv.max_simulations)
 
-        def frames():       # frames each page received and acknowledged
-            return [int(pg.evaluate(JS_ACKED)) for _, pg in pages]
+        def frames():       # frames each playing page received and acknowledged
+            return [int(pg.evaluate(JS_ACKED)) for pg in playing]
 
         f0, c0, t0 = frames(), srv.cpu_s(), time.time()
         rss = []
-        while time.time() - t0 < seconds:
+        while time.time() - t0 < seconds and time.time() < deadline:
             time.sleep(min(5.0, seconds / 6))
             rss.append(round(srv.rss_mb(), 1))
         f1, c1, dt = frames(), srv.cpu_s(), time.time() - t0
         per = [(b_ - a_) / dt for a_, b_ in zip(f0, f1)]
         out["rss_samples_mb"] = rss
-        out["frames_per_s_per_session"] = {"min": round(min(per), 2), "median": round(statistics.median(per), 2),
-                                           "max": round(max(per), 2)}
+        if per:
+            out["frames_per_s_per_session"] = {"min": round(min(per), 2), "median": round(statistics.median(per), 2),
+                                               "max": round(max(per), 2)}
         out["sessions_advancing"] = sum(1 for v in per if v > 0)
         out["server_cpu_fraction"] = round((c1 - c0) / dt, 2)
-        # independence: every session has its own counter (they started at different times)
         out["distinct_frame_counts"] = len(set(f1))
+        out["own_state_after_play"] = sum(1 for _, pg, T in pages if float(_readout_T(pg)) == float(T))
+        out["server_alive"] = srv.proc.poll() is None
         out["server_errors_while_running"] = srv.errors()[:10]
         n_destroyed0 = srv.log_text().count("wgdash: session destroyed")
-        for ctx, _ in pages:
+        for ctx, _, _ in pages + busy_pages:
             ctx.close()
-        pages = []
+        admitted, pages, busy_pages = len(pages), [], []
         t_close = time.time()
-        while time.time() - t_close < 60:  # session destruction (check interval 2 s, lifetime 2 s)
+        while time.time() - t_close < 60 and time.time() < deadline:
             time.sleep(1.0)
-            if srv.log_text().count("wgdash: session destroyed") - n_destroyed0 >= sessions:
+            if srv.log_text().count("wgdash: session destroyed") - n_destroyed0 >= admitted:
                 break
         out["sessions_destroyed"] = srv.log_text().count("wgdash: session destroyed") - n_destroyed0
         out["destroy_wait_s"] = round(time.time() - t_close, 1)
         time.sleep(2.0)
-        c2, t2 = srv.cpu_s(), time.time()
-        time.sleep(5.0)
-        out["server_cpu_fraction_after_close"] = round((srv.cpu_s() - c2) / (time.time() - t2), 3)
         out["rss_after_close_mb"] = round(srv.rss_mb(), 1)
-
+        out["completed"] = True
     finally:
-        for ctx, _ in pages:
+        for ctx, _, _ in pages + busy_pages:
             ctx.close()
         b.close()
     return out
@@ -333,8 +373,10 @@ def main(argv=None):
     ap.add_argument("mode", choices=["latency", "fps", "load", "all"])
     ap.add_argument("--repeats", type=int, default=10, help="key presses per slider (latency)")
     ap.add_argument("--seconds", type=float, default=None, help="measurement window (fps: 10, load: 60)")
-    ap.add_argument("--sessions", type=int, default=20, help="concurrent sessions (load), at most 40")
-    ap.add_argument("--n", type=int, default=500, help="discs per simulation (load)")
+    ap.add_argument("--sessions", type=int, default=50, help="concurrent sessions (load), at most 60")
+    ap.add_argument("--max-sessions", type=int, default=40, help="load: the server's session cap")
+    ap.add_argument("--max-simulations", type=int, default=8, help="load: the server's simulation cap")
+    ap.add_argument("--max-minutes", type=float, default=15.0, help="load: stop the whole run after this")
     ap.add_argument("--render", action="store_true", help="load: keep every page drawing the simulation")
     ap.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     a = ap.parse_args(argv)
@@ -342,7 +384,11 @@ def main(argv=None):
 
     result = {"mode": a.mode, "cpu_count": os.cpu_count(), "date": time.strftime("%Y-%m-%d %H:%M:%S"),
               "loadavg_start": [round(x, 2) for x in os.getloadavg()]}
-    srv = Server()
+    t_start = time.time()
+    if a.mode in ("load", "all"):
+        srv = Server(min(a.max_sessions, 60), min(a.max_simulations, 60))
+    else:
+        srv = Server()
     try:
         with sync_playwright() as p:
             if a.mode in ("latency", "all"):
@@ -350,8 +396,8 @@ def main(argv=None):
             if a.mode in ("fps", "all"):
                 result["fps"] = measure_fps(srv, p, seconds=a.seconds or 10.0)
             if a.mode in ("load", "all"):
-                result["load"] = measure_load(srv, p, min(a.sessions, 40), min(a.seconds or 60.0, 300.0), a.n,
-                                              a.render)
+                result["load"] = measure_load(srv, p, min(a.sessions, 60), min(a.seconds or 30.0, 300.0),
+                                              a.render, t_start + 60.0 * min(a.max_minutes, 30.0))
     finally:
         srv.stop()
     result["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]

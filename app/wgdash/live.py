@@ -17,13 +17,9 @@ from bokeh.palettes import Category20_20, Viridis8
 from bokeh.plotting import figure
 
 import wetgran as wg
+from wetgran.tolerances import LIVE_N_STEPS
 
-#: Staircase steps of the bridge potential in the live animation, picked from the accuracy-vs-cost
-#: chart (docs/performance-md.md) and the browser fps (docs/performance.md): n_steps = 4 keeps K within
-#: 6 % of the fine-staircase limit (the square well n_steps = 1 is 30 % high) and runs N = 500 at
-#: 32.7 frames/s in headless Chromium; n_steps = 8 (K within 2 %) drops to 24 frames/s on 2 cores.
-LIVE_N_STEPS = 4
-
+from . import capacity
 from ._compat import LABEL, TextHTML, label
 
 PERIOD_MS = 25
@@ -43,6 +39,11 @@ except Exception:  # pragma: no cover
     Simulation = None
 
 
+def bridge_text(n_steps=LIVE_N_STEPS):
+    """The live panel's bridge model in words (shown on screen)."""
+    return f"constant force, {n_steps}-step staircase"
+
+
 def md_temperature(T, convention):
     """MD target m<v_x^2> for the theory's T: equal under 'literal'; T/2 under 'per-dof'
     (there the theory's T = <m v.v> = 2 m<v_x^2>)."""
@@ -55,6 +56,8 @@ class LivePanel:
         self.doc = pn.state.curdoc
         self.sim = None
         self.cb = None
+        self.slot = None          # this session's simulation slot while playing (capacity.SIMULATIONS)
+        self.busy_note = ""
         self._busy = False
         self.frame = 0
         self.skipped = 0
@@ -66,14 +69,15 @@ class LivePanel:
         self.play = pn.widgets.Toggle(**label("Play"), value=False, button_type="success",
                                       css_classes=["wg-play"], width=110)
         self.reset = pn.widgets.Button(**label("Reset"), button_type="warning", css_classes=["wg-reset"], width=110)
-        self.n_w = pn.widgets.IntSlider(**label("N (discs)"), start=100, end=2000, step=100, value=500,
+        self.n_w = pn.widgets.IntSlider(**label("N (discs)"), start=capacity.N_RANGE[0], end=capacity.N_RANGE[1],
+                                        step=capacity.N_STEP, value=500,
                                         css_classes=["wg-slider-N"], width=260)
         self.color_w = pn.widgets.RadioButtonGroup(**label("colour"), options=["cluster", "bonds"], value="cluster",
                                                    css_classes=["wg-colour"], button_type="primary",
                                                    button_style="outline", width=200)
         self.dt_w = pn.widgets.FloatSlider(**label("MD time per frame [d √(m/E_cb)]"), start=0.01, end=0.5,
                                            step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
-        self.status = TextHTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=40)
+        self.status = TextHTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=64)
         self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
         self.bridges = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []}, name="sim_bridges")
         self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")
@@ -159,7 +163,8 @@ class LivePanel:
             return
         kw, _ = self.params()
         try:
-            self.sim = Simulation(**kw, n_steps=LIVE_N_STEPS, dry=False, delta=0.06, thermostat_rate=1.0, seed=0)
+            self.sim = Simulation(**kw, bridge="constant-force", n_steps=LIVE_N_STEPS, dry=False, delta=0.06,
+                                  thermostat_rate=1.0, seed=0)
             self.error = ""
         except ValueError as exc:
             self.sim = None
@@ -194,7 +199,8 @@ class LivePanel:
             f"{err}<div style='font-size:0.85em'>Driven by the sidebar: φ = {phi_md:.3f}{clamp}, s_crit = {s:.3f} d, "
             f"theory T = {T:.3f} E_cb; convention {conv_txt}. The dashed red lines are the theory's "
             f"m⟨v_x²⟩ = {self.ref['T']:.3f}, P = {p_ref:.4g} E_cb/d² and K = {k_ref:.3f} at this state "
-            f"({'self-consistent' if sc else 'leading order'}). Andersen thermostat, constant bridge force as a 4-step staircase, "
+            f"({'self-consistent' if sc else 'leading order'}). Andersen thermostat; bridge model: "
+            f"<b class='wg-bridge-model'>{bridge_text()}</b>; "
             f"6 % polydispersity. Changing a slider restarts the simulation.</div>")
 
     def _draw_reference(self):
@@ -280,14 +286,29 @@ class LivePanel:
             self.status.object = f'<div class="wg-sim-error" style="color:#b00020">{html.escape(self.error)}</div>'
             return
         state = "running" if self.play.value else "paused"
-        self.status.object = (
+        busy = f'<div class="wg-sim-busy" style="color:#b00020">{html.escape(self.busy_note)}</div>' \
+            if self.busy_note else ""
+        self.status.object = busy + (
             f'<div style="font-size:0.85em">N = {self.sim.n}, box {self.sim.box[0]:.1f} × {self.sim.box[1]:.1f} d, '
             f'MD time {self.sim.time:.1f}; frame <span class="wg-frame">{self.frame}</span>; '
             f'<span class="wg-sim-state">{state}</span>; frames/s {self.fps:.1f} '
             f'(server <span class="wg-tick-ms">{self.tick_ms:.1f}</span> ms per frame)</div>')
 
+    def _release_slot(self):
+        if self.slot is not None:
+            capacity.SIMULATIONS.release(self.slot)
+            self.slot = None
+
     def _on_play(self, event):
+        if event.new and self.slot is None:
+            self.slot = capacity.SIMULATIONS.acquire()
+            if self.slot is None:            # every simulation slot of the server is taken
+                self.play.value = False      # (runs this watcher again with new=False)
+                self.busy_note = capacity.busy_simulation_text()
+                self._status()
+                return
         if event.new:
+            self.busy_note = ""
             if self._dirty or self.sim is None:
                 self.rebuild()
             self.sent = self.acked
@@ -301,6 +322,7 @@ class LivePanel:
             if self.cb is not None:
                 self.cb.stop()
             self._t_start = None
+            self._release_slot()
         self._status()
 
     def stop(self):
@@ -310,4 +332,5 @@ class LivePanel:
             except Exception:  # pragma: no cover - already stopped
                 pass
             self.cb = None
+        self._release_slot()
         self.sim = None
