@@ -32,10 +32,9 @@ Units: *d* = 1, *E_cb* = 1, so T is in E_cb, P in E_cb/d², s_crit in d.
 
 ### Conventions
 
-* **literal** — one temperature everywhere, as printed (β = 1/T). With this reading there is **no wet
-  critical point for s_crit ≳ 0.03 d**; the plots say so.
+* **literal** — one temperature everywhere, as printed (β = 1/T). {literal_cp}
 * **per-dof** — T = ⟨m v·v⟩ is the summed kinetic temperature and Boltzmann factors use the temperature per
-  degree of freedom T/D (β = D/T). At s_crit = 0.07 d: T_c ≈ 0.254 E_cb, φ_c ≈ 0.866.
+  degree of freedom T/D (β = D/T). {perdof_cp}
 * **self-consistent K** — the appendix extension (slower; computed in a worker thread).
 
 The MD engine measures the temperature per degree of freedom, m⟨v_x²⟩: under *literal* that is the theory's
@@ -43,18 +42,51 @@ T, under *per-dof* the theory's T is 2 m⟨v_x²⟩; the live panel runs the MD 
 
 ### The plots
 
-1. isotherms P(φ) around T_c (around E_cb/4 without a critical point) with the selected T, the spinodal,
+1. isotherms P(φ) at {factors} T_c (around E_cb/4 without a critical point) with the selected T, the spinodal,
    the critical point and the dry hard-disc and ideal-gas references (Fig. chpEqStGraphicSchleife);
-2. the phase diagram in the φ–T plane, the grey band is the dry ordering loop near φ ≈ 0.71 excluded
+2. the phase diagram in the φ–T plane, the grey band is the dry ordering loop near φ ≈ {phi_o:.2f} excluded
    from the wet critical search;
 3. K, K_frozen and K_sites against T (Fig. chpEqStKsites B); 4. P/P_dry against T (Fig. chpEqStGraphic10a);
 5. K_sites against φ and its s_crit → 0 limit (Fig. chpEqStKsites A);
-6. T_c and φ_c against s_crit with the scaling line s_crit = 4(√(φ_J/φ_c) − 1) (Fig. chpEqStKritPkt);
+6. T_c and φ_c against s_crit ({n_line} values from {s_lo} to {s_hi} d) with the scaling line s_crit = 4(√(φ_J/φ_c) − 1) (Fig. chpEqStKritPkt);
 7. the near-contact pair correlation g_A + g_B, the bridge range s < s_crit shaded (Fig. chpEqStgAgB).
 
 The sliders cannot leave the theory's domain: φ stays above φ_min(s_crit), where K_sites reaches 6.
 The view is in the URL (`?s_crit=…&T=…&phi=…&convention=…&self_consistent=…`): copy it to share.
 """
+
+
+#: s_crit of the critical point quoted in the About text [d]
+ABOUT_S_CRIT = 0.07
+
+
+def _cp_sentence(s_crit, conv):
+    cp = th.phase_best(s_crit, conv, False, False)["cp"]
+    if cp.found:
+        return f"At s_crit = {s_crit:g} d: T_c = {cp.T_c:.4f} E_cb, φ_c = {cp.phi_c:.4f}."
+    return f"At s_crit = {s_crit:g} d this reading has **no wet critical point**."
+
+
+def _line_sentence(conv):
+    fut = th.critical_line_future(conv, False)
+    if not fut.done():
+        return "Plot 6 shows at which s_crit it has a critical point."
+    cl = fut.result()
+    found = cl["s"][cl["found"]]
+    if found.size == 0:
+        return f"It has **no wet critical point** on any of the {cl['s'].size} s_crit values of plot 6."
+    return (f"It has a wet critical point at {found.size} of the {cl['s'].size} s_crit values of plot 6 "
+            f"(between {found.min():g} and {found.max():g} d).")
+
+
+def about_markdown():
+    """The About text; every number in it is computed here from the code (cached theory)."""
+    return ABOUT.format(
+        literal_cp=_cp_sentence(ABOUT_S_CRIT, "literal") + " " + _line_sentence("literal") + " The plots say so.",
+        perdof_cp=_cp_sentence(ABOUT_S_CRIT, "per-dof") + " " + _line_sentence("per-dof"),
+        factors="/".join(f"{f:g}" for f in th.FAMILY_FACTORS),
+        phi_o=float(wg.PHI_O), n_line=len(th.S_LINE), s_lo=f"{th.S_LINE[0]:g}", s_hi=f"{th.S_LINE[-1]:g}")
+
 
 CSS = """
 .wg-readout-table td, .wg-readout-table th { padding: 1px 6px; border-bottom: 1px solid #eee; }
@@ -156,14 +188,16 @@ def create_app():
                                           sizing_mode="stretch_width"),
                       ncols=2, sizing_mode="stretch_width", css_classes=["wg-grid"])
     val = validation_tab()
-    eos = pn.Column(dash.phase_info, P["isotherms"], grid, sizing_mode="stretch_width", name="Equation of state")
+    about = pn.pane.Markdown("", sizing_mode="stretch_width", css_classes=["wg-about"])
+    eos = pn.Column(dash.reading_info, dash.phase_info, dash.iso_view, P["isotherms"], P["closeup"], grid, sizing_mode="stretch_width", name="Equation of state")
     tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live.layout()),
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
                    ("Validation", val),
-                   ("About", pn.pane.Markdown(ABOUT, sizing_mode="stretch_width")),
+                   ("About", about),
                    sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
     tabs.param.watch(lambda e: live.show(e.new == 1), "active")
     tabs.param.watch(lambda e: val.fill() if e.new == 3 else None, "active")
+    tabs.param.watch(lambda e: setattr(about, "object", about_markdown()) if e.new == 4 else None, "active")
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,
         pn.pane.Markdown("#### Reading of the theory"), dash.conv_w, dash.sc_w,

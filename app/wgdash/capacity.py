@@ -21,10 +21,12 @@ def _env_int(name, default, lo=1, hi=10_000):
     return min(max(v, lo), hi)
 
 
+DEFAULT_MAX_SESSIONS = 40
+DEFAULT_MAX_SIMULATIONS = 8
 #: open sessions per server process (WGDASH_MAX_SESSIONS)
-MAX_SESSIONS = _env_int("WGDASH_MAX_SESSIONS", 40)
+MAX_SESSIONS = _env_int("WGDASH_MAX_SESSIONS", DEFAULT_MAX_SESSIONS)
 #: running simulations per server process, live and measurements together (WGDASH_MAX_SIMULATIONS)
-MAX_SIMULATIONS = _env_int("WGDASH_MAX_SIMULATIONS", 8)
+MAX_SIMULATIONS = _env_int("WGDASH_MAX_SIMULATIONS", DEFAULT_MAX_SIMULATIONS)
 
 #: discs one session may simulate (live panel and measurement)
 N_RANGE = (100, 2000)

@@ -13,8 +13,10 @@ import panel as pn
 
 import wetgran as wg
 
+from . import reading
 from . import theory as th
 from ._compat import LABEL, TextHTML, label  # noqa: F401
+from .closeup import CloseupPlot
 from .plots import FAMILY_COLORS, EOSPlots
 
 TABLE_CSS = """
@@ -23,6 +25,8 @@ td, th { padding: 1px 8px; border-bottom: 1px solid #eee; }
 td.wg-val { text-align: right; font-family: monospace; }
 """
 _PROFILE = bool(os.environ.get("WGDASH_PROFILE"))
+#: the two views of the isotherms (plot 1), switched by ``Dashboard.iso_view``
+ISO_VIEWS = ("full view (log P)", "close-up of the loop (linear)")
 
 UNITS = {
     "phi": ("φ", "-", "packing fraction"),
@@ -70,8 +74,7 @@ class Dashboard:
         self.doc = pn.state.curdoc
         s0, t0, p0, msg = th.clamp_state(args.get("s_crit", 0.07), args.get("T", 0.3),
                                          args.get("phi", 0.8))
-        conv0 = args.get("convention", "per-dof")
-        conv0 = conv0 if conv0 in wg.CONVENTIONS else "per-dof"
+        conv0 = reading.convention_or_default(args.get("convention", reading.DEFAULT_CONVENTION))
         sc0 = str(args.get("self_consistent", "false")).lower() in ("true", "1", "yes")
         self.s_w = pn.widgets.FloatSlider(**label("s_crit [d] (rupture length)"), start=th.S_RANGE[0],
                                           end=th.S_RANGE[1], step=th.S_STEP, value=s0, format="0.000",
@@ -100,6 +103,8 @@ class Dashboard:
         self.readout = TextHTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
                                     stylesheets=[TABLE_CSS])
         self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
+        self.reading_info = TextHTML(reading.header_html(conv0), css_classes=["wg-reading-info"],
+                                     sizing_mode="stretch_width", height=44)
         self._keys = {}
         self._curves = {}
         self._phase_pending = None
@@ -109,6 +114,15 @@ class Dashboard:
         names = ("isotherms", "phase", "ks_T", "ratio", "ks_phi", "critical_line", "gab")
         self.panes = {k: pn.pane.Bokeh(self.plots.figs[k], sizing_mode="stretch_width",
                                        css_classes=[f"wg-plot-{k}"]) for k in names}
+        # plot 1 is switchable with the close-up of the loop (linear axes)
+        self.closeup = CloseupPlot()
+        self.panes["closeup"] = pn.pane.Bokeh(self.closeup.fig, sizing_mode="stretch_width",
+                                              css_classes=["wg-plot-closeup"], visible=False)
+        self.iso_view = pn.widgets.RadioButtonGroup(options=list(ISO_VIEWS), value=ISO_VIEWS[0],
+                                                    css_classes=["wg-iso-view"], button_type="primary",
+                                                    button_style="outline")
+        self.iso_view.param.watch(self._on_iso_view, "value")
+        self._cu_T = None
         for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine):
             w._debounce = 0   # Panel waits 50 ms for more events by default; one key press is one event
         self.s_w.param.watch(self._on_s, "value")
@@ -118,6 +132,7 @@ class Dashboard:
         self.T_w.param.watch(lambda e: setattr(self.T_fine, "value", e.new), "value")
         self.T_fine.param.watch(self._on_T_fine, "value")
         self.conv_w.param.watch(lambda e: self.request(coarse=False), "value")
+        self.conv_w.param.watch(lambda e: setattr(self.reading_info, "object", reading.header_html(e.new)), "value")
         self.sc_w.param.watch(lambda e: self.request(coarse=False), "value")
         self._pending = None
         self.update(coarse=False)
@@ -145,6 +160,17 @@ class Dashboard:
             self.update(coarse)
 
     # ------------------------------------------------------------------ widgets
+    @property
+    def closeup_shown(self):
+        return self.iso_view.value == ISO_VIEWS[1]
+
+    def _on_iso_view(self, event):
+        shown = self.closeup_shown
+        self.panes["isotherms"].visible = not shown
+        self.panes["closeup"].visible = shown
+        if shown:
+            self.update(coarse=False)
+
     @staticmethod
     def _notice_html(msg):
         return f'<div class="wg-clamp" style="color:#b00020;font-size:0.85em">{html.escape(msg)}</div>' if msg else ""
@@ -245,6 +271,12 @@ class Dashboard:
             self._update_state(s, T, phi, conv, sc, ph)
             self._update_critical_line(conv, sc, s, ph)
             self._fit_ranges()
+            if self.closeup_shown and ph is not None:
+                if not coarse:
+                    self.closeup.update(s, conv, sc)
+                if self._cu_T != (s, conv, sc, T):
+                    self._cu_T = (s, conv, sc, T)
+                    self.closeup.update_selected(s, conv, sc, T)
         self.updates += 1
         if not coarse and not sc:
             th.prefetch_phase(s, conv)

@@ -1,0 +1,36 @@
+"""Which reading of the theory the dashboard starts on, and what the simulation says about
+each reading, in one line.  The one place to change either (the header, the convention
+selector's default and the URL clamping read them from here)."""
+from __future__ import annotations
+
+import wetgran as wg
+
+#: the reading a session starts on (a URL ``convention=`` overrides it)
+DEFAULT_CONVENTION = "per-dof"
+assert DEFAULT_CONVENTION in wg.CONVENTIONS
+
+#: one line per reading: what direct simulation (docs/validation.md) says about it.  To be
+#: rewritten from the redone constant-force validation when its verdict is in.
+SIMULATION_VERDICT = {
+    "literal": ("simulation: the MD's m⟨v_x²⟩ is this reading's T; the redone constant-force validation "
+                "will say whether its P and K follow (docs/validation.md)."),
+    "per-dof": ("simulation: this reading has the paper's van der Waals loop; the redone constant-force "
+                "validation will say whether the MD has it where this reading puts it (docs/validation.md)."),
+}
+
+
+def convention_or_default(value):
+    """``value`` if it names a reading, else the default (for URL parameters)."""
+    return value if value in wg.CONVENTIONS else DEFAULT_CONVENTION
+
+
+def header_html(convention):
+    """The header line: the reading shown and, in one line, the simulation's verdict on it."""
+    import html
+
+    other = next(c for c in wg.CONVENTIONS if c != convention)
+    default = " (default)" if convention == DEFAULT_CONVENTION else ""
+    return (f'<div class="wg-reading" data-convention="{html.escape(convention)}" style="font-size:0.9em">'
+            f'<b>Reading shown: {html.escape(convention)}</b>{default}, the other ({html.escape(other)}) is one '
+            f'click away in the sidebar. <span class="wg-verdict" style="color:#555">'
+            f'{html.escape(SIMULATION_VERDICT.get(convention, ""))}</span></div>')
