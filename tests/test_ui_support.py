@@ -131,3 +131,32 @@ def wait_changed(page, fn, before, timeout=20.0, poll=0.1):
         now = fn()
     assert now != before, "value did not change"
     return now
+
+
+def write_synthetic_results(folder):
+    """Small constant-force result tables in ``folder`` (for WGDASH_RESULTS), shaped like the
+    ones validation/ writes, with one square-well row and one unlabelled row that must be
+    left out.  The values are made up; tests compare what is shown with these rows."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "s5_isotherms.csv").write_text(
+        "T_target,phi,T_sim,T_sim_err,P_sim,P_sim_err,K_sim,K_sim_err,P_dry,R_sim,R_sim_err,runs,events,bridge,n_steps\n"
+        "0.15,0.5,0.148,0.001,0.40,0.02,3.1,0.05,0.9,0.44,0.02,2,4000000,constant-force,8\n"
+        "0.15,0.8,0.149,0.001,2.50,0.10,4.2,0.05,9.0,0.28,0.01,2,4000000,constant-force,8\n"
+        "0.15,0.6,0.149,0.001,0.70,0.03,3.5,0.05,1.5,0.47,0.02,2,4000000,square-well,1\n"
+        "0.30,0.5,0.290,0.002,1.10,0.05,2.0,0.05,1.8,0.61,0.03,2,4000000,constant-force,8\n"
+        "0.30,0.8,0.291,0.002,6.00,0.20,3.0,0.05,18.0,0.33,0.01,2,4000000,constant-force,8\n")
+    (folder / "s4_k_vs_t.csv").write_text(
+        "T_target,T_sim,T_sim_err,K_sim,K_sim_err,runs,events,bridge,n_steps\n"
+        "0.1,0.099,0.001,4.5,0.04,2,4000000,constant-force,8\n"
+        "0.2,0.198,0.001,3.9,0.04,2,4000000,constant-force,8\n"
+        "0.4,0.396,0.002,2.8,0.04,2,4000000,\n")
+    (folder / "coexistence.csv").write_text(
+        "T_x,T_x_err,T_sum,phi_gas,phi_gas_err,phi_dense,phi_dense_err,pressure_normal,pressure_normal_err,"
+        "psi6_dense,n,aspect,seeds,bridge,n_steps,events\n"
+        "0.10,0.001,0.20,0.10,0.01,0.82,0.01,0.01,0.001,0.6,4096,3,4,constant-force,8,80000000\n"
+        "0.12,0.001,0.24,0.18,0.02,0.78,0.02,0.02,0.001,0.5,4096,3,4,constant-force,8,80000000\n")
+    (folder / "critical_point_md.json").write_text(
+        '{"s_crit": 0.07, "bridge": "constant-force", "n_steps": 8, "reached": true, "methods": '
+        '[{"method": "rectilinear diameter", "T_c": 0.13, "T_c_err": 0.005, "phi_c": 0.5, "phi_c_err": 0.03}]}')
+    return folder

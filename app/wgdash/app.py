@@ -201,6 +201,7 @@ def create_app():
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,
         pn.pane.Markdown("#### Reading of the theory"), dash.conv_w, dash.sc_w,
+        pn.pane.Markdown("#### Simulation"), dash.sim_w,
         pn.pane.Markdown("#### Export"), dash.download,
         pn.pane.Markdown(f"<small>wetgran {wg.__version__}; units d = 1, E_cb = 1. φ_J = {wg.PHI_J:.4f}.</small>"),
     ]

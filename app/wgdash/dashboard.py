@@ -18,6 +18,7 @@ from . import theory as th
 from ._compat import LABEL, TextHTML, label  # noqa: F401
 from .closeup import CloseupPlot
 from .plots import FAMILY_COLORS, EOSPlots
+from .simlayer import SimLayer
 
 TABLE_CSS = """
 table { border-collapse: collapse; }
@@ -100,6 +101,10 @@ class Dashboard:
                                                 label="Download shown curves (CSV)", button_type="success",
                                                 css_classes=["wg-download"], sizing_mode="stretch_width")
         self.plots = EOSPlots()
+        self.simlayer = SimLayer(self.plots)
+        self.sim_w = pn.widgets.Checkbox(**label("show simulation (constant-force MD)"), value=True,
+                                         css_classes=["wg-show-sim"])
+        self.sim_w.param.watch(lambda e: self.simlayer.set_shown(e.new), "value")
         self.readout = TextHTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
                                     stylesheets=[TABLE_CSS])
         self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
@@ -123,7 +128,7 @@ class Dashboard:
                                                     button_style="outline")
         self.iso_view.param.watch(self._on_iso_view, "value")
         self._cu_T = None
-        for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine):
+        for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine, self.sim_w):
             w._debounce = 0   # Panel waits 50 ms for more events by default; one key press is one event
         self.s_w.param.watch(self._on_s, "value")
         for w in (self.s_w, self.T_w, self.phi_w):
@@ -369,6 +374,7 @@ class Dashboard:
         self._curves["K_sites vs phi"] = [("phi", f"K_sites(s_crit={s:g})", ks["phi"], ks["K_sites"]),
                                           ("phi", "K_sites(s_crit->0)", ks["phi0"], ks["K_sites0"])]
         self._curves["g near contact"] = [("s", c, g["s"], g[c]) for c in ("g_A", "g_B", "g")]
+        self.sim_counts = self.simlayer.update(s, T, phi, conv)
         self.readout.object = self._readout_html(ro, ph)
         self.state_dict = ro
 

@@ -1,0 +1,217 @@
+"""The shipped simulation results (``validation/results/``) as the main views need them.
+
+Only rows of the constant-force bridge model are used: a row counts when its ``bridge``
+column says "constant-force"; tables without that column are the old square-well runs and
+are left out (they are shown, labelled, in the Validation tab only).  Every loader
+tolerates an absent file, absent columns and unparsable cells (that row or field is
+dropped), so the app never fails on a table that is being rewritten.  The results folder
+is ``$WGDASH_RESULTS`` or ``validation/results`` of the checkout (or an argument).
+
+Temperatures: the MD measures T_x = m<v_x^2>.  The theory's T is T_x under 'literal' and
+T_sum = m<v.v> = 2 T_x under 'per-dof' (a ``T_sum``/``temperature_sum`` column wins).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS_ENV = "WGDASH_RESULTS"
+CONSTANT_FORCE = "constant-force"
+
+#: fixed parameters of a study that its table has no column for (from the study's module
+#: docstring in validation/); a column of the same name in the table wins
+STUDY_PARAMS = {
+    "s4_k_vs_t.csv": {"phi": 0.75, "s_crit": 0.07, "n": 512},
+    "s5_isotherms.csv": {"s_crit": 0.07, "n": 512},
+    "coexistence.csv": {"s_crit": 0.07},
+}
+
+
+def results_dir(path=None):
+    return Path(path or os.environ.get(RESULTS_ENV) or ROOT / "validation" / "results")
+
+
+def num(x):
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def _mtime(path):
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:
+        return None
+
+
+_CACHE: dict = {}
+
+
+def read_rows(name, folder=None):
+    """Constant-force rows of one table, as dicts with the study's fixed parameters filled
+    in; [] when the file is absent or unreadable.  Re-read when the file changes."""
+    path = results_dir(folder) / name
+    key, stamp = str(path), _mtime(path)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] == stamp:
+        return hit[1]
+    rows = []
+    if stamp is not None:
+        try:
+            with open(path, newline="") as fh:
+                for r in csv.DictReader(fh):
+                    if (r.get("bridge") or "").strip() != CONSTANT_FORCE:
+                        continue
+                    row = dict(STUDY_PARAMS.get(name, {}))
+                    row.update({k: v for k, v in r.items() if k is not None and v not in (None, "")})
+                    rows.append(row)
+        except (OSError, csv.Error, UnicodeDecodeError):
+            rows = []
+    _CACHE[key] = (stamp, rows)
+    return rows
+
+
+def theory_T(row, convention, tx="T_sim", tsum=("T_sum", "temperature_sum")):
+    """The theory's T of a measured row under ``convention`` (None if not measured)."""
+    t = num(row.get(tx))
+    if convention == "per-dof":
+        for k in tsum:
+            v = num(row.get(k))
+            if v is not None:
+                return v
+        return None if t is None else 2.0 * t
+    return t
+
+
+def theory_T_err(row, convention, tx_err="T_sim_err", tsum_err=("T_sum_err", "temperature_sum_err")):
+    e = num(row.get(tx_err))
+    if convention == "per-dof":
+        for k in tsum_err:
+            v = num(row.get(k))
+            if v is not None:
+                return v
+        return None if e is None else 2.0 * e
+    return e
+
+
+def hover_fields(row):
+    """N, n_steps, seeds, events of a row, as text (– when absent)."""
+    def txt(*keys):
+        for k in keys:
+            v = row.get(k)
+            if v not in (None, ""):
+                f = num(v)
+                return f"{f:.0f}" if f is not None and float(f).is_integer() else str(v)
+        return "–"
+    return {"N": txt("n", "N"), "n_steps": txt("n_steps"), "seeds": txt("seeds", "runs"), "events": txt("events")}
+
+
+def _close(a, b, step=1e-3):
+    return a is not None and b is not None and abs(float(a) - float(b)) <= 0.5 * step + 1e-12
+
+
+def isotherm(s_crit, T, convention, folder=None):
+    """MD isotherm points for the isotherm plot: the table's isotherm (rows of one
+    T_target) whose theory T is the selected T, else the nearest one.  Returns
+    (rows, T_shown, matched) with each row's phi, P, P_err, T and hover fields, or
+    ([], None, False)."""
+    rows = [r for r in read_rows("s5_isotherms.csv", folder) if _close(num(r.get("s_crit")), s_crit)]
+    groups = {}
+    for r in rows:
+        groups.setdefault(r.get("T_target"), []).append(r)
+    best, best_d, best_T = None, math.inf, None
+    for g in groups.values():
+        ts = [theory_T(r, convention) for r in g]
+        ts = [t for t in ts if t is not None]
+        if not ts:
+            continue
+        tm = sum(ts) / len(ts)
+        d = abs(tm - T)
+        if d < best_d:
+            best, best_d, best_T = g, d, tm
+    if best is None:
+        return [], None, False
+    out = []
+    for r in best:
+        phi, P, t = num(r.get("phi")), num(r.get("P_sim")), theory_T(r, convention)
+        if phi is None or P is None or t is None:
+            continue
+        out.append({"phi": phi, "P": P, "P_err": num(r.get("P_sim_err")) or 0.0, "T": t, **hover_fields(r)})
+    out.sort(key=lambda r: r["phi"])
+    # "matched": the table's isotherm lies within 2 % of the selected T (the MD thermostat's T
+    # differs from its target by a few per cent at dense states)
+    return out, best_T, best_d <= 0.02 * T
+
+
+def temperature_points(phi, s_crit, convention, folder=None):
+    """MD K(T) and P/P_dry(T) points at the selected φ and s_crit, from the K(T) study
+    and the isotherms.  Returns rows with T, T_err, K, K_err, ratio, ratio_err (None where
+    the table has no such column) and the hover fields."""
+    out = []
+    for name in ("s4_k_vs_t.csv", "s5_isotherms.csv"):
+        for r in read_rows(name, folder):
+            if not (_close(num(r.get("phi")), phi) and _close(num(r.get("s_crit")), s_crit)):
+                continue
+            t = theory_T(r, convention)
+            if t is None:
+                continue
+            ratio, ratio_err = num(r.get("R_sim")), num(r.get("R_sim_err"))
+            if ratio is None and num(r.get("P_sim")) is not None and num(r.get("P_dry")):
+                ratio = num(r.get("P_sim")) / num(r.get("P_dry"))
+            out.append({"T": t, "T_err": theory_T_err(r, convention) or 0.0, "K": num(r.get("K_sim")),
+                        "K_err": num(r.get("K_sim_err")) or 0.0, "ratio": ratio, "ratio_err": ratio_err or 0.0,
+                        "study": name.split("_")[0], **hover_fields(r)})
+    out.sort(key=lambda r: r["T"])
+    return out
+
+
+def binodal(s_crit, convention, folder=None):
+    """Coexisting densities (gas and dense branch) with the theory's T of each row."""
+    out = []
+    for r in read_rows("coexistence.csv", folder):
+        if not _close(num(r.get("s_crit")), s_crit):
+            continue
+        t = theory_T(r, convention, tx="T_x", tsum=("T_sum",))
+        te = theory_T_err(r, convention, tx_err="T_x_err", tsum_err=("T_sum_err",)) or 0.0
+        for branch in ("gas", "dense"):
+            phi = num(r.get(f"phi_{branch}"))
+            if phi is None or t is None:
+                continue
+            out.append({"phi": phi, "phi_err": num(r.get(f"phi_{branch}_err")) or 0.0, "T": t, "T_err": te,
+                        "branch": branch, **hover_fields(r)})
+    return out
+
+
+def critical_points(s_crit, convention, folder=None):
+    """The MD critical point estimates (one per method) of critical_point_md.json, in the
+    theory's T (the file's T_c is m<v_x^2>, like coexistence.csv's T_x)."""
+    path = results_dir(folder) / "critical_point_md.json"
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return []
+    if not isinstance(d, dict) or d.get("bridge") != CONSTANT_FORCE:
+        return []
+    s = num(d.get("s_crit"))
+    if s is not None and not _close(s, s_crit):
+        return []
+    if s is None and not _close(STUDY_PARAMS["coexistence.csv"]["s_crit"], s_crit):
+        return []
+    f = 2.0 if convention == "per-dof" else 1.0
+    out = []
+    for m in d.get("methods") or []:
+        if not isinstance(m, dict):
+            continue
+        T, phi = num(m.get("T_c")), num(m.get("phi_c"))
+        if T is None or phi is None:
+            continue
+        out.append({"method": str(m.get("method", "")), "T": f * T, "T_err": f * (num(m.get("T_c_err")) or 0.0),
+                    "phi": phi, "phi_err": num(m.get("phi_c_err")) or 0.0, "reached": bool(d.get("reached")),
+                    "N": "–", "n_steps": str(d.get("n_steps", "–")), "seeds": "–", "events": "–"})
+    return out

@@ -1,0 +1,127 @@
+"""Simulation on the main views: the shipped constant-force results (``mdresults``) and the
+session's own measurements as points with error bars on the isotherm, phase-diagram,
+K(T) and P/P_dry figures.
+
+One "show simulation" switch shows or hides the shipped results (glyphs and legend
+entries); the session's measurements stay.  Sources are named (``md_*``, ``meas_*``) for
+the browser tests; each is replaced only when what it shows changed."""
+from __future__ import annotations
+
+import math
+
+from bokeh.core.properties import value
+from bokeh.models import HoverTool
+
+from . import mdresults as mr
+from .plots import MARK, add, src
+
+MD_COLOR = "#e6550d"
+MEAS_COLOR = "#17becf"
+HOVER_MD = [("N", "@N"), ("n_steps", "@n_steps"), ("seeds", "@seeds"), ("events", "@events")]
+COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "seeds", "events")
+
+
+def _empty():
+    return {c: [] for c in COLS}
+
+
+def _columns(rows, x, y, xerr=None, yerr=None, log_y=False):
+    """Source columns of (x, y) points with error bars; on a log y axis non-positive points
+    are left out and the lower bar is kept above zero."""
+    out = _empty()
+    for r in rows:
+        xv, yv = r.get(x), r.get(y)
+        if xv is None or yv is None or not (math.isfinite(xv) and math.isfinite(yv)):
+            continue
+        if log_y and yv <= 0:
+            continue
+        ex = abs(r.get(xerr) or 0.0) if xerr else 0.0
+        ey = abs(r.get(yerr) or 0.0) if yerr else 0.0
+        lo = yv - ey
+        if log_y and lo <= 0:
+            lo = 0.1 * yv
+        for k, v in (("x", xv), ("y", yv), ("x_lo", xv - ex), ("x_hi", xv + ex), ("y_lo", lo), ("y_hi", yv + ey),
+                     ("T", r.get("T", float("nan")))):
+            out[k].append(float(v))
+        for k in ("N", "n_steps", "seeds", "events"):
+            out[k].append(str(r.get(k, "–")))
+    return out
+
+
+def _points(f, source, color, marker, legend, size=8, fill="white"):
+    """Scatter with x and y error bars on ``f``; returns every renderer added (with the legend proxy)."""
+    before = list(f.renderers)
+    f.segment("x", "y_lo", "x", "y_hi", source=source, line_color=color, line_width=1.5, level=MARK)
+    f.segment("x_lo", "y", "x_hi", "y", source=source, line_color=color, line_width=1.5, level=MARK)
+    pts = add(f, "scatter", "x", "y", source=source, marker=marker, size=size, fill_color=fill, line_color=color,
+              line_width=2, level=MARK, legend_label=legend)
+    return [r for r in f.renderers if r not in before], pts
+
+
+class SimLayer:
+    def __init__(self, plots):
+        self.figs = plots.figs
+        S = self.sources = {n: src(n, **_empty()) for n in (
+            "md_iso", "md_binodal", "md_cp", "md_ks", "md_ratio", "meas_iso", "meas_ks", "meas_ratio")}
+        self.shipped = []
+        self._keys = {}
+        F = self.figs
+        spec = [("md_iso", "isotherms", "circle", "MD isotherm (constant force)", [("φ", "@x{0.000}"),
+                 ("P", "@y{0.000e}"), ("T", "@T{0.0000}")]),
+                ("md_binodal", "phase", "diamond", "MD coexistence (constant force)", [("φ", "@x{0.000}"),
+                 ("T", "@y{0.0000}")]),
+                ("md_cp", "phase", "star", "MD critical point", [("φ_c", "@x{0.000}"), ("T_c", "@y{0.0000}")]),
+                ("md_ks", "ks_T", "circle", "MD K (constant force)", [("T", "@x{0.000}"), ("K", "@y{0.000}")]),
+                ("md_ratio", "ratio", "circle", "MD P/P_dry (constant force)", [("T", "@x{0.000}"),
+                 ("P/P_dry", "@y{0.000}")])]
+        for name, fig, marker, legend, tips in spec:
+            rs, pts = _points(F[fig], S[name], MD_COLOR, marker, legend, size=14 if marker == "star" else 8)
+            F[fig].add_tools(HoverTool(renderers=[pts], tooltips=tips + HOVER_MD))
+            self.shipped += rs
+            if name == "md_iso":
+                self.iso_item = F[fig].legend[0].items[-1]
+        for name, fig in (("meas_iso", "isotherms"), ("meas_ks", "ks_T"), ("meas_ratio", "ratio")):
+            _, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session", size=9,
+                             fill=MEAS_COLOR)
+            F[fig].add_tools(HoverTool(renderers=[pts], tooltips=[("x", "@x{0.000}"), ("y", "@y{0.000}"),
+                                                                  ("T", "@T{0.0000}"), ("N", "@N")]))
+        self.shown = True
+        self.iso_T = None
+
+    def _set(self, name, key, data):
+        if self._keys.get(name) != key:
+            self._keys[name] = key
+            self.sources[name].data = data
+
+    def set_shown(self, shown):
+        self.shown = bool(shown)
+        for r in self.shipped:
+            r.visible = self.shown
+
+    def update(self, s, T, phi, conv, folder=None):
+        """The shipped points at the selected state (sources change only when their rows do)."""
+        rows, t_shown, matched = mr.isotherm(s, T, conv, folder)
+        key = (s, conv, t_shown, len(rows))
+        self._set("md_iso", key, _columns(rows, "phi", "P", yerr="P_err", log_y=True))
+        label = "MD isotherm (constant force)"
+        if rows:
+            label += f", T = {t_shown:.3f}" + ("" if matched else " (nearest)")
+        if self.iso_item.label != value(label):
+            self.iso_item.label = value(label)
+        self.iso_T = t_shown if rows else None
+        b = mr.binodal(s, conv, folder)
+        self._set("md_binodal", (s, conv, len(b), tuple(r["T"] for r in b)), _columns(b, "phi", "T", "phi_err", "T_err"))
+        c = mr.critical_points(s, conv, folder)
+        self._set("md_cp", (s, conv, tuple((r["phi"], r["T"]) for r in c)), _columns(c, "phi", "T", "phi_err", "T_err"))
+        tp = mr.temperature_points(phi, s, conv, folder)
+        tkey = (s, phi, conv, tuple(r["T"] for r in tp))
+        self._set("md_ks", tkey, _columns([r for r in tp if r["K"] is not None], "T", "K", "T_err", "K_err"))
+        self._set("md_ratio", tkey, _columns([r for r in tp if r["ratio"] is not None], "T", "ratio", "T_err",
+                                             "ratio_err"))
+        return {"isotherm": len(rows), "binodal": len(b), "critical": len(c), "temperature": len(tp)}
+
+    def show_measurements(self, rows):
+        """The session's measurements (dicts of ``measure.Measurement.row()``)."""
+        self.sources["meas_iso"].data = _columns(rows, "phi", "P", yerr="P_err", log_y=True)
+        self.sources["meas_ks"].data = _columns(rows, "T", "K", "T_err", "K_err")
+        self.sources["meas_ratio"].data = _columns(rows, "T", "ratio", "T_err", "ratio_err")

@@ -1,0 +1,94 @@
+"""Simulation on the main views (app/wgdash/mdresults.py, simlayer.py), without a browser,
+from the synthetic tables of ``test_ui_support.write_synthetic_results`` (the reference
+values are the rows written there)."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "app"))
+
+from test_ui_support import write_synthetic_results  # noqa: E402
+from wgdash import mdresults as mr  # noqa: E402
+
+
+@pytest.fixture
+def results(tmp_path):
+    return write_synthetic_results(tmp_path / "results")
+
+
+def test_only_constant_force_rows_are_read(results):
+    rows = mr.read_rows("s5_isotherms.csv", results)
+    assert len(rows) == 4 and all(r["bridge"] == "constant-force" for r in rows)
+    assert len(mr.read_rows("s4_k_vs_t.csv", results)) == 2          # the unlabelled row is left out
+    assert mr.read_rows("absent.csv", results) == []
+
+
+def test_old_square_well_tables_without_bridge_column_are_left_out(tmp_path):
+    (tmp_path / "s5_isotherms.csv").write_text("T_target,phi,T_sim,P_sim\n0.1,0.5,0.1,0.3\n")
+    assert mr.read_rows("s5_isotherms.csv", tmp_path) == []
+    assert mr.isotherm(0.07, 0.1, "literal", tmp_path) == ([], None, False)
+
+
+def test_missing_columns_and_bad_cells_are_tolerated(tmp_path):
+    (tmp_path / "s5_isotherms.csv").write_text("T_target,phi,T_sim,P_sim,bridge\n"
+                                               "0.1,0.5,0.1,nan,constant-force\n0.1,abc,0.1,0.3,constant-force\n"
+                                               "0.1,0.6,0.1,0.4,constant-force\n")
+    rows, T, matched = mr.isotherm(0.07, 0.1, "literal", tmp_path)
+    assert [r["phi"] for r in rows] == [0.6] and rows[0]["P_err"] == 0.0 and rows[0]["N"] == "512"
+    (tmp_path / "critical_point_md.json").write_text("{not json")
+    assert mr.critical_points(0.07, "literal", tmp_path) == []
+
+
+def test_isotherm_matches_the_selected_T_or_takes_the_nearest(results):
+    rows, T, matched = mr.isotherm(0.07, 0.15, "literal", results)
+    assert matched and T == pytest.approx((0.148 + 0.149) / 2) and [r["phi"] for r in rows] == [0.5, 0.8]
+    rows, T, matched = mr.isotherm(0.07, 0.2, "literal", results)
+    assert not matched and T == pytest.approx(0.1485)               # nearer than 0.2905
+    rows, T, matched = mr.isotherm(0.07, 0.58, "per-dof", results)   # per-dof: theory T = 2 m<v_x^2>
+    assert matched and T == pytest.approx(2 * 0.2905)
+    assert mr.isotherm(0.1, 0.15, "literal", results)[0] == []       # the tables are at s_crit = 0.07
+
+
+def test_temperature_points_at_the_selected_phi(results):
+    pts = mr.temperature_points(0.75, 0.07, "literal", results)
+    assert [p["T"] for p in pts] == [0.099, 0.198] and [p["K"] for p in pts] == [4.5, 3.9]
+    pts = mr.temperature_points(0.8, 0.07, "per-dof", results)
+    assert [p["T"] for p in pts] == pytest.approx([0.298, 0.582])
+    assert [p["ratio"] for p in pts] == [0.28, 0.33]
+
+
+def test_binodal_and_critical_point(results):
+    b = mr.binodal(0.07, "per-dof", results)
+    assert sorted((r["branch"], r["T"]) for r in b) == [("dense", 0.2), ("dense", 0.24), ("gas", 0.2), ("gas", 0.24)]
+    assert {r["N"] for r in b} == {"4096"} and {r["seeds"] for r in b} == {"4"}
+    c = mr.critical_points(0.07, "literal", results)
+    assert len(c) == 1 and c[0]["T"] == 0.13 and c[0]["phi"] == 0.5
+    assert mr.critical_points(0.07, "per-dof", results)[0]["T"] == pytest.approx(0.26)
+    assert mr.critical_points(0.1, "literal", results) == []
+
+
+def test_the_switch_shows_and_hides_the_shipped_points(results, monkeypatch):
+    monkeypatch.setenv(mr.RESULTS_ENV, str(results))
+    from wgdash import create_app
+
+    app = create_app()
+    d = app.dash
+    d.phi_w.value = 0.8
+    d.T_w.value = 0.15
+    d.conv_w.value = "literal"
+    src = d.simlayer.sources
+    assert src["md_iso"].data["x"] == [0.5, 0.8]
+    assert src["md_iso"].data["y_lo"] == pytest.approx([0.38, 2.4])
+    assert src["md_iso"].data["N"] == ["512", "512"] and src["md_iso"].data["n_steps"] == ["8", "8"]
+    assert f"T = {(0.148 + 0.149) / 2:.3f}" in d.simlayer.iso_item.label.value
+    assert len(src["md_binodal"].data["x"]) == 4 and len(src["md_cp"].data["x"]) == 1
+    assert src["md_ratio"].data["y"] == [0.28, 0.33]
+    assert all(r.visible for r in d.simlayer.shipped)
+    d.sim_w.value = False
+    assert d.simlayer.shipped and not any(r.visible for r in d.simlayer.shipped)
+    d.sim_w.value = True
+    assert all(r.visible for r in d.simlayer.shipped)
+    app.live.stop()
