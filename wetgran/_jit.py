@@ -22,3 +22,9 @@ def jit_options(**overrides) -> dict:
 
 
 jit = numba.njit(**{k: v for k, v in JIT_OPTIONS.items() if k != "nopython"})
+
+#: Same options, inlined at the numba-IR level into every caller (``inline="always"``):
+#: for small helpers called once or more per event with many array arguments, where a
+#: real call (argument marshalling and reference counting of each array) costs more than
+#: the work; used by the pair-histogram hooks of the event loop.
+jit_inline = numba.njit(**{k: v for k, v in jit_options(inline="always").items() if k != "nopython"})

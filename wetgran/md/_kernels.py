@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from wetgran._jit import jit
+from wetgran._jit import jit, jit_inline
 
 # --- event types ---------------------------------------------------------------------
 EV_NONE = 0
@@ -99,6 +99,18 @@ I_MAXB = 5
 NIPAR = 8
 
 INF = np.inf
+
+# --- near-contact pair histogram (ph array: header, then the histogram) ----------------
+PH_ON = 0      # 1.0: accumulate; 0.0: off (the trajectory never depends on it)
+PH_SMAX = 1    # largest surface separation s_max [d]
+PH_NBIN = 2    # number of bins on [0, s_max)
+PH_TIME = 3    # accumulated time of the histogram window [time]
+PH_HALF = 4    # half-width of the cell stencil searched for pairs [cells]
+PH_SEGS = 5    # pair segments integrated (a cost counter)
+PH_DMAX = 6    # largest diameter [d] (with s_max: the pair range searched)
+PH_HDR = 8     # ph[PH_HDR + k], k < nbin: pair-time sum_pairs int dt [s in bin k] [time];
+#                ph[PH_HDR + nbin + k], k = 0 .. nbin: crossings of edge s = k s_max/nbin (k >= 1;
+#                both directions; k = 0, contact, is left to the collision counter)
 
 
 # ===================================================================== random numbers
@@ -410,6 +422,226 @@ def predict_all(pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
     heap_build(heap, hpos, etime)
 
 
+# ============================================================ near-contact pair histogram
+@jit_inline
+def _ph_time_below(R2, r02, b, v2, T):
+    """Time in [0, T] during which r^2(tau) = r02 + 2 b tau + v2 tau^2 < R2 (v2 > 0 and
+    min r^2 < R2 < max(r^2(0), r^2(T)) assumed by the caller) [time]."""
+    c = r02 - R2
+    disc = b * b - v2 * c
+    if disc <= 0.0:
+        return 0.0
+    sq = math.sqrt(disc)
+    # roots tau_- <= tau_+ of v2 tau^2 + 2 b tau + c, in the cancellation-free form
+    if b >= 0.0:
+        q = -(b + sq)
+        t1 = q / v2
+        t2 = c / q if q != 0.0 else 0.0
+    else:
+        q = -b + sq
+        t1 = c / q
+        t2 = q / v2
+    lo = t1 if t1 < t2 else t2
+    hi = t2 if t1 < t2 else t1
+    if lo < 0.0:
+        lo = 0.0
+    if hi > T:
+        hi = T
+    return hi - lo if hi > lo else 0.0
+
+
+@jit_inline
+def _ph_pair(i, j, t0, t1, pos, vel, tloc, diam, fpar, ipar, ph):
+    """Add to ph the exact time the pair (i, j) spends in each surface-separation bin on
+    its free flight from t0 to t1 (neither velocity changes in between): with
+    r^2(tau) = |d0 + dv tau|^2 the time below each bin edge comes from the roots of a
+    quadratic; the crossings of each edge are counted as well.  Periodic images: the minimum image at t0, or (for an axis with fewer than
+    2 h + 3 cells, h the stencil half-width) every image within three box lengths."""
+    T = t1 - t0
+    if T <= 0.0:
+        return
+    Lx = fpar[F_LX]
+    Ly = fpar[F_LY]
+    smax = ph[PH_SMAX]
+    nbin = int(ph[PH_NBIN])
+    ds = smax / nbin
+    sig = 0.5 * (diam[i] + diam[j])
+    rmax = sig + smax
+    rmax2 = rmax * rmax
+    dti = t0 - tloc[i]
+    dtj = t0 - tloc[j]
+    dvx = vel[i, 0] - vel[j, 0]
+    dvy = vel[i, 1] - vel[j, 1]
+    dx0 = min_image((pos[i, 0] + vel[i, 0] * dti) - (pos[j, 0] + vel[j, 0] * dtj), Lx)
+    dy0 = min_image((pos[i, 1] + vel[i, 1] * dti) - (pos[j, 1] + vel[j, 1] * dtj), Ly)
+    v2 = dvx * dvx + dvy * dvy
+    need = 2 * int(ph[PH_HALF]) + 3
+    kx = 3 if ipar[I_NCX] < need else 0
+    ky = 3 if ipar[I_NCY] < need else 0
+    for ix in range(-kx, kx + 1):
+        dx = dx0 + ix * Lx
+        for iy in range(-ky, ky + 1):
+            dy = dy0 + iy * Ly
+            r02 = dx * dx + dy * dy
+            b = dx * dvx + dy * dvy
+            # closest approach on [0, T]
+            if v2 > 0.0:
+                ts = -b / v2
+                if ts < 0.0:
+                    ts = 0.0
+                elif ts > T:
+                    ts = T
+            else:
+                ts = 0.0
+            rmin2 = r02 + ts * (2.0 * b + v2 * ts)
+            if rmin2 >= rmax2:
+                continue
+            rT2 = r02 + T * (2.0 * b + v2 * T)
+            rend2 = r02 if r02 > rT2 else rT2
+            ph[PH_SEGS] += 1.0
+            rmin = math.sqrt(rmin2) if rmin2 > 0.0 else 0.0
+            k0 = int((rmin - sig) / ds) + 1  # first edge above the closest approach
+            if k0 < 1:
+                k0 = 1
+            prev = 0.0
+            xo = PH_HDR + nbin  # edge-crossing counts follow the pair-times
+            for k in range(k0, nbin + 1):
+                R = sig + k * ds
+                R2 = R * R
+                if R2 >= rend2:
+                    f = T
+                else:
+                    f = _ph_time_below(R2, r02, b, v2, T)
+                    # r^2 falls from r02 to rmin2, then rises to rT2: edge crossed inwards
+                    # if below r0, outwards if below r(T)
+                    ph[xo + k] += (1.0 if R2 < r02 else 0.0) + (1.0 if R2 < rT2 else 0.0)
+                ph[PH_HDR + k - 1] += f - prev
+                prev = f
+                if f >= T:
+                    break
+
+
+@jit_inline
+def _ph_near(i, j, t0, t1, pos, vel, tloc, fpar, rmax2):
+    """Quick test (minimum image, no division): can the pair come within sqrt(rmax2) on
+    [t0, t1]?  (rmax2 for the largest pair; _ph_pair then uses the pair's own range.)"""
+    T = t1 - t0
+    if T <= 0.0:
+        return False
+    dti = t0 - tloc[i]
+    dtj = t0 - tloc[j]
+    dx = min_image((pos[i, 0] + vel[i, 0] * dti) - (pos[j, 0] + vel[j, 0] * dtj), fpar[F_LX])
+    dy = min_image((pos[i, 1] + vel[i, 1] * dti) - (pos[j, 1] + vel[j, 1] * dtj), fpar[F_LY])
+    r02 = dx * dx + dy * dy
+    if r02 < rmax2:
+        return True
+    dvx = vel[i, 0] - vel[j, 0]
+    dvy = vel[i, 1] - vel[j, 1]
+    b = dx * dvx + dy * dvy
+    if b >= 0.0:
+        return False
+    v2 = dvx * dvx + dvy * dvy
+    if -b >= v2 * T:  # still approaching at t1: the closest point is the end
+        return r02 + T * (2.0 * b + v2 * T) < rmax2
+    return r02 * v2 - b * b < rmax2 * v2
+
+
+@jit_inline
+def _ph_span(c, n, h):
+    """First cell and count of the periodic stencil c-h .. c+h along one axis of n cells
+    (all n cells when there are fewer than 2h+1)."""
+    if n >= 2 * h + 1:
+        s0 = c - h
+        if s0 < 0:
+            s0 += n
+        return s0, 2 * h + 1
+    return 0, n
+
+
+@jit_inline
+def _ph_neighbours(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph, only_above):
+    """Integrate the pairs (i, j) with j in the cell stencil of i (j > i only if
+    ``only_above``) over [max(tseg[i], tseg[j]), t].  The stencil is (2h+1)^2 cells without
+    the corner cells that lie farther than the pair range from i's cell."""
+    ncx = ipar[I_NCX]
+    ncy = ipar[I_NCY]
+    h = int(ph[PH_HALF])
+    c = cell[i]
+    cx = c % ncx
+    cy = c // ncx
+    sx, nxr = _ph_span(cx, ncx, h)
+    sy, nyr = _ph_span(cy, ncy, h)
+    full = ncx < 2 * h + 1 or ncy < 2 * h + 1
+    wx = fpar[F_WX]
+    wy = fpar[F_WY]
+    rmax = ph[PH_SMAX] + ph[PH_DMAX]  # the largest pair range
+    rmax2 = rmax * rmax
+    ti = tseg[i]
+    # i's path since ti, in coordinates local to its cell: cells farther from it than the
+    # pair range are skipped
+    ua = pos[i, 0] + vel[i, 0] * (ti - tloc[i]) - cx * wx
+    ub = pos[i, 0] + vel[i, 0] * (t - tloc[i]) - cx * wx
+    if ua > ub:
+        ua, ub = ub, ua
+    va = pos[i, 1] + vel[i, 1] * (ti - tloc[i]) - cy * wy
+    vb = pos[i, 1] + vel[i, 1] * (t - tloc[i]) - cy * wy
+    if va > vb:
+        va, vb = vb, va
+    ccy = sy
+    for oy in range(nyr):
+        a = oy - h
+        if a > 0:
+            gy = (a - 1) * wy + (wy - vb)
+        elif a < 0:
+            gy = (-a - 1) * wy + va
+        else:
+            gy = 0.0
+        if gy < 0.0:
+            gy = 0.0
+        ccx = sx
+        for ox in range(nxr):
+            a = ox - h
+            if a > 0:
+                gx = (a - 1) * wx + (wx - ub)
+            elif a < 0:
+                gx = (-a - 1) * wx + ua
+            else:
+                gx = 0.0
+            if gx < 0.0:
+                gx = 0.0
+            if full or gx * gx + gy * gy < rmax2:
+                j = head[ccy * ncx + ccx]
+                while j >= 0:
+                    if j != i and (j > i or not only_above):
+                        t0 = tseg[j] if tseg[j] > ti else ti
+                        if full or _ph_near(i, j, t0, t, pos, vel, tloc, fpar, rmax2):
+                            _ph_pair(i, j, t0, t, pos, vel, tloc, diam, fpar, ipar, ph)
+                    j = nxt[j]
+            ccx += 1
+            if ccx == ncx:
+                ccx = 0
+        ccy += 1
+        if ccy == ncy:
+            ccy = 0
+
+
+@jit_inline
+def _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph):
+    """Integrate every pair (i, j), j in the cell stencil of i, over its last free flight
+    [max(tseg[i], tseg[j]), t]; then start i's new segment at t.  Called before any change of
+    i's velocity or cell, so that every pair segment is integrated exactly once."""
+    _ph_neighbours(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph, False)
+    tseg[i] = t
+
+
+@jit
+def _ph_flush(t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph):
+    """Integrate every open pair segment up to t (end of a kernel call); each pair once."""
+    for i in range(ipar[I_N]):
+        _ph_neighbours(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph, True)
+    ph[PH_TIME] += t
+
+
 # ====================================================================== run loop
 @jit
 def _kin_update(acc, cnt, t):
@@ -425,7 +657,23 @@ def _kin_update(acc, cnt, t):
 def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb, ecount,
                heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar, acc, cnt,
                max_events, t_end):
+    """The event loop without the pair histogram (see :func:`run_kernel_ph`)."""
+    ph = np.zeros(PH_HDR)
+    return run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb, ecount,
+                         heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar, acc, cnt,
+                         max_events, t_end, ph)
+
+
+@jit
+def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb, ecount,
+                  heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar, acc, cnt,
+                  max_events, t_end, ph):
     """Process events until ``max_events`` have been done or the next one is after ``t_end``.
+
+    With ``ph[PH_ON] = 1`` the exact time-integrated near-contact pair histogram is
+    accumulated in ``ph`` (every pair's free flight between two events of either particle,
+    see :func:`_ph_pair`); it only reads the trajectory, which is the same bitwise with it
+    on or off.
 
     Time runs from 0 (all particles synchronised at 0 on entry).  On exit the particles are
     synchronised at the final time ``tf`` (``t_end`` if reached, else the time of the last
@@ -446,6 +694,8 @@ def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, n
     gam = fpar[F_GROW]
     T = fpar[F_T]
     rate = fpar[F_RATE]
+    hon = ph[PH_ON] != 0.0
+    tseg = np.zeros(n if hon else 0)
 
     kxx = 0.0
     kyy = 0.0
@@ -480,6 +730,8 @@ def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, n
             pos[i, 0] += vel[i, 0] * dti
             pos[i, 1] += vel[i, 1] * dti
             tloc[i] = t
+            if hon:
+                _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
             _kin_update(acc, cnt, t)
             m = mass[i]
             ox = vel[i, 0]
@@ -512,6 +764,8 @@ def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, n
             pos[i, 0] += vel[i, 0] * dti
             pos[i, 1] += vel[i, 1] * dti
             tloc[i] = t
+            if hon:
+                _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
             c = cell[i]
             cx = c % ncx
             cy = c // ncx
@@ -563,6 +817,9 @@ def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, n
         pos[j, 0] += vel[j, 0] * dtj
         pos[j, 1] += vel[j, 1] * dtj
         tloc[j] = t
+        if hon:
+            _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
+            _ph_particle(j, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
         _kin_update(acc, cnt, t)
         dx = min_image(pos[i, 0] - pos[j, 0], Lx)
         dy = min_image(pos[i, 1] - pos[j, 1], Ly)
@@ -655,6 +912,8 @@ def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, n
     if reached_end and t_end < INF:
         tf = t_end
     _kin_update(acc, cnt, tf)
+    if hon:
+        _ph_flush(tf, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
     acc[A_TIME] += tf
     acc[A_TTOT] += tf
     cnt[C_EVENTS] += nev

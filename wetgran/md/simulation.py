@@ -308,10 +308,14 @@ class Simulation:
     def pair_histogram(self) -> dict:
         """Time-averaged g(s) since start/reset: dict with ``s`` (bin centres [d]), ``g`` [-],
         ``pair_time`` (pair-time per bin [time]), ``mean_pairs`` [-], ``ideal`` [-], ``time``,
-        ``edges``, ``segments`` (see :func:`wetgran.md.pairhist.result`)."""
+        ``edges``, ``segments``, and the flux estimator ``crossings``, ``g_edges`` at the edges
+        (see :func:`wetgran.md.pairhist.result`)."""
         if getattr(self, "_ph", None) is None:
             raise ValueError("pair histogram is off: call start_pair_histogram(s_max, bins) first")
-        return _pairhist.result(self._st, self._ph)
+        t = self._st.acc[K.A_TIME]
+        a = self._st.acc  # T = m<v_x^2> over the measurement window, for the flux estimator
+        temp = (a[K.A_KXX] + a[K.A_KYY]) / (2 * t * self.n) if t > 0 else None
+        return _pairhist.result(self._st, self._ph, temp)
 
     # ------------------------------------------------------------------ observables
     def bond_pairs(self) -> np.ndarray:
