@@ -83,6 +83,10 @@ def group(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
         keys = keys if isinstance(keys, tuple) else (keys,)
         row = dict(zip(by, keys))
         row["runs"] = len(g)
+        # the bridge model of the rows (old square-well files have n_steps 1 and no bridge column)
+        row["bridge"] = "/".join(sorted(set(g["bridge"].astype(str)))) if "bridge" in g else (
+            "none" if g["dry"].astype(str).str.lower().eq("true").all() else "square-well")
+        row["n_steps"] = int(g["n_steps"].iloc[0]) if "n_steps" in g else 1
         for c in cols:
             ec = c + "_err" if c + "_err" in g else c.removeprefix("measured_") + "_err"
             err = g[ec] if ec in g else None

@@ -157,6 +157,8 @@ def main(root=None):
             else:
                 fn(t, IMG / img)
             done.append(img)
+    from .plots_phase import main as phase_main
+    done += phase_main(root, IMG)
     print("wrote " + ", ".join(done), file=sys.stderr)
     return 0
 

@@ -1,6 +1,7 @@
 """Study 3: sticky limit -- free cooling from T = 50 until the bridge network freezes.
 
-N = 1000, polydispersity 0.06, phi = phi_o = 0.71 (the packing at which the theory evaluates
+Constant-force bridges (staircase n_steps = MD_N_STEPS = 16; the square-well runs are in
+results/s3_sticky_square_well.csv), N = 1000, polydispersity 0.06, phi = phi_o = 0.71 (the packing at which the theory evaluates
 K_sites), s_crit from 0.002 to 0.1, three seeds; a check at phi = 0.6.  Frozen: no rupture
 and K constant to 0.2 % over the last 5 chunks of 20 events per particle.
 Columns of results/s3_sticky.csv: phi, s_crit; K_sim, K_sim_err (final bridges per particle,
@@ -12,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 import wetgran as wg
+from wetgran.tolerances import MD_N_STEPS
 
 from . import common
 
@@ -21,10 +23,11 @@ S_CRIT = [0.1, 0.07, 0.05, 0.035, 0.02, 0.01, 0.005, 0.002]
 
 
 def points(size="full"):
+    m = dict(bridge="constant-force", n_steps=MD_N_STEPS)
     if size == "tiny":
-        return [dict(n=64, phi=0.71, s_crit=0.05, seed=0, max_events=200_000)]
-    pts = [dict(n=1000, phi=0.71, s_crit=s, seed=k) for s in S_CRIT for k in range(3)]
-    pts += [dict(n=1000, phi=0.6, s_crit=s, seed=k) for s in (0.07, 0.01) for k in range(2)]
+        return [dict(n=64, phi=0.71, s_crit=0.05, seed=0, max_events=200_000, **m)]
+    pts = [dict(n=1000, phi=0.71, s_crit=s, seed=k, max_events=60_000_000, **m) for s in S_CRIT for k in range(3)]
+    pts += [dict(n=1000, phi=0.6, s_crit=s, seed=k, max_events=60_000_000, **m) for s in (0.07, 0.01) for k in range(2)]
     return pts
 
 
@@ -36,7 +39,8 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
             ke = float(g["K_window_spread"].iloc[0])
         kt = float(wg.k_sites(wg.PHI_O, s))
         frozen = g["frozen"].astype(str).str.lower().eq("true").sum()
-        rows.append(dict(phi=phi, s_crit=s, K_sim=k, K_sim_err=ke, K_sites_theory=kt, K_sites_phi=float(wg.k_sites(phi, s)),
+        rows.append(dict(phi=phi, s_crit=s, bridge=str(g["bridge"].iloc[0]) if "bridge" in g else "square-well",
+                         n_steps=int(g["n_steps"].iloc[0]) if "n_steps" in g else 1, K_sim=k, K_sim_err=ke, K_sites_theory=kt, K_sites_phi=float(wg.k_sites(phi, s)),
                          diff=k - kt, diff_sigma=(k - kt) / ke if ke > 0 else np.nan, frozen_runs=int(frozen),
                          T_final=float(g["temperature_final"].mean()), runs=len(g), events=int(g["events"].sum()),
                          run_wall_s=float(g["wall_time"].sum())))

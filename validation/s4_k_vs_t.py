@@ -1,6 +1,10 @@
 """Study 4: bridge coordination under driving, K(T) at phi = 0.75, s_crit = 0.07.
 
-Andersen thermostat (rate 1 per particle per unit time), N = 512, two seeds per target T.
+Constant-force bridges (the paper's model; staircase n_steps = wetgran.tolerances.MD_N_STEPS = 16,
+converged by study 0), Andersen thermostat (rate 1 per particle per unit time), N = 512, two
+seeds per target T, 20 time units of equilibration then 60 measured in 10 blocks.  The earlier
+square-well runs are in results/s4_k_vs_t_square_well.csv (a different model, kept as a
+model-sensitivity comparison).
 Columns of results/s4_k_vs_t.csv: T_target; T_sim, T_sim_err (measured m<v_x^2>); K_sim,
 K_sim_err (time-averaged bridges per particle); K_literal (theory K at T = T_sim, literal),
 K_perdof (theory at T = 2 T_sim, per-dof; identical bond factors, hence equal), K_sites,
@@ -11,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 import wetgran as wg
+from wetgran.tolerances import MD_N_STEPS
 
 from . import common
 
@@ -21,11 +26,12 @@ T_TARGET = [0.05, 0.08, 0.12, 0.2, 0.3, 0.5, 0.8, 1.5, 3.0]
 
 def points(size="full"):
     if size == "tiny":
-        ts, n, ev, eq, seeds = [0.2], 64, 4000, 1000, [0]
+        ts, n, tm, te, seeds = [0.2], 64, 1.0, 0.5, [0]
     else:
-        ts, n, ev, eq, seeds = T_TARGET, 512, 1_500_000, 500_000, [0, 1]
+        ts, n, tm, te, seeds = T_TARGET, 512, 60.0, 20.0, [0, 1]
     return [dict(n=n, phi=0.75, temperature=t, s_crit=0.07, seed=s, dry=False, delta=0.06, thermostat_rate=1.0,
-                 free_cooling=False, n_steps=1, mass_scaling=False, events=ev, blocks=10, equilibrate=eq)
+                 free_cooling=False, bridge="constant-force", n_steps=MD_N_STEPS, mass_scaling=False,
+                 measure_time=tm, equilibrate_time=te, blocks=10)
             for t in ts for s in seeds]
 
 
@@ -44,5 +50,6 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
     t["K_frozen_literal"] = np.asarray(lit.K_frozen, float)
     t["K_bonds_at_Tsum"] = np.asarray(wg.state(0.75, 2 * T, 0.07, "literal").K, float)
     t["diff_sigma"] = (t["K_sim"] - t["K_literal"]) / t["K_sim_err"]
-    return t[["T_target", "T_sim", "T_sim_err", "K_sim", "K_sim_err", "K_literal", "K_perdof", "K_sites",
+    t["T_sum"] = 2 * t["T_sim"]
+    return t[["T_target", "bridge", "n_steps", "T_sim", "T_sim_err", "T_sum", "K_sim", "K_sim_err", "K_literal", "K_perdof", "K_sites",
               "K_frozen_literal", "K_bonds_at_Tsum", "diff_sigma", "runs", "events", "run_wall_s"]]

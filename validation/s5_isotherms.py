@@ -1,7 +1,9 @@
 """Study 5: driven isotherms P(phi) at s_crit = 0.07 against the theory (both conventions).
 
-Andersen thermostat (rate 1 per particle per unit time), N = 512, polydispersity 0.06, two
-seeds; thermostat targets T = 0.06, 0.12, 0.25 (= temperature_sum 0.12, 0.24, 0.5 against
+Constant-force bridges (the paper's model, staircase n_steps = MD_N_STEPS = 16, converged by study
+0), Andersen thermostat (rate 1 per particle per unit time), N = 512, polydispersity 0.06, two
+seeds, 15 time units of equilibration and 30 measured in 10 blocks (the square-well runs of the
+first validation are in results/s5_*_square_well.csv, a different model); thermostat targets T = 0.06, 0.12, 0.25 (= temperature_sum 0.12, 0.24, 0.5 against
 the per-dof T_c = 0.2570).  The theory is evaluated at each run's *measured* temperature:
 literal at T = m<v_x^2> (= MD ``temperature``), per-dof at T = <m v.v> (= ``temperature_sum``).
 Columns of results/s5_isotherms.csv: T_target, phi; T_sim, T_sim_err; P_sim, P_sim_err;
@@ -22,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 import wetgran as wg
+from wetgran.tolerances import MD_N_STEPS
 
 from . import common
 
@@ -29,23 +32,28 @@ NAME = "s5_isotherms"
 TASK = "md"
 T_TARGET = [0.06, 0.12, 0.25]
 PHI = [0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
-EV_PER_PARTICLE = 2900
+MEASURE_TIME = 30.0
+EQUILIBRATE_TIME = 15.0
 
 
-def _pt(n, phi, t, seed, rate=1.0, evpp=EV_PER_PARTICLE):
-    return dict(n=n, phi=phi, temperature=t, s_crit=0.07, seed=seed, dry=False, delta=0.06, thermostat_rate=rate,
-                free_cooling=False, n_steps=1, mass_scaling=False, events=evpp * n, blocks=10, equilibrate=evpp * n // 2)
+def _pt(n, phi, t, seed, rate=1.0, tm=MEASURE_TIME, init="auto"):
+    p = dict(n=n, phi=phi, temperature=t, s_crit=0.07, seed=seed, dry=False, delta=0.06, thermostat_rate=rate,
+             free_cooling=False, bridge="constant-force", n_steps=MD_N_STEPS, mass_scaling=False,
+             measure_time=tm, equilibrate_time=tm / 2, blocks=10)
+    if init != "auto":
+        p["init"] = init
+    return p
 
 
 def points(size="full"):
     if size == "tiny":
-        return [_pt(64, 0.8, 0.12, 0, evpp=60)]
+        return [_pt(64, 0.8, 0.12, 0, tm=1.0)]
     return [_pt(512, p, t, s) for p in PHI for t in T_TARGET for s in (0, 1)]
 
 
 def check_points(size="full"):
     if size == "tiny":
-        return [_pt(64, 0.8, 0.12, 0, rate=3.0, evpp=60)]
+        return [_pt(64, 0.8, 0.12, 0, rate=3.0, tm=1.0)]
     pts = []
     for phi, t in ((0.8, 0.12), (0.5, 0.25)):
         for n, rate in ((512, 0.3), (512, 3.0), (256, 1.0), (1024, 1.0)):
@@ -103,7 +111,8 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
     t = t.merge(extra, on=[c if c != "temperature" else "T_target" for c in by])
     t = _theory(t)
     lead = [c if c != "temperature" else "T_target" for c in by]
-    cols = lead + ["T_sim", "T_sim_err", "P_sim", "P_sim_err", "K_sim", "K_sim_err", "P_literal", "P_perdof", "P_dry",
+    t["T_sum"] = 2 * t["T_sim"]
+    cols = lead + ["bridge", "n_steps", "T_sim", "T_sim_err", "T_sum", "P_sim", "P_sim_err", "K_sim", "K_sim_err", "P_literal", "P_perdof", "P_dry",
                    "K_literal", "dev_literal_sigma", "dev_perdof_sigma", "Z_dry_md", "R_sim", "R_sim_err", "R_literal",
                    "R_perdof", "largest_cluster_fraction", "n_clusters",
                    "phi_local_std", "phi_local_std_dry", "runs", "events", "run_wall_s"]
@@ -112,7 +121,7 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
 
 def hot_points(size="full"):
     if size == "tiny":
-        return [_pt(64, 0.8, 0.5, 0, rate=5.0, evpp=60)]
+        return [_pt(64, 0.8, 0.5, 0, rate=5.0, tm=1.0)]
     return [_pt(512, p, t, 0, rate=5.0) for p in (0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6) for t in (0.4, 0.7)]
 
 
@@ -127,7 +136,7 @@ class Hot:
 
 def branch_points(size="full"):
     if size == "tiny":
-        return [_pt(64, 0.8, 0.4, 0, rate=5.0, evpp=60)]
+        return [_pt(64, 0.8, 0.4, 0, rate=5.0, tm=1.0)]
     return [_pt(1024, p, t, s, 5.0) for p in (0.83, 0.8, 0.75, 0.7) for t in (0.25, 0.4, 0.55) for s in (0, 1)]
 
 
@@ -150,3 +159,19 @@ class Checks:
     @staticmethod
     def analyze(raw):
         return analyze(raw, by=("phi", "temperature", "n", "thermostat_rate"))
+
+
+def init_points(size="full"):
+    if size == "tiny":
+        return [_pt(64, 0.8, 0.12, 0, tm=1.0, init="random")]
+    return [_pt(512, p, t, s, init="random") for p in (0.75, 0.8, 0.85) for t in (0.12, 0.25) for s in (0, 1)]
+
+
+class Init:
+    """Dense states (phi >= 0.72) started from random insertion + compression instead of a
+    lattice (issue: does the isotherm depend on the start?); compare with results/s5_isotherms.csv."""
+
+    NAME = "s5_init"
+    TASK = "md"
+    points = staticmethod(init_points)
+    analyze = staticmethod(analyze)

@@ -4,8 +4,11 @@ A dense disordered slab spanning an elongated periodic box (normal along x, aspe
 [2, 6]) is started in contact with a dilute gas (:func:`slab_simulation`) and run under the Andersen
 thermostat; :func:`measure` then samples, in the frame of the slab's centre of mass,
 
-* the packing-fraction profile phi(x) (blocks -> standard errors) and from its plateaus
-  phi_gas and phi_dense; a two-interface tanh fit gives the interface width;
+* the packing-fraction profile phi(x) (blocks -> standard errors); a two-interface tanh fit
+  phi(x) = pg + (pd - pg)/2 [tanh((x - c + h)/xi) - tanh((x - c - h)/xi)] of each block gives
+  the plateaus phi_gas = pg and phi_dense = pd (mean and standard error over blocks) and the
+  interface width xi; ``separated`` when pd - pg exceeds 0.05 and 5 errors and both the slab
+  (h) and the gas (Lx/2 - h) are wider than two interface widths;
 * the kinetic temperature of each phase (T_x = m<v_x^2>, T_sum = <m v.v>): the dense phase
   dissipates more, so the two need not be equal; the state's T is the gas's;
 * the normal (P_xx) and tangential (P_yy) pressure from the exact virial of the whole box:
@@ -47,6 +50,8 @@ class CoexistenceResult:
     phi_gas_err: float
     phi_dense: float
     phi_dense_err: float
+    phi_gas_drift: float            # second half minus first half of the measurement (steadiness)
+    phi_dense_drift: float
     temperature_gas: float          # T_x = m<v_x^2> of the gas [E_cb]
     temperature_gas_err: float
     temperature_gas_sum: float      # T_sum = <m v.v> of the gas [E_cb]
@@ -160,12 +165,15 @@ def _tanh_profile(x, pg, pd, h, xi, c):
     return pg + 0.5 * (pd - pg) * (np.tanh((x - (c - h)) / xi) - np.tanh((x - (c + h)) / xi))
 
 
-def _fit_profile(xc, phi, Lx):
+def _fit_profile(xc, phi, Lx, p0=None):
+    """Least-squares fit of the two-interface tanh profile; (pg, pd, h, xi, c) or None."""
     from scipy.optimize import curve_fit
-    p0 = [float(np.min(phi)), float(np.max(phi)), Lx / 4, 1.5, Lx / 2]
+    p0 = [float(np.min(phi)), float(np.max(phi)), Lx / 4, 1.5, Lx / 2] if p0 is None else list(p0)
+    lo = np.array([0, 0, 0.5, 0.05, Lx / 2 - Lx / 4])
+    hi = np.array([0.95, 0.95, Lx / 2, Lx / 4, Lx / 2 + Lx / 4])
+    p0 = np.clip(np.asarray(p0, float), lo + 1e-6 * (hi - lo), hi - 1e-6 * (hi - lo))
     try:
-        popt, _ = curve_fit(_tanh_profile, xc, phi, p0=p0, maxfev=20000,
-                            bounds=([0, 0, 0.5, 0.05, Lx / 2 - Lx / 4], [0.95, 0.95, Lx / 2, Lx / 4, Lx / 2 + Lx / 4]))
+        popt, _ = curve_fit(_tanh_profile, xc, phi, p0=p0, maxfev=20000, bounds=(lo, hi))
         return popt
     except (RuntimeError, ValueError):
         return None
@@ -283,21 +291,28 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     fit = _fit_profile(xc, sym, Lx)
     sep = False
     pg = pd_ = xi = h = float("nan")
-    pg_e = pd_e = float("nan")
+    pg_e = pd_e = drift_g = drift_d = float("nan")
     dense_m = gas_m = np.zeros(nb, bool)
     if fit is not None:
         pgf, pdf, h, xi, cfit = (float(v) for v in fit)
-        r = np.abs(xc - cfit)
-        dense_m = r < h - 3 * xi
-        gas_m = r > h + 3 * xi
-        if dense_m.sum() >= 2 and gas_m.sum() >= 2:
-            dv = prof_b[:, dense_m].mean(1)
-            gv = prof_b[:, gas_m].mean(1)
-            pd_, pd_e, pg, pg_e = _mean(dv), _sem(dv), _mean(gv), _sem(gv)
-            contrast = pd_ - pg
-            sep = bool(contrast > max(0.05, 5 * math.hypot(pd_e, pg_e)) and xi < h / 2)
+        # per-block fits (started from the mean profile's) give the plateau values and their errors
+        fb = [_fit_profile(xc, 0.5 * (pb + pb[::-1]), Lx, p0=fit) for pb in prof_b]
+        fb = np.array([f for f in fb if f is not None])
+        if len(fb) >= 2:
+            pg, pg_e, pd_, pd_e = _mean(fb[:, 0]), _sem(fb[:, 0]), _mean(fb[:, 1]), _sem(fb[:, 1])
+            # steadiness: change of the plateaus over the measurement (last half minus first half of the blocks)
+            hb = len(fb) // 2
+            drift_g = float(fb[hb:, 0].mean() - fb[:hb, 0].mean())
+            drift_d = float(fb[hb:, 1].mean() - fb[:hb, 1].mean())
         else:
             pg, pd_ = pgf, pdf
+        r = np.abs(xc - cfit)
+        dense_m = r < max(h - 2 * xi, 0.5 * h)
+        gas_m = r > min(h + 2 * xi, 0.5 * (h + Lx / 2))
+        gas_room = Lx / 2 - h
+        contrast = pd_ - pg
+        sep = bool(np.isfinite(pd_e) and contrast > max(0.05, 5 * math.hypot(pd_e, pg_e))
+                   and xi < h / 2 and xi < gas_room / 2)
     kx_b, ky_b, cnt_b = np.array(kx_b), np.array(ky_b), np.array(cnt_b)
 
     def phase_T(m):
@@ -334,6 +349,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     o = sim.observables()
     return CoexistenceResult(
         separated=sep, phi_gas=pg, phi_gas_err=pg_e, phi_dense=pd_, phi_dense_err=pd_e,
+        phi_gas_drift=drift_g, phi_dense_drift=drift_d,
         temperature_gas=tg, temperature_gas_err=tg_e, temperature_gas_sum=tg_s,
         temperature_dense=td, temperature_dense_err=td_e, temperature_dense_sum=td_s,
         temperature=_mean(mask_hist),
@@ -362,3 +378,73 @@ def _psi6(pos, Lx, Ly):
     h = freud.order.Hexatic(k=6)
     h.compute(system=(box, p), neighbors={"num_neighbors": 6})
     return np.asarray(h.particle_order)
+
+
+@dataclass
+class SubboxResult:
+    """Sub-box density statistics of a homogeneous-start run (Binder's block-density method).
+
+    For each sub-box side ``size`` [d] (the box cut into (L/size)^2 squares), the packing
+    fractions of all sub-boxes of all samples give m = phi_sub - <phi_sub> and the cumulant
+    U = 1 - <m^4> / (3 <m^2>^2): 0 for Gaussian (one-phase) fluctuations, 2/3 for two sharp
+    phases; the curves U(T) of two sizes cross near T_c.  Errors: standard error over blocks.
+    """
+
+    sizes: list
+    cumulant: list
+    cumulant_err: list
+    m2: list
+    temperature: float
+    temperature_err: float
+    temperature_sum: float
+    phi: float
+    n: int
+    bridge: str
+    n_steps: int
+    time_measured: float
+    events: int
+
+
+def subbox_cumulants(sim, divisions=(4, 8), time: float = 200.0, equilibrate: float = 50.0, blocks: int = 5,
+                     dt_sample: float = 1.0) -> SubboxResult:
+    """Binder cumulants of the sub-box packing fraction for a square box cut into
+    ``divisions`` x ``divisions`` sub-boxes (each entry one sub-box size); see :class:`SubboxResult`."""
+    divisions = [int(_check_int("divisions", d, 2)) for d in divisions]
+    time = _check_range("time", time, 0.0, None, True, False, "(0, inf)")
+    blocks = _check_int("blocks", blocks, 2)
+    st = sim._st
+    Lx, Ly = sim.box
+    area_i = np.pi * st.diam**2 / 4.0
+    events = sim.run(time=equilibrate) if equilibrate > 0 else 0
+    per = time / blocks
+    samples = max(2, int(round(per / dt_sample)))
+    U_b = {d: [] for d in divisions}
+    m2_b = {d: [] for d in divisions}
+    T_b = []
+    Ts_b = []
+    for _ in range(blocks):
+        sim.reset_measurements()
+        mom = {d: np.zeros(3) for d in divisions}   # count, sum m^2, sum m^4
+        for _ in range(samples):
+            events += sim.advance(per / samples)
+            x = np.mod(st.pos[:, 0], Lx)
+            y = np.mod(st.pos[:, 1], Ly)
+            for d in divisions:
+                ix = np.minimum((x / Lx * d).astype(np.int64), d - 1)
+                iy = np.minimum((y / Ly * d).astype(np.int64), d - 1)
+                phi_s = np.bincount(ix * d + iy, weights=area_i, minlength=d * d) / (Lx * Ly / (d * d))
+                m = phi_s - phi_s.mean()
+                mom[d] += (m.size, np.sum(m**2), np.sum(m**4))
+        o = sim.observables()
+        T_b.append(o["temperature"])
+        Ts_b.append(o["temperature_sum"])
+        for d in divisions:
+            c, s2, s4 = mom[d]
+            m2 = s2 / c
+            U_b[d].append(1.0 - (s4 / c) / (3.0 * m2 * m2))
+            m2_b[d].append(m2)
+    return SubboxResult(
+        sizes=[Lx / d for d in divisions], cumulant=[_mean(U_b[d]) for d in divisions],
+        cumulant_err=[_sem(U_b[d]) for d in divisions], m2=[_mean(m2_b[d]) for d in divisions],
+        temperature=_mean(T_b), temperature_err=_sem(T_b), temperature_sum=_mean(Ts_b), phi=sim.phi, n=sim.n,
+        bridge=sim.bridge, n_steps=sim.n_steps, time_measured=float(time), events=int(events))

@@ -146,7 +146,7 @@ def expand_grid(grid: dict, fixed: dict | None = None, task: str = "md") -> list
     for combo in itertools.product(*(axes[n] for n in names)):
         given = {**fixed, **dict(zip(names, combo))}
         p = {**base, **given}
-        if task in ("md", "free_cooling", "coexist"):
+        if task in ("md", "free_cooling", "coexist", "subbox"):
             if given.get("bridge") == "none":
                 given.pop("bridge")
             try:
@@ -341,7 +341,7 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
     keyed = []
     seen = set()
     for p in points:
-        if task in ("md", "free_cooling", "coexist"):
+        if task in ("md", "free_cooling", "coexist", "subbox"):
             # the bridge model is always explicit in a row (and in its key)
             try:
                 p = {**p, **model_params(p)}

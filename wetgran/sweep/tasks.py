@@ -6,7 +6,8 @@ bools).  They are module-level functions so that any dask worker can import them
 * :func:`md_run` -- a driven (Andersen thermostat) or NVE run of the MD engine: equilibrate,
   then ``blocks`` measurement blocks; block-averaged observables with their standard errors.
 * :func:`md_free_cooling` -- free cooling from a hot state until the bridge network freezes.
-* :func:`md_contact_slope` -- dry g(s) near contact and the slope Z = -g'(0)/(phi g(0)^2).
+* :func:`md_contact_slope` -- dry g(s) near contact and the slope Z = -g'(0)/(phi g(0)^2) (snapshots).
+* :func:`md_contact_slope_hist` -- the same from the in-kernel time-averaged pair histogram.
 * :func:`_echo_task` -- a stand-in used ONLY by the unit tests of the sweep machinery.
 """
 from __future__ import annotations
@@ -76,6 +77,8 @@ def _make_sim(p):
         kw["thermostat_rate"] = 0.0
     if kw["dry"]:
         kw["bridge"], kw["n_steps"] = None, None
+    if p.get("init", "auto") != "auto":
+        kw["init"] = p["init"]     # not in MD_DEFAULTS: old rows' keys stay valid
     return Simulation(**kw)
 
 
@@ -312,6 +315,74 @@ def md_contact_slope(params: dict) -> dict:
     return out
 
 
+def md_contact_slope_hist(params: dict) -> dict:
+    """Dry g(s) near contact from the in-kernel pair histogram
+    (:meth:`wetgran.md.Simulation.start_pair_histogram`), in ``blocks`` blocks of ``block_time``
+    time units each; no snapshots.
+
+    Two estimators of g(s): the exact time average (``pair_time``, bin centres; columns
+    ``Z_time*``) and the pair flux through the bin edges (``crossings``; columns ``Z*``, the
+    primary one: Poisson counts, lower variance).  For each, Z = -g'(0)/(phi g(0)^2)
+    (DefinitionZ) per block from the weighted quadratic fit of ln g(s) on s < ``s_fit`` [d],
+    free (``Z``, ``Z_time``) and with g(0) fixed to the block's contact value from the pressure
+    (``Z_fixed``, ``Z_time_fixed``; g_c = (P/(nT) - 1)/(2 phi), exact for monodisperse hard discs,
+    gpwgpp); mean and SEM over blocks.  The raw block data are returned as space-separated
+    strings (``block_pair_time`` and ``block_crossings``: blocks x bins resp. blocks x (bins + 1),
+    ``block_time``, ``block_gc``, ``block_temperature``, ``ideal``) so that fit range, bin width
+    (by merging bins) and the error analysis can be redone offline.  ``cpu_s``: process CPU time.
+    """
+    p = {**MD_DEFAULTS, "dry": True, "free_cooling": True, "delta": 0.0, "temperature": 1.0, "equilibrate": 200_000,
+         "blocks": 20, "block_time": 100.0, "s_max": 0.3, "bins": 60, "s_fit": 0.25, **params}
+    p["dry"] = True
+    p.update(model_params(p))
+    c0 = time.process_time()
+    sim = _make_sim(p)
+    sim.run(events=int(p["equilibrate"]))
+    sim.start_pair_histogram(float(p["s_max"]), int(p["bins"]))
+    phi = sim.phi
+    s_fit = float(p["s_fit"])
+    keep = {k: [] for k in ("pt", "cr", "tm", "gc", "temp", "Z", "Z_fixed", "g0", "Z_time", "Z_time_fixed", "g0_time")}
+    events = 0
+    for _ in range(int(p["blocks"])):
+        sim.reset_measurements()
+        events += sim.run(time=float(p["block_time"]))
+        h = sim.pair_histogram()
+        o = sim.observables()
+        gv = (o["compressibility"] - 1.0) / (2.0 * phi)
+        e = h["edges"][1:]
+        ge = h["g_edges"][1:]
+        ce = h["crossings"][1:]
+        g0, _, z = fit_contact_slope(e, ge, ce, phi, s_fit)
+        _, _, zf = fit_contact_slope(e, ge, ce, phi, s_fit, g0=gv)
+        g0t, _, zt = fit_contact_slope(h["s"], h["g"], h["pair_time"], phi, s_fit)
+        _, _, ztf = fit_contact_slope(h["s"], h["g"], h["pair_time"], phi, s_fit, g0=gv)
+        for k, v in (("pt", h["pair_time"]), ("cr", np.nan_to_num(h["crossings"])), ("tm", h["time"]), ("gc", gv),
+                     ("temp", o["temperature"]), ("Z", z), ("Z_fixed", zf), ("g0", g0), ("Z_time", zt),
+                     ("Z_time_fixed", ztf), ("g0_time", g0t)):
+            keep[k].append(v)
+
+    def sem(x):
+        return float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else float("nan")
+
+    def txt(x):
+        return " ".join(f"{v:.10g}" for v in np.ravel(x))
+
+    o = sim.observables()
+    out = {}
+    for k in ("Z", "Z_fixed", "Z_time", "Z_time_fixed"):
+        out[k], out[k + "_err"] = float(np.mean(keep[k])), sem(keep[k])
+    out.update({"g0_fit": float(np.mean(keep["g0"])), "g0_fit_err": sem(keep["g0"]),
+                "g0_time_fit": float(np.mean(keep["g0_time"])), "g0_time_fit_err": sem(keep["g0_time"]),
+                "g_c_virial": float(np.mean(keep["gc"])), "g_c_virial_err": sem(keep["gc"]),
+                "temperature": o["temperature"], "phi_actual": phi, "events": events + int(p["equilibrate"]),
+                "sim_time": float(np.sum(keep["tm"])), "cpu_s": time.process_time() - c0,
+                "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "engine_hash": engine_hash(),
+                "ideal": txt(h["ideal"]), "block_time": txt(keep["tm"]), "block_gc": txt(keep["gc"]),
+                "block_temperature": txt(keep["temp"]), "block_pair_time": txt(keep["pt"]),
+                "block_crossings": txt(keep["cr"])})
+    return out
+
+
 def _echo_task(params: dict) -> dict:
     """Stand-in task for the unit tests of the sweep machinery ONLY (not a simulation).
 
@@ -355,5 +426,28 @@ def md_coexist(params: dict) -> dict:
     return out
 
 
-TASKS = {"md": md_run, "free_cooling": md_free_cooling, "contact_slope": md_contact_slope, "coexist": md_coexist,
-         "_echo": _echo_task}
+def md_subbox(params: dict) -> dict:
+    """Binder cumulants of sub-box densities (wetgran.md.coexist.subbox_cumulants) in a square box
+    started homogeneous at ``phi``: one column per division ``U_<d>``, ``U_<d>_err``, ``L_<d>``."""
+    from wetgran.md import Simulation
+    from wetgran.md.coexist import subbox_cumulants
+    p = {"n": 4096, "phi": 0.4, "temperature": 1.0, "s_crit": 0.07, "seed": 0, "thermostat_rate": 1.0,
+         "delta": 0.06, "time": 200.0, "equilibrate": 50.0, "blocks": 5, "divisions": "4 8", **params}
+    model = model_params({k: v for k, v in params.items() if k in ("bridge", "n_steps")})
+    sim = Simulation(n=int(p["n"]), phi=float(p["phi"]), temperature=float(p["temperature"]),
+                     s_crit=float(p["s_crit"]), seed=int(p["seed"]), thermostat_rate=float(p["thermostat_rate"]),
+                     delta=float(p["delta"]), bridge=model["bridge"], n_steps=model["n_steps"])
+    divs = [int(v) for v in str(p["divisions"]).split()]
+    r = subbox_cumulants(sim, divs, time=float(p["time"]), equilibrate=float(p["equilibrate"]),
+                         blocks=int(p["blocks"]))
+    out = {"measured_temperature": r.temperature, "temperature_err": r.temperature_err,
+           "temperature_sum": r.temperature_sum, "phi_actual": r.phi, "events": r.events,
+           "engine_hash": engine_hash(), **_model(sim)}
+    for d, L, u, e, m2 in zip(divs, r.sizes, r.cumulant, r.cumulant_err, r.m2):
+        out[f"L_{d}"], out[f"U_{d}"], out[f"U_{d}_err"], out[f"m2_{d}"] = L, u, e, m2
+    return out
+
+
+TASKS = {"md": md_run, "free_cooling": md_free_cooling, "contact_slope": md_contact_slope,
+         "contact_slope_hist": md_contact_slope_hist, "coexist": md_coexist,
+         "subbox": md_subbox, "_echo": _echo_task}

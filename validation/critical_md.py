@@ -1,0 +1,157 @@
+"""The simulated critical point: two independent estimates from the coexistence runs.
+
+    python -m validation.critical_md          # reads results/coexistence.csv (+ results/binder.csv)
+
+Method 1 (``order-parameter fit``): the width of the binodal, phi_dense - phi_gas = B (T_c - T)^beta,
+fitted to the separated states nearest the top (beta fixed to the 2D-Ising 1/8, and free), with
+the law of rectilinear diameters (phi_dense + phi_gas)/2 = phi_c + A (T_c - T) giving phi_c.
+Method 2 (``Binder cumulant crossing``): homogeneous square-box runs at the diameter's phi_c; the
+cumulant U_L = 1 - <m^4>/(3<m^2>^2) of sub-box packing fractions of two sub-box sizes L;
+their crossing in T estimates T_c (one-phase: U -> 0, two-phase: U -> 2/3).
+Temperatures are the gas's T_x = m<v_x^2> (the state's T); T_sum = <m v.v> is quoted too
+(T_sum / T_x from the runs).  If the top of the binodal is not reached, ``reached`` is false and
+the bound is the highest separated temperature.  Writes results/critical_point_md.json.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+import pandas as pd
+from scipy.optimize import brentq, curve_fit
+
+from . import common
+
+BETA_ISING = 0.125
+#: states used for the order-parameter fit: the separated ones nearest the top
+N_TOP = 6
+
+
+def _width(T, B, Tc, beta=BETA_ISING):
+    return B * np.clip(Tc - T, 1e-12, None) ** beta
+
+
+def fit_order_parameter(T, dphi, err, beta=None):
+    """Weighted fit of dphi = B (T_c - T)^beta; returns dict with T_c, T_c_err, B, beta, chi2/dof."""
+    T, dphi, err = (np.asarray(a, float) for a in (T, dphi, err))
+    err = np.where(np.isfinite(err) & (err > 0), err, np.nanmax(err[np.isfinite(err)]) if np.isfinite(err).any() else 0.01)
+    tc0 = T.max() * 1.05 + 1e-3
+    if beta is None:
+        f = lambda t, B, Tc, b: _width(t, B, Tc, b)  # noqa: E731
+        p0, lo, hi = [dphi.max() / (tc0 - T.min()) ** 0.3, tc0, 0.3], [0, T.max() + 1e-6, 0.01], [10, 10 * T.max(), 1.0]
+    else:
+        f = lambda t, B, Tc: _width(t, B, Tc, beta)  # noqa: E731
+        p0, lo, hi = [dphi.max() / (tc0 - T.min()) ** beta, tc0], [0, T.max() + 1e-6], [10, 10 * T.max()]
+    popt, pcov = curve_fit(f, T, dphi, p0=p0, sigma=err, absolute_sigma=True, bounds=(lo, hi), maxfev=50000)
+    res = (dphi - f(T, *popt)) / err
+    dof = max(1, T.size - len(popt))
+    red = float(np.sum(res**2) / dof)
+    scale = math.sqrt(max(red, 1.0))
+    perr = np.sqrt(np.diag(pcov)) * scale
+    out = dict(T_c=float(popt[1]), T_c_err=float(perr[1]), B=float(popt[0]), chi2_dof=red,
+               beta=float(popt[2]) if beta is None else beta, beta_err=float(perr[2]) if beta is None else 0.0)
+    return out
+
+
+def fit_diameter(T, diam, err, T_c, T_c_err):
+    """Rectilinear diameter: linear fit of (phi_d + phi_g)/2 in T, evaluated at T_c (error incl. T_c's)."""
+    w = 1.0 / np.maximum(np.asarray(err, float), 1e-6) ** 2
+    A = np.vstack([np.ones_like(T), T]).T
+    cov = np.linalg.inv(A.T @ (A * w[:, None]))
+    coef = cov @ (A.T @ (w * diam))
+    phi_c = coef[0] + coef[1] * T_c
+    var = cov[0, 0] + 2 * T_c * cov[0, 1] + T_c**2 * cov[1, 1] + (coef[1] * T_c_err) ** 2
+    return float(phi_c), float(math.sqrt(max(var, 0.0)))
+
+
+def binder_crossing(df, d1, d2):
+    """T where U_d1(T) and U_d2(T) cross (linear interpolation of the difference); error from
+    the scatter of the difference propagated to the crossing."""
+    g = df.groupby("temperature").agg({"measured_temperature": "mean", f"U_{d1}": "mean", f"U_{d2}": "mean",
+                                       f"U_{d1}_err": lambda e: math.sqrt(np.sum(np.square(e))) / len(e),
+                                       f"U_{d2}_err": lambda e: math.sqrt(np.sum(np.square(e))) / len(e)})
+    g = g.sort_values("measured_temperature")
+    T = g["measured_temperature"].to_numpy()
+    diff = (g[f"U_{d1}"] - g[f"U_{d2}"]).to_numpy()
+    derr = np.hypot(g[f"U_{d1}_err"], g[f"U_{d2}_err"]).to_numpy()
+    for i in range(len(T) - 1):
+        if diff[i] == 0 or diff[i] * diff[i + 1] < 0:
+            t0, t1, a, b = T[i], T[i + 1], diff[i], diff[i + 1]
+            tc = t0 + (t1 - t0) * a / (a - b)
+            slope = (b - a) / (t1 - t0)
+            err = float(math.hypot(derr[i], derr[i + 1]) / abs(slope)) if slope else float("nan")
+            return float(tc), err, g
+    return None, None, g
+
+
+def analyze(root=None, s_crit=0.07, n=2048):
+    res_dir = common.RESULTS if root is None else root
+    c = pd.read_csv(res_dir / "coexistence.csv")
+    c = c[(c["s_crit"] == s_crit) & (c["n"] == n)].sort_values("T_x")
+    sep = c[c["separated"].astype(str).str.split("/").str[0].astype(int) > 0]
+    sep = sep[np.isfinite(sep["phi_dense"]) & np.isfinite(sep["phi_gas"])]
+    out = {"s_crit": s_crit, "n": n, "bridge": str(c["bridge"].iloc[0]), "n_steps": int(c["n_steps"].iloc[0]),
+           "thermostat_rate": float(c["thermostat_rate"].iloc[0]), "temperature": "gas T_x = m<v_x^2>",
+           "methods": []}
+    t_sum_ratio = float(np.nanmean(c["T_sum"] / c["T_x"]))
+    out["T_sum_over_T_x"] = t_sum_ratio
+    highest_sep = float(sep["T_x"].max()) if len(sep) else float("nan")
+    unsep = c[(c["T_x"] > highest_sep)]
+    out["highest_separated_T_x"] = highest_sep
+    out["lowest_merged_T_x"] = float(unsep["T_x"].min()) if len(unsep) else None
+    top = sep.tail(N_TOP)
+    reached = len(top) >= 3 and out["lowest_merged_T_x"] is not None
+    if len(top) >= 3:
+        T = top["T_x"].to_numpy()
+        dphi = (top["phi_dense"] - top["phi_gas"]).to_numpy()
+        derr = np.hypot(top["phi_dense_err"], top["phi_gas_err"]).to_numpy()
+        diam = 0.5 * (top["phi_dense"] + top["phi_gas"]).to_numpy()
+        for beta, name in ((BETA_ISING, "order-parameter fit, beta = 1/8 (2D Ising)"),
+                           (None, "order-parameter fit, beta free")):
+            try:
+                f = fit_order_parameter(T, dphi, derr, beta)
+            except (RuntimeError, ValueError) as exc:
+                out["methods"].append({"method": name, "error": str(exc)})
+                continue
+            pc, pce = fit_diameter(T, diam, 0.5 * derr, f["T_c"], f["T_c_err"])
+            out["methods"].append({"method": name, "T_c": f["T_c"], "T_c_err": f["T_c_err"],
+                                   "T_c_sum": f["T_c"] * t_sum_ratio, "T_c_sum_err": f["T_c_err"] * t_sum_ratio,
+                                   "phi_c": pc, "phi_c_err": pce, "beta": f["beta"], "beta_err": f["beta_err"],
+                                   "chi2_dof": f["chi2_dof"], "points": int(T.size),
+                                   "T_range": [float(T.min()), float(T.max())]})
+    bpath = res_dir / "binder.csv"
+    if bpath.exists():
+        b = pd.read_csv(bpath)
+        b = b[(b["status"] == "ok") & (b["s_crit"] == s_crit)]
+        divs = sorted(int(k[2:]) for k in b.columns if k.startswith("U_") and not k.endswith("_err"))
+        if len(divs) >= 2 and len(b):
+            tc, tce, g = binder_crossing(b, divs[0], divs[-1])
+            entry = {"method": f"Binder cumulant crossing (sub-boxes L/{divs[0]} and L/{divs[-1]})",
+                     "phi": float(b["phi"].iloc[0]), "n": int(b["n"].iloc[0]),
+                     "table": {"T_x": g["measured_temperature"].round(5).tolist(),
+                               f"U_{divs[0]}": g[f"U_{divs[0]}"].round(4).tolist(),
+                               f"U_{divs[-1]}": g[f"U_{divs[-1]}"].round(4).tolist()}}
+            if tc is not None:
+                entry.update(T_c=tc, T_c_err=tce, T_c_sum=tc * t_sum_ratio, T_c_sum_err=tce * t_sum_ratio,
+                             phi_c=float(b["phi"].iloc[0]), phi_c_err=None)
+            else:
+                entry["note"] = "no crossing in the temperature range simulated"
+            out["methods"].append(entry)
+    out["reached"] = bool(reached)
+    if not reached:
+        out["bound"] = f"T_c(T_x) > {highest_sep:.4g} (highest temperature with two plateaus)"
+    return out
+
+
+def main(argv=None):
+    out = analyze()
+    path = common.RESULTS / "critical_point_md.json"
+    path.write_text(json.dumps(out, indent=1, allow_nan=False, default=lambda x: None) + "\n")
+    print(json.dumps(out, indent=1, default=lambda x: None))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
