@@ -22,6 +22,15 @@ from .common import RESULTS  # noqa: E402
 IMG = Path(__file__).resolve().parents[1] / "docs" / "img"
 
 
+def _model(t):
+    """The bridge-model caption of a table: 'constant force, n_steps = 16' / 'square well'."""
+    if t is None or "bridge" not in t:
+        return "square well (n_steps = 1)"
+    b = "/".join(sorted(set(t["bridge"].astype(str))))
+    ns = "/".join(str(int(v)) for v in sorted(set(t["n_steps"]))) if "n_steps" in t else "?"
+    return "square well (n_steps = 1)" if b == "square-well" else f"{b.replace('-', ' ')}, n_steps = {ns}"
+
+
 def _read(name, root):
     p = Path(root) / f"{name}.csv"
     return pd.read_csv(p) if p.exists() else None
@@ -79,7 +88,7 @@ def sticky(t, out):
                    label=f"MD free cooling, phi = {phi:g}")
     a.set_xlabel("s_crit [d]")
     a.set_ylabel("frozen bridge coordination K")
-    a.set_title("Study 3: sticky limit (free cooling from T = 50, N = 1000)")
+    a.set_title(f"Study 3: sticky limit (free cooling from T = 50, N = 1000, 3 seeds; {_model(t)})", fontsize=8)
     a.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -96,7 +105,7 @@ def k_vs_t(t, out):
                label="theory K if bonds felt T_sum = 2T (excluded)")
     a.axhline(float(wg.k_sites(0.75, 0.07)), color="0.5", ls=":", label="K_sites(0.75, 0.07)")
     a.errorbar(t["T_sim"], t["K_sim"], t["K_sim_err"], xerr=t["T_sim_err"], fmt="o", color="C3", capsize=2,
-               label="MD (N=512, thermostat rate 1)")
+               label=f"MD (N=512, thermostat rate 1, 2 seeds; {_model(t)})")
     a.set_xlabel("T = m<v_x^2> [E_cb]")
     a.set_ylabel("K (bridges per particle)")
     a.set_title("Study 4: K(T) at phi = 0.75, s_crit = 0.07")
@@ -136,7 +145,8 @@ def isotherms(t, out, hot=None):
     axes[1][0].set_ylabel("P / P_dry (same T)")
     axes[0][0].legend(fontsize=6)
     axes[1][0].legend(fontsize=6)
-    fig.suptitle(f"Study 5: isotherms at s_crit = 0.07 (per-dof T_c = {wg.critical_point(0.07, 'per-dof').T_c:.4f} in T_sum)",
+    fig.suptitle(f"Study 5: isotherms at s_crit = 0.07, N = 512, rate 1, 2 seeds, {_model(t)} "
+                 f"(per-dof T_c = {wg.critical_point(0.07, 'per-dof').T_c:.4f} in T_sum)",
                  fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
