@@ -1,0 +1,45 @@
+"""The critical-point analysis of the coexistence runs (validation/critical_md.py).
+
+References: synthetic binodals built from the exact power law with known T_c, beta and a
+linear rectilinear diameter (the fit must give them back), and two synthetic cumulant lines
+with a known crossing.
+"""
+import numpy as np
+import pandas as pd
+import pytest
+
+from validation.critical_md import BETA_ISING, binder_crossing, fit_diameter, fit_order_parameter
+
+
+@pytest.mark.parametrize("beta", [BETA_ISING, 0.32])
+def test_order_parameter_fit_recovers_t_c(beta):
+    Tc, B = 1.7, 0.9
+    T = np.array([0.8, 1.0, 1.2, 1.4, 1.55, 1.62])
+    dphi = B * (Tc - T) ** beta
+    err = np.full(T.size, 1e-4)
+    fixed = fit_order_parameter(T, dphi, err, beta=beta)
+    assert fixed["T_c"] == pytest.approx(Tc, rel=1e-5)
+    free = fit_order_parameter(T, dphi, err, beta=None)
+    assert free["T_c"] == pytest.approx(Tc, rel=1e-3) and free["beta"] == pytest.approx(beta, rel=1e-2)
+    # a wrong exponent does not fit: chi2 per dof far above 1
+    other = fit_order_parameter(T, dphi, err, beta=0.5 if beta < 0.3 else BETA_ISING)
+    assert other["chi2_dof"] > 10
+
+
+def test_rectilinear_diameter_at_t_c():
+    T = np.array([0.5, 1.0, 1.5])
+    diam = 0.35 + 0.02 * (2.0 - T)
+    phi_c, err = fit_diameter(T, diam, np.full(3, 1e-3), 2.0, 0.0)
+    assert phi_c == pytest.approx(0.35, abs=1e-9) and err > 0
+
+
+def test_binder_crossing_of_two_lines():
+    T = np.array([1.0, 1.5, 2.0, 2.5])
+    rows = []
+    for t in T:
+        rows.append({"temperature": t, "measured_temperature": t, "U_4": 0.6 - 0.2 * (t - 1.8),
+                     "U_8": 0.6 - 0.5 * (t - 1.8), "U_4_err": 0.01, "U_8_err": 0.01})
+    tc, err, _ = binder_crossing(pd.DataFrame(rows), 4, 8)
+    assert tc == pytest.approx(1.8, abs=1e-9) and err > 0
+    none, _, _ = binder_crossing(pd.DataFrame(rows[:1] + rows[1:2]), 4, 8)
+    assert none is None
