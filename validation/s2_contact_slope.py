@@ -1,6 +1,11 @@
 """Study 2: near-contact slope Z = -g'(0)/(phi g(0)^2) of dry monodisperse discs (DefinitionZ).
 
-g(s) histogrammed from snapshots (dt = 0.3 apart, NVE, T = 1, delta = 0), a weighted
+Two versions: the module-level study (key ``s2``, results/s2_contact_slope.csv, column
+``method`` = "snapshots (KD-tree)") is the first one, kept for comparison; :class:`Histogram`
+(key ``s2h``, results/s2_contact_slope_hist*.csv) redoes phi = 0.097 with the in-kernel pair
+histogram at the paper's precision.
+
+Snapshot version: g(s) histogrammed from snapshots (dt = 0.3 apart, NVE, T = 1, delta = 0), a weighted
 quadratic fit of ln g on s < 0.25 per block with g(0) fixed to the block's contact value from
 the pressure (exact for monodisperse hard discs: P/(nT) = 1 + 2 phi g(0)); several seeds per
 phi (the most at phi = 0.097, where the paper reports Z = 2.0009 +- 0.0050).
@@ -43,8 +48,34 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
             zf, zfe = float("nan"), float("nan")
             gv, gve = common.mean_sem(g["g_c_virial"].to_numpy())
         g0, g0e = common.mean_sem(g["g0_fit"].to_numpy(), g["g0_fit_err"].to_numpy())
-        rows.append(dict(phi=phi, Z_sim=zf, Z_sim_err=zfe, Z_free=z, Z_free_err=ze, g0_fit=g0, g0_fit_err=g0e, gc_virial=gv,
+        rows.append(dict(phi=phi, method="snapshots (KD-tree)", Z_sim=zf, Z_sim_err=zfe, Z_free=z, Z_free_err=ze, g0_fit=g0, g0_fit_err=g0e, gc_virial=gv,
                          gc_virial_err=gve, gc_theory=float(wg.contact_value(phi)), Z_AO=wg.z_ao(), Z_corr=wg.z_corr(),
                          Z_theory=2.0, pairs=int(g["pairs_counted"].sum()), runs=len(g), events=int(g["events"].sum()),
                          run_wall_s=float(g["wall_time"].sum())))
     return pd.DataFrame(rows)
+
+
+# ---------------------------------------------------------------- in-kernel pair histogram
+class Histogram:
+    """Study 2 redone at phi = 0.097 with the in-kernel pair histogram (task
+    ``contact_slope_hist``, wetgran.md.pairhist): N = 2048 dry monodisperse NVE discs at T = 1,
+    10 seeds x 60 blocks x 1000 time units, s_max = 0.3 in 60 bins (0.005 d).  Analysis in
+    :mod:`validation.s2_hist_analysis` (both estimators, jackknife over blocks, fit-range and
+    bin-width systematics)."""
+
+    NAME = "s2_contact_slope_hist"
+    TASK = "contact_slope_hist"
+
+    @staticmethod
+    def points(size="full"):
+        if size == "tiny":
+            return [dict(n=256, phi=0.097, seed=0, blocks=4, block_time=20.0, equilibrate=5000)]
+        return [dict(n=2048, phi=0.097, seed=1000 + s, blocks=60, block_time=1000.0, equilibrate=200_000)
+                for s in range(10)]
+
+    @staticmethod
+    def analyze(raw):
+        from .s2_hist_analysis import summary, systematics
+        sys_table = systematics(raw)
+        sys_table.to_csv(common.RESULTS / "s2_contact_slope_hist_systematics.csv", index=False, float_format="%.6g")
+        return summary(raw, sys_table)
