@@ -21,7 +21,8 @@ def _synthetic_row(rng, z=2.1, g0=1.17, phi=0.097, nblocks=30, bins=60, s_max=0.
     ds = edges[1] - edges[0]
     ideal = (1.0 + 0.5 * sc) * ds * 1e3          # any linear-in-s annulus count
     L = (1.0 + 0.5 * edges) * 1e3
-    flux = L * 2.0 * math.sqrt(1.0 / math.pi)
+    n = 2048
+    flux = L * 2.0 * math.sqrt(2.0 * n / (n - 1) / (2 * math.pi))  # T = 1, zero total momentum
     t = np.full(nblocks, 100.0)
     cr = rng.poisson(np.outer(t, g(edges) * flux) * scale / 1e3).astype(float) * 1e3 / scale
     cr[:, 0] = 0.0
@@ -29,7 +30,7 @@ def _synthetic_row(rng, z=2.1, g0=1.17, phi=0.097, nblocks=30, bins=60, s_max=0.
     gc = g0 + 0.002 * rng.standard_normal(nblocks)
     txt = lambda x: " ".join(f"{v:.12g}" for v in np.ravel(x))
     return dict(block_time=txt(t), block_pair_time=txt(pt), block_crossings=txt(cr), block_gc=txt(gc),
-                block_temperature=txt(np.ones(nblocks)), ideal=txt(ideal), phi_actual=phi, s_max=s_max,
+                block_temperature=txt(np.ones(nblocks)), ideal=txt(ideal), phi_actual=phi, s_max=s_max, n=n,
                 events=1, sim_time=float(t.sum()), cpu_s=1.0, wall_time=1.0)
 
 

@@ -41,12 +41,14 @@ def load_blocks(raw: pd.DataFrame) -> dict:
     pt, cr, tm, gct, norm = [], [], [], [], None
     ideal = None
     for _, r in raw.iterrows():
-        t = _arr(r["block_time"])
+        # the sweep writes a result named like a parameter (block_time) as measured_block_time
+        t = _arr(r["measured_block_time"] if "measured_block_time" in r else r["block_time"])
         nbk = t.size
         p = _arr(r["block_pair_time"]).reshape(nbk, -1)
         c = _arr(r["block_crossings"]).reshape(nbk, -1)
         gc = _arr(r["block_gc"])
         temp = _arr(r["block_temperature"])
+        n = int(r["n"]) if "n" in r else 2048
         nb = p.shape[1]
         ideal = _arr(r["ideal"])
         s_max = float(r["s_max"]) if "s_max" in r else 0.3
@@ -63,7 +65,9 @@ def load_blocks(raw: pd.DataFrame) -> dict:
             cr.append(c[gi].sum(0))
             tm.append(t[gi].sum())
             gct.append(np.sum(gc[gi] * t[gi]))
-            n_k = L_edges * 2.0 * np.sqrt(np.mean(temp[gi]) / math.pi)
+            # relative-velocity variance per component 2 T N/(N-1) (zero total momentum, NVE)
+            w = 2.0 * np.mean(temp[gi]) * n / (n - 1)
+            n_k = L_edges * 2.0 * np.sqrt(w / (2.0 * math.pi))
             norm = n_k if norm is None else norm
         phi = float(r["phi_actual"])
     return dict(pt=np.array(pt), cr=np.array(cr), tm=np.array(tm), gct=np.array(gct), flux=norm, ideal=ideal,

@@ -65,7 +65,7 @@ def ideal_pairs(st, edges: np.ndarray) -> np.ndarray:
     return np.pi * np.diff(edges) / area * (n * (n - 1) * sc + sum_sig)
 
 
-def result(st, ph: np.ndarray, temperature=None) -> dict:
+def result(st, ph: np.ndarray, rel_var=None) -> dict:
     """Normalised histogram: ``s`` (bin centres [d]), ``edges`` [d], ``g`` (pair
     correlation [-]), ``pair_time`` (sum over pairs of the time in the bin [time]),
     ``mean_pairs`` (pair_time / time: time-averaged pair count per bin [-]), ``ideal``
@@ -76,8 +76,10 @@ def result(st, ph: np.ndarray, temperature=None) -> dict:
     contact, is NaN) and ``g_edges`` = crossings / (time x ideal flux).  In equilibrium, and for
     hard discs also in the microcanonical NVE ensemble (velocities independent of positions),
     the pair flux through the circle r = sigma + s is g(s) times the ideal one,
-    sum_{i<j} 2 pi r / A x 2 sqrt(T/(pi m)) (both directions, equal masses m, T = m<v_x^2>
-    given as ``temperature`` [E_cb]); NaN unless the masses are equal and T is given."""
+    sum_{i<j} 2 pi r / A x 2 sqrt(w/(2 pi)) (both directions), w = <(v_i - v_j)_x^2> the
+    pair-averaged relative-velocity variance per component [d^2/time^2] given as ``rel_var``
+    (2 T N/(N-1) for zero total momentum: momentum conservation correlates the velocities, a
+    2.4e-4 effect on the flux at N = 2048); NaN unless the masses are equal and w is given."""
     nbin = int(ph[K.PH_NBIN])
     edges = np.linspace(0.0, float(ph[K.PH_SMAX]), nbin + 1)
     pt = ph[K.PH_HDR:K.PH_HDR + nbin].copy()
@@ -88,11 +90,11 @@ def result(st, ph: np.ndarray, temperature=None) -> dict:
     mean = pt / t if t > 0 else np.full(nbin, np.nan)
     flux = np.full(nbin + 1, np.nan)
     m = st.mass
-    if temperature is not None and t > 0 and np.all(m == m[0]):
+    if rel_var is not None and t > 0 and np.all(m == m[0]):
         n = m.size
         area = float(st.fpar[K.F_LX] * st.fpar[K.F_LY])
         length = np.pi * (n * (n - 1) * edges + (n - 1) * float(np.sum(st.diam))) / area
-        flux = length * 2.0 * math.sqrt(float(temperature) / (math.pi * float(m[0]))) * t
+        flux = length * 2.0 * math.sqrt(float(rel_var) / (2.0 * math.pi)) * t
     return {"s": 0.5 * (edges[1:] + edges[:-1]), "edges": edges, "g": mean / ideal, "pair_time": pt,
             "mean_pairs": mean, "ideal": ideal, "time": t, "segments": int(ph[K.PH_SEGS]),
             "crossings": cross, "g_edges": cross / flux}

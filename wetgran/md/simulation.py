@@ -312,10 +312,16 @@ class Simulation:
         (see :func:`wetgran.md.pairhist.result`)."""
         if getattr(self, "_ph", None) is None:
             raise ValueError("pair histogram is off: call start_pair_histogram(s_max, bins) first")
-        t = self._st.acc[K.A_TIME]
-        a = self._st.acc  # T = m<v_x^2> over the measurement window, for the flux estimator
-        temp = (a[K.A_KXX] + a[K.A_KYY]) / (2 * t * self.n) if t > 0 else None
-        return _pairhist.result(self._st, self._ph, temp)
+        st, n = self._st, self.n
+        t = st.acc[K.A_TIME]
+        w = None  # relative-velocity variance per component for the flux estimator (equal masses)
+        if t > 0:
+            m0 = float(st.mass[0])
+            sv2 = (st.acc[K.A_KXX] + st.acc[K.A_KYY]) / t / m0   # <sum v^2> over the window
+            p2 = float(np.sum(np.sum(st.vel, axis=0) ** 2))      # |sum v|^2 now (constant in NVE)
+            w = (n * sv2 - p2) / (n * (n - 1))
+            w = w if w > 1e-300 else None  # no relative motion: no flux
+        return _pairhist.result(st, self._ph, w)
 
     # ------------------------------------------------------------------ observables
     def bond_pairs(self) -> np.ndarray:
