@@ -61,14 +61,16 @@ def sections(root=None) -> dict:
     t = rd("s4_k_vs_t")
     if t is not None:
         out["s4"] = (md_table(t, [
-            ("T target", lambda r: f"{r.T_target:g}"), ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
+            ("T target", lambda r: f"{r.T_target:g}"), ("T_x MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
+            ("T_sum MD", lambda r: f"{2 * r.T_sim:.4f}"),
             ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)), ("K theory", lambda r: f"{r.K_literal:.3f}"),
             ("(MD - theory)/err", lambda r: f"{r.diff_sigma:+.1f}")]))
     t = rd("s5_isotherms")
     if t is not None:
         out["s5"] = (md_table(t.sort_values(["T_target", "phi"]), [
             ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"),
-            ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
+            ("T_x MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("T_sum", lambda r: f"{2 * r.T_sim:.4f}"),
+            ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
             ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
             ("P dry", lambda r: f"{r.P_dry:.3f}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
             ("K theory", lambda r: f"{r.K_literal:.3f}"), ("largest cluster", lambda r: f"{r.largest_cluster_fraction:.2f}"),
@@ -86,13 +88,25 @@ def sections(root=None) -> dict:
             ("study", "study"), ("runs", lambda r: f"{int(r.runs)}"), ("events", lambda r: f"{r.events:.3g}"),
             ("one core [s]", lambda r: f"{r.cpu_wall_s:.0f}"), ("LocalCluster [s]", lambda r: f"{r.cluster_wall_s:.0f}"),
             ("speed-up", lambda r: f"{r.speedup:.2f}"), ("events/s (one core)", lambda r: f"{r.events_per_s:.3g}")]))
-    for name, key in (("s5_hot", "s5h"), ("s5_branch", "s5b")):
+    t = rd("coexistence")
+    if t is not None:
+        out["s6"] = md_table(t.sort_values(["s_crit", "n", "T_target"]), [
+            ("s_crit", lambda r: f"{r.s_crit:g}"), ("N", lambda r: f"{int(r.n)}"), ("T target", lambda r: f"{r.T_target:g}"),
+            ("T_x gas", lambda r: _pm(r.T_x, r.T_x_err, 3)), ("T_sum gas", lambda r: f"{r.T_sum:.3f}"),
+            ("T_x dense", lambda r: _pm(r.T_dense, r.T_dense_err, 3)),
+            ("phi gas", lambda r: _pm(r.phi_gas, r.phi_gas_err, 3)), ("phi dense", lambda r: _pm(r.phi_dense, r.phi_dense_err, 3)),
+            ("P_N", lambda r: _pm(r.pressure_normal, r.pressure_normal_err, 3)),
+            ("P_T", lambda r: f"{r.pressure_tangential:.3f}"), ("|psi_6|", lambda r: f"{r.psi6_dense:.2f}"),
+            ("dense phase", "dense_phase"), ("D dense", lambda r: f"{r.dense_diffusion:.1e}"),
+            ("xi", lambda r: f"{r.interface_width:.2f}"), ("separated", "separated"), ("seeds", "seeds")])
+    for name, key in (("s5_hot", "s5h"), ("s5_branch", "s5b"), ("s5_init", "s5i")):
         t = rd(name)
         if t is None:
             continue
         out[key] = md_table(t.sort_values(["T_target", "phi"]), [
             ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"),
-            ("T MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
+            ("T_x MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("T_sum", lambda r: f"{2 * r.T_sim:.4f}"),
+            ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
             ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
             ("P/P_dry MD", lambda r: _pm(r.R_sim, r.R_sim_err)), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
             ("K theory", lambda r: f"{r.K_literal:.3f}"), ("phi spread", lambda r: f"{r.phi_local_std:.3f}")])

@@ -3,10 +3,13 @@
 Constant-force bridges (the paper's model, staircase n_steps = MD_N_STEPS = 16, converged by
 study 0), s_crit = 0.07 (and a coarser grid at 0.03), Andersen thermostat rate 1 per particle
 per unit time, polydispersity 0.06, elongated periodic box (aspect Lx/Ly = 4), mean packing
-fraction 0.35, started from a disordered dense slab (phi 0.70) next to a gas (phi 0.03);
-80 time units of equilibration, then 160 measured in 8 blocks (wetgran.md.coexist.measure).
-Main size N = 2048 (two seeds), finite-size check N = 4096 at three temperatures (one run of
-N = 2048 costs ~8e7 events, 2-8 CPU minutes on the shared 2-core machine).
+fraction 0.35, started from a disordered dense slab (phi 0.70) next to a gas (phi 0.03).
+Equilibration: at least 200 time units, then in chunks of 100 until the normal pressure is
+uniform (P_xx of the dense plateau equal to the gas's within 3 errors + 0.005, on two
+consecutive chunks: momentum balance of a steady slab) or 800 time units; then 300 measured in
+6 blocks (wetgran.md.coexist).  Main size N = 1024 (Lx x Ly = 90 x 22), finite-size check
+N = 2048 at two temperatures; s_crit = 0.03 at three.  A first pass with 80 + 160 time units
+(N = 2048) was not steady -- the dense slab kept expanding and the gas changing -- and is not used.
 Columns of results/coexistence.csv (one row per s_crit, T_target, N): T_target; T_x, T_x_err
 (gas-phase m<v_x^2>: the state's temperature), T_sum (gas <m v.v>), T_dense, T_dense_sum; phi_gas,
 phi_gas_err, phi_dense, phi_dense_err; pressure_normal (P_xx), pressure_normal_err,
@@ -23,25 +26,28 @@ from . import common
 
 NAME = "coexistence"
 TASK = "coexist"
-T_MAIN = [0.1, 0.2, 0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2, 3.0]
-T_LARGE = [0.3, 0.8, 1.7]
-N_LARGE = 4096
-T_SCRIT2 = [0.1, 0.3, 0.8, 1.7]
+#: thermostat targets of the main grid (s_crit = 0.07, N = 1024), hot and cold interleaved so that
+#: a partial run already brackets the top
+T_MAIN = [0.3, 0.45, 0.2, 0.38, 0.55, 0.25, 0.7, 0.34, 0.41]
+N_MAIN = 1024
+T_LARGE = [0.3, 0.38]
+N_LARGE = 2048
+T_SCRIT2 = [0.25, 0.35, 0.45]
 
 
-def _pt(n, t, seed, s_crit=0.07, tm=160.0, te=80.0):
+def _pt(n, t, seed, s_crit=0.07, tm=300.0, te=200.0, te_max=800.0):
     return dict(n=n, temperature=t, s_crit=s_crit, aspect=4.0, phi=0.35, seed=seed, thermostat_rate=1.0,
-                delta=0.06, time=tm, equilibrate=te, blocks=8, dt_sample=1.0, bridge="constant-force",
-                n_steps=MD_N_STEPS)
+                delta=0.06, time=tm, equilibrate=te, equilibrate_max=te_max, blocks=6, dt_sample=1.0,
+                bridge="constant-force", n_steps=MD_N_STEPS)
 
 
 def points(size="full"):
     if size == "tiny":
-        return [_pt(300, 0.1, 0, tm=4.0, te=1.0)]
-    pts = [_pt(2048, t, 0) for t in T_MAIN]
-    pts += [_pt(2048, t, 1) for t in T_MAIN]
+        return [_pt(300, 0.1, 0, tm=4.0, te=1.0, te_max=2.0)]
+    pts = [_pt(N_MAIN, t, 0) for t in T_MAIN]
     pts += [_pt(N_LARGE, t, 0) for t in T_LARGE]
-    pts += [_pt(2048, t, 0, s_crit=0.03) for t in T_SCRIT2]
+    pts += [_pt(N_MAIN, t, 0, s_crit=0.03) for t in T_SCRIT2]
+    pts += [_pt(N_MAIN, t, 1) for t in T_MAIN]
     return pts
 
 
@@ -73,6 +79,12 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
         row["interface_width"] = float(np.nanmean(g["interface_width"]))
         row["bridges_per_particle"] = float(np.nanmean(g["bridges_per_particle"]))
         row["separated"] = f"{int(g['separated'].sum())}/{len(g)}"
+        if "balanced" in g:
+            row["balanced"] = f"{int(g['balanced'].astype(str).str.lower().eq('true').sum())}/{len(g)}"
+            row["P_xx_dense_minus_gas"] = float(np.nanmean(g["pressure_balance"]))
+            row["P_xx_gas"] = float(np.nanmean(g["pressure_normal_gas"]))
+            row["P_xx_dense"] = float(np.nanmean(g["pressure_normal_dense"]))
+            row["time_equilibrate"] = float(np.nanmean(g["time_equilibrate_run"]))
         row.update(n=int(n), aspect=float(g["aspect"].iloc[0]), seeds=" ".join(str(int(x)) for x in sorted(g["seed"])),
                    bridge=str(g["bridge"].iloc[0]), n_steps=int(g["n_steps"].iloc[0]),
                    thermostat_rate=float(g["thermostat_rate"].iloc[0]), events=int(g["events"].sum()),

@@ -644,6 +644,20 @@ def _ph_flush(t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph):
 
 # ====================================================================== run loop
 @jit
+def _virial_profile(acc, xm, wxx, wyy, Lx):
+    """Optional x-profile of the impulse virial (slab runs): ``acc`` longer than NACC holds
+    2 nb extra slots, [NACC, NACC+nb) for r_x dp_x and [NACC+nb, NACC+2nb) for r_y dp_y,
+    binned by the pair's midpoint x in nb equal bins of the box (Irving-Kirkwood, midpoint)."""
+    nbp = (acc.shape[0] - NACC) // 2
+    xm = xm - Lx * math.floor(xm / Lx)
+    b = int(xm / Lx * nbp)
+    if b >= nbp:
+        b = nbp - 1
+    acc[NACC + b] += wxx
+    acc[NACC + nbp + b] += wyy
+
+
+@jit
 def _kin_update(acc, cnt, t):
     dt = t - acc[A_TLAST]
     acc[A_KXX] += acc[A_CXX] * dt
@@ -895,6 +909,8 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             acc[A_VXX] += dx * dpx
             acc[A_VYY] += dy * dpy
             acc[A_VXY] += dx * dpy
+            if acc.shape[0] > NACC:
+                _virial_profile(acc, pos[j, 0] + 0.5 * dx, dx * dpx, dy * dpy, Lx)
             acc[A_CXX] += mi * (nvxi * nvxi - ovxi * ovxi) + mj * (nvxj * nvxj - ovxj * ovxj)
             acc[A_CYY] += mi * (nvyi * nvyi - ovyi * ovyi) + mj * (nvyj * nvyj - ovyj * ovyj)
             acc[A_CXY] += mi * (nvxi * nvyi - ovxi * ovyi) + mj * (nvxj * nvyj - ovxj * ovyj)

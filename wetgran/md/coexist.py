@@ -88,11 +88,19 @@ class CoexistenceResult:
     profile_phi: list = field(repr=False, default_factory=list)
     profile_phi_err: list = field(repr=False, default_factory=list)
     profile_tx: list = field(repr=False, default_factory=list)
+    pressure_normal_gas: float = float("nan")     # local P_xx averaged over the gas plateau
+    pressure_normal_gas_err: float = float("nan")
+    pressure_normal_dense: float = float("nan")   # ... and over the dense plateau
+    pressure_normal_dense_err: float = float("nan")
+    pressure_tangential_gas: float = float("nan")
+    pressure_tangential_dense: float = float("nan")
+    profile_pxx: list = field(repr=False, default_factory=list)
+    profile_pyy: list = field(repr=False, default_factory=list)
 
     def to_dict(self, profile: bool = False) -> dict:
         d = asdict(self)
         if not profile:
-            for k in ("profile_x", "profile_phi", "profile_phi_err", "profile_tx"):
+            for k in ("profile_x", "profile_phi", "profile_phi_err", "profile_tx", "profile_pxx", "profile_pyy"):
                 d.pop(k)
         return d
 
@@ -226,6 +234,11 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     events = 0
     if equilibrate > 0:
         events += sim.run(time=equilibrate)
+    from . import _kernels as K
+    base_acc = st.acc
+    st.acc = np.concatenate([base_acc[:K.NACC], np.zeros(2 * nb)])   # + virial x-profile slots
+    shift_w = Lx / nb
+    vxx_b, vyy_b = [], []
     per_block = time / blocks
     samples = max(2, int(round(per_block / dt_sample)))
     dt = per_block / samples
@@ -242,6 +255,8 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         psi_a = np.zeros(nb)
         psi_n = np.zeros(nb)
         disp = np.zeros((n, 2))
+        vxx = np.zeros(nb)
+        vyy = np.zeros(nb)
         prev = None
         start_bins = None
         for k in range(samples):
@@ -249,6 +264,11 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
             p = st.pos
             x = np.mod(p[:, 0], Lx)
             c = _slab_centre(x, area_i, Lx)
+            # virial of this interval (lab-frame bins), moved into the slab frame
+            sh = int(round((c - Lx / 2) / shift_w))
+            vxx += np.roll(st.acc[K.NACC:K.NACC + nb], -sh)
+            vyy += np.roll(st.acc[K.NACC + nb:], -sh)
+            st.acc[K.NACC:] = 0.0
             xs = np.mod(x - c + Lx / 2, Lx)
             ib = np.minimum((xs / Lx * nb).astype(np.int64), nb - 1)
             prof += np.bincount(ib, weights=area_i, minlength=nb)
@@ -274,6 +294,8 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
             if progress is not None:
                 progress(done / (blocks * samples))
         o = sim.observables()
+        vxx_b.append(vxx / per_block)
+        vyy_b.append(vyy / per_block)
         prof_b.append(prof / (samples * bin_area))
         kx_b.append(kx)
         ky_b.append(ky)
@@ -285,6 +307,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         psil_b.append((psi_a, psi_n))
         dif_b.append((start_bins, disp, samples * dt))
         mask_hist.append(o["temperature"])
+    st.acc = np.concatenate([st.acc[:K.NACC], base_acc[K.NACC:]])
     prof_b = np.array(prof_b)
     mean_prof = prof_b.mean(0)
     sym = 0.5 * (mean_prof + mean_prof[::-1])   # the slab is centred: symmetrise about Lx/2
@@ -346,6 +369,20 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
                 ds.append(float(np.mean(dy**2)) / (2 * tt))
         diff = _mean(ds)
     tx_prof = (kx_b.sum(0) / np.maximum(cnt_b.sum(0), 1))
+    # local pressure tensor: kinetic (sampled sum m v v per bin) + virial (per unit time), per area
+    pxx_prof_b = (kx_b / samples + np.array(vxx_b)) / bin_area
+    pyy_prof_b = (ky_b / samples + np.array(vyy_b)) / bin_area
+
+    def region(pb, m):
+        if not m.any():
+            return float("nan"), float("nan")
+        v = pb[:, m].mean(1)
+        return _mean(v), _sem(v)
+
+    pn_g, pn_g_e = region(pxx_prof_b, gas_m)
+    pn_d, pn_d_e = region(pxx_prof_b, dense_m)
+    pt_g, _ = region(pyy_prof_b, gas_m)
+    pt_d, _ = region(pyy_prof_b, dense_m)
     o = sim.observables()
     return CoexistenceResult(
         separated=sep, phi_gas=pg, phi_gas_err=pg_e, phi_dense=pd_, phi_dense_err=pd_e,
@@ -362,7 +399,10 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         time_measured=float(time), time_equilibrate=float(equilibrate), blocks=blocks, events=int(events),
         wall_s=_time.perf_counter() - t0,
         profile_x=xc.tolist(), profile_phi=mean_prof.tolist(),
-        profile_phi_err=(prof_b.std(0, ddof=1) / math.sqrt(blocks)).tolist(), profile_tx=tx_prof.tolist())
+        profile_phi_err=(prof_b.std(0, ddof=1) / math.sqrt(blocks)).tolist(), profile_tx=tx_prof.tolist(),
+        pressure_normal_gas=pn_g, pressure_normal_gas_err=pn_g_e, pressure_normal_dense=pn_d,
+        pressure_normal_dense_err=pn_d_e, pressure_tangential_gas=pt_g, pressure_tangential_dense=pt_d,
+        profile_pxx=pxx_prof_b.mean(0).tolist(), profile_pyy=pyy_prof_b.mean(0).tolist())
 
 
 def _psi6(pos, Lx, Ly):
@@ -448,3 +488,46 @@ def subbox_cumulants(sim, divisions=(4, 8), time: float = 200.0, equilibrate: fl
         cumulant_err=[_sem(U_b[d]) for d in divisions], m2=[_mean(m2_b[d]) for d in divisions],
         temperature=_mean(T_b), temperature_err=_sem(T_b), temperature_sum=_mean(Ts_b), phi=sim.phi, n=sim.n,
         bridge=sim.bridge, n_steps=sim.n_steps, time_measured=float(time), events=int(events))
+
+
+#: mechanical balance of a slab: |P_xx(dense) - P_xx(gas)| below this many combined errors ...
+BALANCE_SIGMA = 3.0
+#: ... plus this absolute tolerance [E_cb/d^2]
+BALANCE_ABS = 0.005
+
+
+def balance(r: CoexistenceResult) -> float:
+    """P_xx(dense plateau) - P_xx(gas plateau) [E_cb/d^2]: zero in a steady slab (momentum balance)."""
+    return r.pressure_normal_dense - r.pressure_normal_gas
+
+
+def is_balanced(r: CoexistenceResult) -> bool:
+    """A separated slab whose normal pressure is uniform within errors (or no slab at all)."""
+    if not r.separated:
+        return True
+    err = math.hypot(r.pressure_normal_dense_err, r.pressure_normal_gas_err)
+    return bool(abs(balance(r)) <= BALANCE_SIGMA * err + BALANCE_ABS)
+
+
+def equilibrate_balanced(sim, min_time: float = 100.0, max_time: float = 600.0, chunk: float = 100.0,
+                         log=None) -> tuple[float, bool, list]:
+    """Run a slab until its normal pressure is uniform (:func:`is_balanced`) on two consecutive
+    chunks, at least ``min_time`` and at most ``max_time`` time units.  The dense phase of the
+    driven wet discs is viscous: a slab started away from its steady density expands or
+    contracts for hundreds of time units, and its P_xx stays above the gas's until it stops.
+    Returns (time run, balanced, history of (time, phi_dense, phi_gas, P_xx dense - gas))."""
+    t0 = sim.time
+    hist = []
+    ok_prev = False
+    chunk = min(chunk, max_time)
+    if min_time > chunk:
+        sim.run(time=min_time - chunk)
+    while True:
+        r = measure(sim, time=chunk, equilibrate=0.0, blocks=4, psi6_every=0)
+        ok = is_balanced(r)
+        hist.append((sim.time - t0, r.phi_dense, r.phi_gas, balance(r)))
+        if log is not None:
+            log(hist[-1])
+        if (ok and ok_prev) or sim.time - t0 >= max_time - 1e-9:
+            return sim.time - t0, bool(ok and ok_prev), hist
+        ok_prev = ok

@@ -398,24 +398,37 @@ def _echo_task(params: dict) -> dict:
 
 #: parameters of a coexistence (slab) run, with defaults (wetgran.md.coexist)
 COEXIST_DEFAULTS = dict(n=4096, temperature=0.1, s_crit=0.07, aspect=4.0, phi=0.4, seed=0, thermostat_rate=1.0,
-                        delta=0.06, time=200.0, equilibrate=None, blocks=8, dt_sample=1.0)
+                        delta=0.06, time=200.0, equilibrate=None, blocks=8, dt_sample=1.0, equilibrate_max=None,
+                        phi_slab=0.70)
 
 
 def md_coexist(params: dict) -> dict:
     """One slab run (wetgran.md.coexist): the coexistence state, without the profile arrays
     (the profile is returned as space-separated strings ``profile_phi`` / ``profile_phi_err``)."""
-    from wetgran.md.coexist import measure, slab_simulation
+    from wetgran.md.coexist import equilibrate_balanced, measure, slab_simulation
     p = {**COEXIST_DEFAULTS, **params}
     model = model_params({k: v for k, v in params.items() if k in ("bridge", "n_steps")})
     sim = slab_simulation(n=int(p["n"]), temperature=float(p["temperature"]), s_crit=float(p["s_crit"]),
                           aspect=float(p["aspect"]), phi=float(p["phi"]), seed=int(p["seed"]),
                           bridge=model["bridge"], n_steps=model["n_steps"], delta=float(p["delta"]),
-                          thermostat_rate=float(p["thermostat_rate"]))
+                          thermostat_rate=float(p["thermostat_rate"]), phi_slab=float(p["phi_slab"]))
     eq = p["equilibrate"]
+    extra = {}
+    if p["equilibrate_max"] not in (None, ""):
+        # equilibrate until the normal pressure is uniform (mechanical balance), then measure
+        t_eq, ok, hist = equilibrate_balanced(sim, min_time=float(eq or 0.0), max_time=float(p["equilibrate_max"]))
+        extra = {"time_equilibrate_run": t_eq, "balanced_before": ok,
+                 "equilibration_history": " ".join(f"{t:.0f}:{pd:.4f}:{pg:.4f}:{b:.4f}" for t, pd, pg, b in hist)}
+        eq = 0.0
     res = measure(sim, time=float(p["time"]), equilibrate=None if eq in (None, "") else float(eq),
                   blocks=int(p["blocks"]), dt_sample=float(p["dt_sample"]))
+    from wetgran.md.coexist import balance, is_balanced
     d = res.to_dict(profile=True)
     out = {k: v for k, v in d.items() if not isinstance(v, list)}
+    out.update(extra)
+    out["pressure_balance"] = balance(res)
+    out["balanced"] = is_balanced(res)
+    out["profile_pxx"] = " ".join(f"{v:.5f}" for v in d["profile_pxx"])
     out["box_x"], out["box_y"] = d["box"]
     out["profile_phi"] = " ".join(f"{v:.5f}" for v in d["profile_phi"])
     out["profile_phi_err"] = " ".join(f"{v:.5f}" for v in d["profile_phi_err"])
