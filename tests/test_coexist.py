@@ -48,6 +48,22 @@ def test_homogeneous_fluid_is_not_separated_and_isotropic():
     assert r.bridge == "none"
 
 
+def test_local_pressure_profile_sums_to_the_box_pressure():
+    # the x-binned virial + kinetic profile is a partition of the box's exact virial pressure
+    sim = Simulation(n=512, phi=0.3, aspect=4.0, dry=True, free_cooling=True, seed=2)
+    r = measure(sim, time=10.0, equilibrate=0.0, blocks=2, dt_sample=0.25)
+    assert np.mean(r.profile_pxx) == pytest.approx(r.pressure_normal, rel=0.03)
+    assert np.mean(r.profile_pyy) == pytest.approx(r.pressure_tangential, rel=0.03)
+    # trajectories are unchanged by the profile slots (the kernel only adds to them)
+    a = Simulation(n=256, phi=0.4, temperature=0.3, seed=4)
+    b = Simulation(n=256, phi=0.4, temperature=0.3, seed=4)
+    from wetgran.md import _kernels as K
+    b._st.acc = np.concatenate([b._st.acc, np.zeros(20)])
+    a.run(events=20000)
+    b.run(events=20000)
+    assert np.array_equal(a._st.pos, b._st.pos) and b._st.acc[K.NACC:].any()
+
+
 def test_cold_slab_is_separated():
     # T_x = 0.08: bridges (E_cb/T = 12) cannot evaporate the slab within the run
     sim = slab_simulation(n=512, temperature=0.08, aspect=4, seed=1)
@@ -71,7 +87,7 @@ def test_cli_keys_and_bad_input(tmp_path):
               "n_steps", "separated"):
         assert k in d
     assert d["n"] == 300 and d["aspect"] == pytest.approx(3.0)
-    assert prof.read_text().splitlines()[0] == "x,phi,phi_err,temperature_x"
+    assert prof.read_text().splitlines()[0] == "x,phi,phi_err,temperature_x,pressure_xx,pressure_yy"
     for args, msg in ((["--temperature", "0"], "temperature must be in (0, inf)"),
                       (["--temperature", "0.1", "--aspect", "1"], "aspect must be in [2, 6]"),
                       (["--temperature", "0.1", "--n", "10"], "n must be an integer >= 256"),

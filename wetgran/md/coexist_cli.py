@@ -10,8 +10,8 @@ from ..tolerances import MD_N_STEPS
 
 #: keys printed (in this order) without --json, and always present in the JSON
 KEYS = ("phi_gas", "phi_gas_err", "phi_dense", "phi_dense_err", "temperature_gas", "temperature_dense",
-        "pressure_normal", "pressure_normal_err", "psi6_dense", "interface_width", "n", "aspect", "bridge",
-        "n_steps", "separated")
+        "pressure_normal", "pressure_normal_err", "pressure_normal_gas", "pressure_normal_dense", "balanced",
+        "psi6_dense", "interface_width", "n", "aspect", "bridge", "n_steps", "separated")
 
 
 def register(subparsers):
@@ -29,6 +29,9 @@ def register(subparsers):
     p.add_argument("--phi", type=float, default=0.4, help="mean packing fraction of the box (default 0.4)")
     p.add_argument("--time", type=float, default=200.0, help="measured simulated time (default 200)")
     p.add_argument("--equilibrate", type=float, default=None, help="simulated time run first (default time/4)")
+    p.add_argument("--equilibrate-max", dest="equilibrate_max", type=float, default=None,
+                   help="equilibrate (at least --equilibrate) until the normal pressure is uniform across the "
+                        "slab (mechanical balance), at most this simulated time")
     p.add_argument("--blocks", type=int, default=8, help="blocks for the error bars (default 8)")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--bridge", choices=("constant-force", "square-well"), default=None,
@@ -48,7 +51,7 @@ def _clean(d):
 
 
 def main(args) -> int:
-    from .coexist import measure, slab_simulation
+    from .coexist import equilibrate_balanced, is_balanced, measure, slab_simulation
 
     try:
         if not (math.isfinite(args.time) and args.time > 0):
@@ -56,16 +59,25 @@ def main(args) -> int:
         sim = slab_simulation(n=args.n, temperature=args.temperature, s_crit=args.s_crit, aspect=args.aspect,
                               phi=args.phi, seed=args.seed, bridge=args.bridge, n_steps=args.n_steps,
                               thermostat_rate=args.thermostat_rate)
-        res = measure(sim, time=args.time, equilibrate=args.equilibrate, blocks=args.blocks)
+        eq = args.equilibrate
+        extra = {}
+        if args.equilibrate_max is not None:
+            if not (math.isfinite(args.equilibrate_max) and args.equilibrate_max > 0):
+                raise ValueError(f"equilibrate_max must be in (0, inf), got {args.equilibrate_max}")
+            t_eq, ok, _ = equilibrate_balanced(sim, min_time=eq or 0.0, max_time=args.equilibrate_max)
+            extra = {"time_equilibrate": t_eq, "balanced_before": ok}
+            eq = 0.0
+        res = measure(sim, time=args.time, equilibrate=eq, blocks=args.blocks)
     except (ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2)
-    d = _clean(res.to_dict())
+    d = _clean({**res.to_dict(), "balanced": is_balanced(res), **extra})
     if args.profile_out:
         with open(args.profile_out, "w", newline="") as fh:
             w = csv.writer(fh, lineterminator="\n")
-            w.writerow(["x", "phi", "phi_err", "temperature_x"])
-            for row in zip(res.profile_x, res.profile_phi, res.profile_phi_err, res.profile_tx):
+            w.writerow(["x", "phi", "phi_err", "temperature_x", "pressure_xx", "pressure_yy"])
+            for row in zip(res.profile_x, res.profile_phi, res.profile_phi_err, res.profile_tx, res.profile_pxx,
+                           res.profile_pyy):
                 w.writerow([f"{v:.6g}" for v in row])
     if args.json:
         print(json.dumps(d, allow_nan=False))
