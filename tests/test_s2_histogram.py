@@ -70,3 +70,17 @@ def test_task_runs_and_returns_block_data():
     assert r["g0_fit"] == pytest.approx(r["g_c_virial"], rel=0.05)
     s = A.summary(pd.DataFrame([{**r, "s_max": 0.3}]))
     assert len(s) == 2 and np.isfinite(s.Z_free).all()
+
+
+def test_mean_abs_vr_microcanonical_by_sampling():
+    # Reference: direct sampling of the NVE velocity ensemble at zero momentum (n = 4 discs: uniform on the
+    # sphere sum v^2 = 2 n T in the zero-momentum subspace); <|v_r|> of one pair along a fixed direction.
+    rng = np.random.default_rng(3)
+    n, T = 4, 0.7
+    v = rng.standard_normal((400_000, n, 2))
+    v -= v.mean(axis=1, keepdims=True)
+    v *= np.sqrt(2 * n * T / np.sum(v**2, axis=(1, 2)))[:, None, None]
+    sample = np.mean(np.abs(v[:, 0, 0] - v[:, 1, 0]))
+    assert A.mean_abs_vr(T, n) == pytest.approx(sample, rel=3e-3)
+    gauss = 2 * math.sqrt(2 * T * n / (n - 1) / (2 * math.pi))
+    assert abs(sample / gauss - 1) > 0.03  # the n = 4 ensemble is visibly not Gaussian: the test can fail

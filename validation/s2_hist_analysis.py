@@ -31,6 +31,19 @@ DEFAULT = {"flux": (0.25, 0.005), "time": (0.25, 0.01)}
 GROUPS_PER_RUN = 6
 
 
+def mean_abs_vr(T, n):
+    """<|v_r|> of a pair [d/time] in the NVE ensemble of n equal discs (m = 1) at zero total
+    momentum and T = <v_x^2>: the velocities are uniform on the sphere sum v^2 = 2 n T of the
+    d = 2n - 2 dimensional zero-momentum subspace, and v_r = sqrt(2) x a unit projection, so
+    <|v_r|> = sqrt(2) R Gamma(d/2) / (sqrt(pi) Gamma((d+1)/2)) with R^2 = 2 n T.  This is
+    2 sqrt(w/(2 pi)) (the Gaussian value with w = 2 T n/(n-1)) times 1 + 1/(4d) + ...: the pair
+    flux that counts the crossings (g = crossings / (time x ideal length x <|v_r|>))."""
+    from scipy.special import gammaln
+    d = 2.0 * n - 2.0
+    R = math.sqrt(2.0 * n * T)
+    return math.sqrt(2.0) * R * math.exp(gammaln(d / 2) - gammaln((d + 1) / 2)) / math.sqrt(math.pi)
+
+
 def _arr(text):
     return np.array([float(v) for v in str(text).split()])
 
@@ -65,9 +78,7 @@ def load_blocks(raw: pd.DataFrame) -> dict:
             cr.append(c[gi].sum(0))
             tm.append(t[gi].sum())
             gct.append(np.sum(gc[gi] * t[gi]))
-            # relative-velocity variance per component 2 T N/(N-1) (zero total momentum, NVE)
-            w = 2.0 * np.mean(temp[gi]) * n / (n - 1)
-            n_k = L_edges * 2.0 * np.sqrt(w / (2.0 * math.pi))
+            n_k = L_edges * mean_abs_vr(np.mean(temp[gi]), n)
             norm = n_k if norm is None else norm
         phi = float(r["phi_actual"])
     return dict(pt=np.array(pt), cr=np.array(cr), tm=np.array(tm), gct=np.array(gct), flux=norm, ideal=ideal,

@@ -7,6 +7,7 @@ Status: ``reproduced`` (agrees within the paper's quoted digits or the stated to
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -38,6 +39,31 @@ def _z3_printed():
         return math.cos(ph) * math.sqrt(max(0.0, 1 - c * c)) * math.sin(theta_max(pp)) ** 2
 
     return 8.0 / math.pi**2 * integrate.quad(f, math.pi / 2, phi_max())[0]
+
+
+#: The simulated Z of study 2 (docs/validation.md), written by ``python -m validation.run_all s2h``.
+Z_SIM_TABLE = Path(__file__).resolve().parent.parent / "validation" / "results" / "s2_contact_slope_hist.csv"
+
+
+def _z_sim_row(zc):
+    """The paper's simulated Z = 2.0009 +- 0.0050 at phi = 0.097 (DefinitionZ, text after
+    Fig. chpEqStTestDepl) against this repository's MD (in-kernel pair flux, free fit)."""
+    desc = "simulated near-contact slope Z = -g'(0)/(phi g(0)^2) at phi = 0.097 (DefinitionZ), paper 2.0009 +- 0.0050"
+    try:
+        import csv
+        with open(Z_SIM_TABLE) as fh:
+            row = next(r for r in csv.DictReader(fh) if "flux" in r["method"])
+        z, e, sy = float(row["Z_free"]), float(row["Z_free_err"]), float(row["Z_free_sys"])
+        zx, ex = float(row["Z_sim"]), float(row["Z_sim_err"])
+    except (OSError, StopIteration, KeyError, ValueError):
+        return _row("Z_sim", desc, 2.0009, None, "differs", f"no simulation table ({Z_SIM_TABLE.name}); "
+                    "run python -m validation.run_all s2h")
+    err = math.hypot(e, sy)
+    status = "reproduced" if abs(z - 2.0009) <= 2 * math.hypot(err, 0.005) else "differs"
+    return _row("Z_sim", desc, 2.0009, z, status,
+                f"MD (in-kernel pair flux, N = 2048 dry monodisperse NVE): free fit {z:.4f} +- {e:.4f} (stat) +- {sy:.4f} "
+                f"(fit range, bin width), g(0) from the pressure {zx:.4f} +- {ex:.4f}; theory: simple 2, "
+                f"Z_corr = {zc:.4f}, Z_AO = {z_ao():.4f} (docs/validation.md, study 2)")
 
 
 def reproduce():
@@ -75,6 +101,7 @@ def reproduce():
     zc = z_corr(0.0)
     rows.append(_row("Z_corr", "Z_corr = Z_1 + Z_2 + Z_3 (line B of Fig. chpEqStTestDepl)", 2.127, zc,
                      "reproduced" if _close(zc, 2.127, 5e-4) else "differs", "sum of the three terms above"))
+    rows.append(_z_sim_row(zc))
     gu, gb, gv, gp = 0.8, 0.3, 1.07, 0.07 / 1.07
     det = float(np.linalg.det(hysteretic_matrix(gu, gb, gv, gp)))
     printed = gv * (2 + gp) * gb
