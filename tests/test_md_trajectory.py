@@ -102,7 +102,10 @@ def test_gsd_restart_continues_the_same_trajectory(tmp_path, wet):
 def test_light_frame_rebuilds_the_physical_state(tmp_path, wet):
     p = str(tmp_path / "l.gsd")
     a = Simulation.from_state(wet.state())
-    a.write_gsd(p, mode="w", state=False)
+    a.write_gsd(p, mode="w", state=False)   # frame 0 carries the state all the same
+    assert Simulation.from_gsd(p).init_method == "restored from GSD (bitwise)"
+    a.run(events=2000)
+    a.write_gsd(p, state=False)
     b = Simulation.from_gsd(p)
     assert b.init_method == "rebuilt from GSD"
     assert np.array_equal(b.state()["pos"], np.mod(a.state()["pos"], np.array(a.box)))
@@ -144,3 +147,46 @@ def test_bad_requests(tmp_path, wet):
         Simulation.from_gsd(p, temperature=2.0)
     with pytest.raises(ValueError, match="mode"):
         wet.write_gsd(p, mode="x")
+    # a file whose frame 0 has no engine state cannot take one later (gsd fills keys from frame 0)
+    q = str(tmp_path / "light0.gsd")
+    fr = gsd_hoomd.Frame()
+    fr.configuration.box = [10.0, 10.0, 0, 0, 0, 0]
+    fr.particles.N = 1
+    with gsd_hoomd.open(q, "w") as f:
+        f.append(fr)
+    with pytest.raises(ValueError, match="state: frame 0"):
+        wet.write_gsd(q)
+
+
+def _md(argv, capsys):
+    import argparse
+    from wetgran.md import cli
+    p = argparse.ArgumentParser(prog="wetgran")
+    cli.register(p.add_subparsers(dest="command", required=True))
+    args = p.parse_args(["md"] + argv)
+    assert args.func(args) == 0
+    return capsys.readouterr().out
+
+
+def test_cli_gsd_every_and_restart(tmp_path, capsys):
+    p = str(tmp_path / "cli.gsd")
+    base = ["--n", "100", "--phi", "0.35", "--temperature", "0.3", "--seed", "4", "--equilibrate-events", "2000"]
+    _md(base + ["--time", "1.0", "--events", "10000000", "--gsd", p, "--gsd-every", "0.25", "--json"], capsys)
+    with gsd_hoomd.open(p, "r") as f:
+        times = [float(fr.log["wetgran/time"][0]) for fr in f]
+        flags = [int(fr.log["wetgran/has_state"][0]) for fr in f]
+    # frame 0 at the start of the measurement, then every 0.25 until 1.0 (state in the first and last)
+    assert len(times) == 5 and np.allclose(np.diff(times), 0.25, rtol=0, atol=1e-9)
+    assert flags == [1, 0, 0, 0, 1]
+    # reference: the same continuation in-process from the file's last frame
+    ref = Simulation.from_gsd(p)
+    ref.run(events=0)
+    ref.reset_measurements()
+    ref.run(events=3000)
+    _md(["--restart", p, "--gsd", p, "--events", "3000", "--json"], capsys)
+    with gsd_hoomd.open(p, "r") as f:
+        assert len(f) == 6
+        last = f[-1].log
+    st = ref.state()
+    for k in ("pos", "vel", "rng", "acc", "cnt", "heap", "etime"):
+        assert np.array_equal(last["wetgran/state/" + k], st[k]), k

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 
@@ -55,7 +56,19 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--mass-scaling", dest="mass_scaling", action="store_true",
                    help="masses proportional to d^2")
     p.add_argument("--equilibrate-events", dest="equilibrate_events", type=int, default=None,
-                   help="events run before measuring (default: 20 per particle)")
+                   help="events run before measuring (default: 20 per particle; 0 with --restart)")
+    p.add_argument("--gsd", default=None, metavar="PATH",
+                   help="write a HOOMD-blue GSD trajectory of the measurement run (OVITO, freud, HOOMD read it); "
+                        "the last frame holds the engine state for a bitwise --restart")
+    p.add_argument("--gsd-every", dest="gsd_every", type=float, default=None, metavar="DT",
+                   help="with --gsd: a frame every DT time units (default: first and last frame only)")
+    p.add_argument("--restart", default=None, metavar="PATH",
+                   help="continue from the last frame of a GSD file (system and model from the file; "
+                        "the model options above are ignored); with --gsd PATH the same file is appended to")
+    p.epilog = ("JSON keys: time = simulated time since creation; time_measured = simulated time of the "
+                "measurement window (elapsed: the same, old name, kept one release); wall_time = wall-clock seconds "
+                "in the kernels. Requests beyond this machine (memory, or more than a day of running) are "
+                "refused at once (wetgran.md.limits).")
     p.set_defaults(func=main)
     return p
 
@@ -70,31 +83,84 @@ def _clean(x):
     return x
 
 
+def _check(args):
+    """Argument checks, including the machine's limits (before anything is allocated)."""
+    from . import limits
+    if args.events is not None and args.events < 0:
+        raise ValueError(f"events must be an integer >= 0, got {args.events}")
+    if args.time is not None and not (math.isfinite(args.time) and args.time >= 0):
+        raise ValueError(f"time must be in [0, inf), got {args.time}")
+    eq = args.equilibrate_events
+    if eq is not None and eq < 0:
+        raise ValueError(f"equilibrate_events must be an integer >= 0, got {eq}")
+    if args.gsd_every is not None:
+        if args.gsd is None:
+            raise ValueError("gsd_every needs --gsd PATH")
+        if not (math.isfinite(args.gsd_every) and args.gsd_every > 0):
+            raise ValueError(f"gsd_every must be in (0, inf), got {args.gsd_every}")
+    if args.restart is None:
+        if args.n >= 2:
+            limits.check_memory(args.n)
+            limits.check_run(args.n, args.phi, args.temperature, events=20 * args.n if eq is None else eq,
+                             init=True, name="n" if eq is None else "equilibrate_events")
+            limits.check_run(args.n, args.phi, args.temperature, events=args.events, time=args.time)
+    return eq
+
+
+def _measure(sim, args):
+    """The measurement run, with GSD frames at its start, every --gsd-every and at its end."""
+    from .trajectory import TrajectoryWriter
+    if args.gsd is None:
+        sim.run(events=args.events, time=args.time)
+        return
+    append = args.restart is not None and os.path.abspath(args.restart) == os.path.abspath(args.gsd)
+    ev_left = args.events
+    every = args.gsd_every
+    with TrajectoryWriter(args.gsd, "a" if append else "w") as w:
+        if not append:
+            w.append(sim)   # frame 0 (always with the engine state)
+        k = 0
+        while True:
+            # chunk k covers [k every, (k+1) every) of the window; counted, not summed, so that
+            # round-off in the clock cannot add a sliver of a chunk
+            if args.time is None:
+                dt, last = every, every is None
+            else:
+                step = every or args.time
+                dt = min(step, args.time - k * step)
+                last = (k + 1) * step >= args.time * (1 - 1e-12)
+            ev = sim.run(events=ev_left, time=dt)
+            k += 1
+            ev_left -= ev
+            done = last or ev_left <= 0
+            w.append(sim, state=done)   # the last frame carries the engine state (bitwise restart)
+            if done:
+                return
+
+
 def main(args) -> int:
     """Run the simulation described by ``args``; print results.  Exit code 2 on bad input."""
-    from .simulation import Simulation
-
     try:
-        if args.events is not None and args.events < 0:
-            raise ValueError(f"events must be an integer >= 0, got {args.events}")
-        if args.time is not None and not (math.isfinite(args.time) and args.time >= 0):
-            raise ValueError(f"time must be in [0, inf), got {args.time}")
-        eq = args.equilibrate_events
-        if eq is not None and eq < 0:
-            raise ValueError(f"equilibrate_events must be an integer >= 0, got {eq}")
+        eq = _check(args)
+        from .simulation import Simulation
         t0 = time.perf_counter()
-        sim = Simulation(n=args.n, phi=args.phi, temperature=args.temperature,
-                         s_crit=args.s_crit, n_steps=args.n_steps, bridge=args.bridge, dry=args.dry,
-                         delta=args.delta, mass_scaling=args.mass_scaling,
-                         thermostat_rate=args.thermostat_rate, free_cooling=args.free_cooling,
-                         seed=args.seed)
+        if args.restart is not None:
+            sim = Simulation.from_gsd(args.restart)
+        else:
+            sim = Simulation(n=args.n, phi=args.phi, temperature=args.temperature,
+                             s_crit=args.s_crit, n_steps=args.n_steps, bridge=args.bridge, dry=args.dry,
+                             delta=args.delta, mass_scaling=args.mass_scaling,
+                             thermostat_rate=args.thermostat_rate, free_cooling=args.free_cooling,
+                             seed=args.seed)
         t_init = time.perf_counter() - t0
-    except (ValueError, RuntimeError) as exc:  # CompressionError is a ValueError
-        print(f"error: {exc}", file=sys.stderr)
+        if eq is None:
+            eq = 0 if args.restart is not None else 20 * sim.n
+        sim.run(events=eq)
+        sim.reset_measurements()
+        _measure(sim, args)
+    except (ValueError, RuntimeError, OSError) as exc:  # CompressionError and LimitError are ValueErrors
+        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
         raise SystemExit(2)
-    sim.run(events=20 * sim.n if eq is None else eq)
-    sim.reset_measurements()
-    sim.run(events=args.events, time=args.time)
     obs = sim.observables_json()
     obs["init_seconds"] = t_init
     obs["init_method"] = sim.init_method

@@ -14,7 +14,7 @@ and, under ``log/wetgran/``, what is needed to continue the run:
 * always: ``time`` [time] (float64), ``position`` and ``velocity`` (N,2) float64 (the float32
   schema fields round at 1e-7 L: contacts would overlap), ``bond_steps`` (M,) the staircase
   interval k of each bridge, ``params`` (see :data:`PARAMS`), ``has_state`` (1 or 0);
-* with ``state=True`` (default): ``state/<key>`` for every array of
+* with ``state=True`` (default; always in frame 0): ``state/<key>`` for every array of
   :meth:`Simulation.state` -- event queue, cell lists, local times, in-kernel RNG state,
   accumulators -- so that :func:`from_gsd` continues the trajectory **bitwise** (as
   :meth:`Simulation.from_state` does).  Without it a restart rebuilds the event queue from
@@ -22,6 +22,8 @@ and, under ``log/wetgran/``, what is needed to continue the run:
   statistically equivalent continuation, not the same trajectory.
 
 A frame without the engine state costs about 60 bytes per particle, with it about 400.
+gsd fills a log key missing from a frame from frame 0, so frame 0 always carries the state
+and later light frames are told apart by ``has_state`` = 0.
 """
 from __future__ import annotations
 
@@ -112,8 +114,18 @@ class TrajectoryWriter:
         self._f = _gsd().open(path, mode)
 
     def append(self, sim, state: bool = True) -> int:
-        """Append the current state as a frame; returns its frame index."""
-        self._f.append(make_frame(sim, state))
+        """Append the current state as a frame; returns its frame index.
+
+        The first frame of a file always carries the engine state: gsd readers fill a log
+        key missing from a frame from frame 0, so every key must be there.
+        """
+        f = self._f
+        if len(f) == 0:
+            state = True
+        elif state and not f.file.chunk_exists(frame=0, name="log/" + _STATE + "pos"):
+            raise ValueError(f"state: frame 0 of {self.path} has no engine state, so later frames cannot carry "
+                             "it (gsd fills missing log keys from frame 0); use state=False or a new file")
+        f.append(make_frame(sim, state))
         self._f.flush()
         return len(self._f) - 1
 

@@ -1,4 +1,4 @@
-"""``python -m wetgran sweep``: a grid of MD runs on dask.distributed, resumable CSV output.
+"""``python -m wetgran sweep``: a grid of MD runs on dask.distributed, resumable CSV or Parquet output.
 
 List syntax for grid options: ``0.1,0.2,0.4`` (values), ``0.1:0.5:5`` (start:stop:count,
 inclusive linspace); ``--seeds`` also takes ``0-3`` (inclusive range); ``--n-seeds 4`` = 0..3.
@@ -120,10 +120,12 @@ def cmd_sweep(args) -> int:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
-        "sweep", help="grid of MD runs on dask.distributed (resumable CSV, one row per run)",
+        "sweep", help="grid of MD runs on dask.distributed (resumable CSV or Parquet, one row per run)",
         description="Run a grid of MD simulations (phi x temperature x s_crit x n x thermostat_rate x delta x seeds) "
                     "on dask.distributed: a LocalCluster by default, --scheduler ADDRESS for an existing cluster. "
-                    "Rows are appended to --out as runs finish; finished points are skipped on restart. "
+                    "Rows are written to --out as runs finish; finished points are skipped on restart. "
+                    "Grids beyond this machine (memory of N x workers, a run longer than a day, a sweep longer "
+                    "than a week) are refused at once (wetgran.md.limits). "
                     "Lists: a,b,c or start:stop:count.")
     for dest, opt, hlp, req in _AXES:
         p.add_argument(f"--{opt}", dest=dest, default=None, required=req, help=hlp)
@@ -138,7 +140,9 @@ def register(subparsers) -> None:
                    help="steps of the constant-force staircase (default: the converged wetgran.tolerances.MD_N_STEPS)")
     p.add_argument("--dry", action="store_true", help="dry hard discs (no bridges)")
     p.add_argument("--free-cooling", action="store_true", help="no thermostat (NVE when --dry)")
-    p.add_argument("--out", default="sweep.csv", help="results CSV, appended and resumed (default sweep.csv)")
+    p.add_argument("--out", default="sweep.csv",
+                   help="results file, resumed: Parquet when the name ends in .parquet, CSV (appended) otherwise "
+                        "(default sweep.csv)")
     p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (default: LocalCluster)")
     p.add_argument("--connect-timeout", type=float, default=10.0, help="seconds to reach --scheduler (default 10)")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster worker processes (default 2)")

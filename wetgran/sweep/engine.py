@@ -3,7 +3,8 @@
 * :func:`expand_grid` -- the Cartesian product of parameter lists (plus fixed values), validated.
 * :func:`point_key` -- a stable key (hash of the task name and the parameter tuple); a
   results file is resumed by skipping the keys already finished with status ``ok``.
-* :class:`ResultWriter` -- one CSV row per run, appended (and flushed) as each run finishes.
+* :class:`ResultWriter` -- one CSV row per run, appended (and flushed) as each run finishes
+  (:class:`~wetgran.sweep.results.ParquetResultWriter` when the file name ends in ``.parquet``).
 * :func:`run_sweep` -- submit the unfinished points to a ``LocalCluster`` (default) or an
   existing scheduler, write rows in completion order (``as_completed``), show a progress bar.
 """
@@ -22,6 +23,9 @@ import traceback
 from dataclasses import dataclass, field
 
 from ..domain import in_interval
+from . import budget
+from .results import ParquetResultWriter, is_parquet
+from .results import load_results as _load_results
 from .tasks import MD_DEFAULTS, RUN_DEFAULTS, TASKS, model_params
 
 #: columns that lead every results file
@@ -154,6 +158,10 @@ def expand_grid(grid: dict, fixed: dict | None = None, task: str = "md") -> list
             except ValueError as exc:
                 raise GridError(str(exc)) from None
         _check_point(p, task)
+        try:
+            budget.check_point(p, task)   # this machine's memory and one-run time limits
+        except ValueError as exc:
+            raise GridError(str(exc)) from None
         points.append(p)
     return points
 
@@ -336,7 +344,11 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
     d = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(d):
         raise GridError(f"directory of --out does not exist: {d}")
-    writer = ResultWriter(out, resume=resume)
+    try:   # before the writer, which may remove the old file
+        budget.check_points(points, task, n_workers, time=False)
+    except ValueError as exc:
+        raise GridError(str(exc)) from None
+    writer = ParquetResultWriter(out, resume=resume) if is_parquet(out) else ResultWriter(out, resume=resume)
     done = writer.done_keys()
     keyed = []
     seen = set()
@@ -353,6 +365,10 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
         seen.add(k)
         keyed.append((k, p))
     todo = [(k, p) for k, p in keyed if k not in done]
+    try:
+        budget.check_points([p for _, p in todo], task, n_workers)
+    except ValueError as exc:
+        raise GridError(str(exc)) from None
     if order == "reverse":
         todo = todo[::-1]
     skipped = len(keyed) - len(todo)
@@ -399,6 +415,5 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
 
 
 def load_results(path: str):
-    """The results file as a pandas DataFrame (status column included)."""
-    import pandas as pd
-    return pd.read_csv(path)
+    """The results file (CSV, or Parquet when the name ends in .parquet) as a pandas DataFrame."""
+    return _load_results(path)

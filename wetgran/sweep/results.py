@@ -1,0 +1,80 @@
+"""Sweep results files: CSV (appended row by row) or Parquet (``--out`` ending in ``.parquet``).
+
+Both are resumable: the rows already in the file are read back and the points finished
+with status ``ok`` are skipped.  ``run_sweep`` picks the format from the file name (:func:`is_parquet`);
+:func:`load_results` reads either into a pandas DataFrame.
+
+Parquet cannot be appended to, so :class:`ParquetResultWriter` keeps the rows and rewrites
+the file atomically (temporary file + rename) after every finished run: the file on disk is
+always a complete, valid Parquet table, and a killed sweep loses no finished row.  Values
+keep their types (numbers, bools, strings); a column whose values mix types that Arrow
+cannot hold together is stored as strings.
+"""
+from __future__ import annotations
+
+import math
+import os
+
+
+def is_parquet(path) -> bool:
+    return str(path).lower().endswith(".parquet")
+
+
+def _column(values):
+    import pyarrow as pa
+    try:
+        return pa.array(values, from_pandas=True)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, TypeError, ValueError):
+        return pa.array([None if v is None or (isinstance(v, float) and math.isnan(v)) else str(v) for v in values],
+                        type=pa.string())
+
+
+class ParquetResultWriter:
+    """Parquet results file with the interface of :class:`wetgran.sweep.engine.ResultWriter`."""
+
+    def __init__(self, path: str, resume: bool = True):
+        self.path = path
+        self.header: list[str] = []
+        self.rows: list[dict] = []
+        if resume and os.path.exists(path) and os.path.getsize(path) > 0:
+            import pyarrow.parquet as pq
+            try:
+                table = pq.read_table(path)
+            except Exception as exc:  # noqa: BLE001 - any unreadable file
+                raise ValueError(f"{path} exists but is not a Parquet file ({type(exc).__name__}); "
+                                 "use another --out or --no-resume") from None
+            self.header = list(table.column_names)
+            if "key" not in self.header or "status" not in self.header:
+                raise ValueError(f"{path} exists but is not a sweep results file (no key/status columns); "
+                                 "use another --out or --no-resume")
+            self.rows = [r for r in table.to_pylist() if r.get("key")]
+        elif not resume and os.path.exists(path):
+            os.remove(path)
+
+    def done_keys(self) -> set[str]:
+        return {r["key"] for r in self.rows if r.get("status") == "ok"}
+
+    def _rewrite(self):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+        cols = {k: _column([r.get(k) for r in self.rows]) for k in self.header}
+        tmp = self.path + ".tmp"
+        pq.write_table(pa.table(cols), tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
+
+    def add(self, row: dict) -> None:
+        row = {k: (v.item() if hasattr(v, "item") and not isinstance(v, (list, dict)) else v) for k, v in row.items()}
+        self.rows = [r for r in self.rows if r.get("key") != row["key"]]   # a rerun replaces its old row
+        self.rows.append(row)
+        self.header += [k for k in row if k not in self.header]
+        self._rewrite()
+
+
+def load_results(path: str):
+    """A results file (CSV or Parquet, by its name) as a pandas DataFrame (status column included)."""
+    import pandas as pd
+    if is_parquet(path):
+        return pd.read_parquet(path)
+    return pd.read_csv(path)
