@@ -63,3 +63,16 @@ def test_sweep_resumes_in_either_format(tmp_path, client, suffix):
     if suffix == ".parquet":
         import pyarrow.parquet as pq
         assert pq.read_table(out).num_rows == 8   # a real Parquet file
+
+
+def test_throttled_rewrites_lose_nothing_at_close(tmp_path, monkeypatch):
+    from wetgran.sweep import results
+    monkeypatch.setattr(results, "REWRITE_ALL_ROWS", 2)
+    monkeypatch.setattr(results, "REWRITE_INTERVAL", 1e9)
+    p = str(tmp_path / "t.parquet")
+    w = ParquetResultWriter(p)
+    for k in range(5):
+        w.add({"key": f"k{k}", "status": "ok", "x": float(k)})
+    assert len(load_results(p)) == 2     # the rows after the second wait for close()
+    w.close()
+    assert list(load_results(p)["x"]) == [0.0, 1.0, 2.0, 3.0, 4.0]

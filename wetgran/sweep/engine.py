@@ -405,6 +405,8 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
                 bar.update(res.failed)
         finally:
             bar.close()
+            if hasattr(writer, "close"):
+                writer.close()   # Parquet: rows of throttled rewrites
     finally:
         if own_client is not None:
             own_client.close()

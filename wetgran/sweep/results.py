@@ -6,7 +6,10 @@ with status ``ok`` are skipped.  ``run_sweep`` picks the format from the file na
 
 Parquet cannot be appended to, so :class:`ParquetResultWriter` keeps the rows and rewrites
 the file atomically (temporary file + rename) after every finished run: the file on disk is
-always a complete, valid Parquet table, and a killed sweep loses no finished row.  Values
+always a complete, valid Parquet table, and a killed sweep loses no finished row.  Above
+:data:`REWRITE_ALL_ROWS` rows the rewrite is throttled to one per :data:`REWRITE_INTERVAL`
+seconds (and one at ``close``), so a huge grid does not spend its time rewriting; a kill then
+loses at most that many seconds of rows, which the resumed sweep reruns.  Values
 keep their types (numbers, bools, strings); a column whose values mix types that Arrow
 cannot hold together is stored as strings.
 """
@@ -14,6 +17,12 @@ from __future__ import annotations
 
 import math
 import os
+import time
+
+#: tables up to this many rows are rewritten after every run [-]
+REWRITE_ALL_ROWS: int = 2000
+#: above it, at most one rewrite per this many seconds [s]
+REWRITE_INTERVAL: float = 5.0
 
 
 def is_parquet(path) -> bool:
@@ -36,6 +45,8 @@ class ParquetResultWriter:
         self.path = path
         self.header: list[str] = []
         self.rows: list[dict] = []
+        self._last = 0.0
+        self._dirty = False
         if resume and os.path.exists(path) and os.path.getsize(path) > 0:
             import pyarrow.parquet as pq
             try:
@@ -63,13 +74,22 @@ class ParquetResultWriter:
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, self.path)
+        self._last = time.monotonic()
+        self._dirty = False
+
+    def close(self) -> None:
+        """Write the rows not yet on disk (throttled rewrites)."""
+        if self._dirty:
+            self._rewrite()
 
     def add(self, row: dict) -> None:
         row = {k: (v.item() if hasattr(v, "item") and not isinstance(v, (list, dict)) else v) for k, v in row.items()}
         self.rows = [r for r in self.rows if r.get("key") != row["key"]]   # a rerun replaces its old row
         self.rows.append(row)
         self.header += [k for k in row if k not in self.header]
-        self._rewrite()
+        self._dirty = True
+        if len(self.rows) <= REWRITE_ALL_ROWS or time.monotonic() - self._last >= REWRITE_INTERVAL:
+            self._rewrite()
 
 
 def load_results(path: str):
