@@ -96,11 +96,16 @@ class CoexistenceResult:
     pressure_tangential_dense: float = float("nan")
     profile_pxx: list = field(repr=False, default_factory=list)
     profile_pyy: list = field(repr=False, default_factory=list)
+    #: integral of the thermostat force density -rate rho u from the far gas to the slab centre
+    #: [E_cb/d^2]: the P_xx jump a net outward (evaporating) or inward (condensing) flow supports
+    thermostat_drag: float = float("nan")
+    profile_momentum: list = field(repr=False, default_factory=list)
 
     def to_dict(self, profile: bool = False) -> dict:
         d = asdict(self)
         if not profile:
-            for k in ("profile_x", "profile_phi", "profile_phi_err", "profile_tx", "profile_pxx", "profile_pyy"):
+            for k in ("profile_x", "profile_phi", "profile_phi_err", "profile_tx", "profile_pxx", "profile_pyy",
+                      "profile_momentum"):
                 d.pop(k)
         return d
 
@@ -238,7 +243,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     base_acc = st.acc
     st.acc = np.concatenate([base_acc[:K.NACC], np.zeros(2 * nb)])   # + virial x-profile slots
     shift_w = Lx / nb
-    vxx_b, vyy_b = [], []
+    vxx_b, vyy_b, mom_b = [], [], []
     per_block = time / blocks
     samples = max(2, int(round(per_block / dt_sample)))
     dt = per_block / samples
@@ -257,6 +262,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         disp = np.zeros((n, 2))
         vxx = np.zeros(nb)
         vyy = np.zeros(nb)
+        mom = np.zeros(nb)
         prev = None
         start_bins = None
         for k in range(samples):
@@ -274,6 +280,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
             prof += np.bincount(ib, weights=area_i, minlength=nb)
             v = st.vel
             kx += np.bincount(ib, weights=st.mass * v[:, 0] ** 2, minlength=nb)
+            mom += np.bincount(ib, weights=st.mass * v[:, 0], minlength=nb)
             ky += np.bincount(ib, weights=st.mass * v[:, 1] ** 2, minlength=nb)
             cnt += np.bincount(ib, minlength=nb)
             if prev is not None:
@@ -294,6 +301,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
             if progress is not None:
                 progress(done / (blocks * samples))
         o = sim.observables()
+        mom_b.append(mom / (samples * bin_area))
         vxx_b.append(vxx / per_block)
         vyy_b.append(vyy / per_block)
         prof_b.append(prof / (samples * bin_area))
@@ -379,6 +387,13 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         v = pb[:, m].mean(1)
         return _mean(v), _sem(v)
 
+    # thermostat drag: the Andersen kicks exert -rate * (momentum density) on the mean flow; its
+    # integral from the far gas (x = 0 or Lx) to the slab centre is the jump of P_xx it supports
+    rate_pp = float(st.meta[3])
+    mom_mean = np.array(mom_b).mean(0)
+    half = xc < Lx / 2
+    dxb = Lx / nb
+    drag = 0.5 * (-rate_pp * np.sum(mom_mean[half]) * dxb + rate_pp * np.sum(mom_mean[~half]) * dxb)
     pn_g, pn_g_e = region(pxx_prof_b, gas_m)
     pn_d, pn_d_e = region(pxx_prof_b, dense_m)
     pt_g, _ = region(pyy_prof_b, gas_m)
@@ -402,7 +417,8 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         profile_phi_err=(prof_b.std(0, ddof=1) / math.sqrt(blocks)).tolist(), profile_tx=tx_prof.tolist(),
         pressure_normal_gas=pn_g, pressure_normal_gas_err=pn_g_e, pressure_normal_dense=pn_d,
         pressure_normal_dense_err=pn_d_e, pressure_tangential_gas=pt_g, pressure_tangential_dense=pt_d,
-        profile_pxx=pxx_prof_b.mean(0).tolist(), profile_pyy=pyy_prof_b.mean(0).tolist())
+        profile_pxx=pxx_prof_b.mean(0).tolist(), profile_pyy=pyy_prof_b.mean(0).tolist(),
+        thermostat_drag=float(drag), profile_momentum=mom_mean.tolist())
 
 
 def _psi6(pos, Lx, Ly):

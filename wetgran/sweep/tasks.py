@@ -24,7 +24,7 @@ from ..tolerances import MD_N_STEPS
 BLOCK_MEAN = ("temperature", "temperature_sum", "pressure", "compressibility", "bridges_per_particle")
 #: observables summed over blocks (event counters)
 BLOCK_SUM = ("events", "collisions", "bridge_formations", "steps_in", "steps_out", "reflections", "ruptures",
-             "thermostat_kicks", "cell_crossings", "stale_events", "elapsed")
+             "thermostat_kicks", "cell_crossings", "stale_events", "elapsed", "time_measured")
 #: observables taken from the state at the end of the run
 FINAL = ("time", "temperature_instant", "bridges_per_particle_instant", "bridges", "bond_overflows",
          "kinetic_energy", "potential_energy", "dissipated_energy", "thermostat_work", "energy_drift", "max_overlap")
