@@ -1,9 +1,9 @@
 """Study 7: Binder cumulants of sub-box densities near the top of the binodal (s_crit = 0.07).
 
 Constant-force bridges (n_steps = MD_N_STEPS = 16), Andersen rate 1, polydispersity 0.06, square
-periodic box, N = 2048, started homogeneous at phi = 0.33 (about the rectilinear diameter of the
+periodic box, N = 1024, started homogeneous at phi = 0.33 (about the rectilinear diameter of the
 slab runs), 150 time units of equilibration, 250 measured in 5 blocks, sampled every time unit;
-the box (side L = 71 d) cut into 4 x 4 and 8 x 8 sub-boxes (sides L/4 = 18 d, L/8 = 9 d)
+the box (side L = 49 d) cut into 4 x 4 and 8 x 8 sub-boxes (sides L/4 = 12 d, L/8 = 6 d)
 (wetgran.md.coexist.subbox_cumulants).  Columns of results/binder.csv: temperature (target),
 measured_temperature (T_x), temperature_sum, U_4, U_4_err, U_8, U_8_err, m2_4, m2_8, L_4, L_8, phi,
 n, s_crit, bridge, n_steps, status.
@@ -14,14 +14,14 @@ from wetgran.tolerances import MD_N_STEPS
 
 NAME = "binder"
 TASK = "subbox"
-T_TARGET = [0.3, 0.45, 0.38, 0.55, 0.7]
+T_TARGET = [0.3, 0.45, 0.38, 0.55]
 
 
 def points(size="full"):
     if size == "tiny":
         return [dict(n=300, phi=0.33, temperature=0.3, s_crit=0.07, seed=0, time=4.0, equilibrate=1.0, blocks=2,
                      divisions="2 4", bridge="constant-force", n_steps=MD_N_STEPS)]
-    return [dict(n=2048, phi=0.33, temperature=t, s_crit=0.07, seed=0, time=250.0, equilibrate=150.0, blocks=5,
+    return [dict(n=1024, phi=0.33, temperature=t, s_crit=0.07, seed=0, time=250.0, equilibrate=150.0, blocks=5,
                  divisions="4 8", bridge="constant-force", n_steps=MD_N_STEPS) for t in T_TARGET]
 
 
