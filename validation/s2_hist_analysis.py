@@ -13,7 +13,7 @@ for two estimators of g(s) and two ways of fixing the intercept:
 Errors: jackknife over groups of blocks (each run's blocks cut into 6 consecutive groups).
 Systematics: the fit range s_fit and the bin width (edge spacing; for ``flux`` every k-th
 edge, for ``time`` k bins merged), each varied around the default (s_fit = 0.25, width 0.005
-for flux and 0.01 for time).
+for flux and 0.01 for time); and the fit model (a cubic in ln g, rows with ``order`` 3).
 """
 from __future__ import annotations
 
@@ -102,20 +102,40 @@ def _g(B, sel, estimator, width):
     return s, p / (T * ideal), p
 
 
-def z_estimates(B, sel, estimator, s_fit, width):
+def _fit(s, g, c, phi, s_fit, order, g0=None):
+    """Weighted polynomial fit of ln g on s < s_fit (order 2: fit_contact_slope; order 3: a cubic):
+    (g0, Z = -g'(0)/(phi g0^2))."""
+    if order == 2:
+        g0f, _, z = fit_contact_slope(s, g, c, phi, s_fit, g0=g0)
+        return g0f, z
+    sel = (s < s_fit) & (c > 0)
+    w = np.sqrt(c[sel])
+    y = np.log(g[sel])
+    x = s[sel]
+    if g0 is None:
+        A = np.vstack([np.ones(x.size), x, x**2, x**3]).T
+        coef = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)[0]
+        g0, slope = math.exp(coef[0]), coef[1]
+    else:
+        A = np.vstack([x, x**2, x**3]).T
+        slope = np.linalg.lstsq(A * w[:, None], (y - math.log(g0)) * w, rcond=None)[0][0]
+    return g0, -slope / (phi * g0)
+
+
+def z_estimates(B, sel, estimator, s_fit, width, order=2):
     """(Z_free, Z_fixed, g0_fit, g_c from P) for the groups ``sel``."""
     s, g, w = _g(B, sel, estimator, width)
     gc = B["gct"][sel].sum() / B["tm"][sel].sum()
-    g0, _, zf = fit_contact_slope(s, g, w, B["phi"], s_fit)
-    _, _, zx = fit_contact_slope(s, g, w, B["phi"], s_fit, g0=gc)
+    g0, zf = _fit(s, g, w, B["phi"], s_fit, order)
+    _, zx = _fit(s, g, w, B["phi"], s_fit, order, g0=gc)
     return zf, zx, g0, gc
 
 
-def jackknife(B, estimator, s_fit, width):
+def jackknife(B, estimator, s_fit, width, order=2):
     """Estimates from all groups and their jackknife standard errors (leave one group out)."""
     G = B["tm"].size
-    full = np.array(z_estimates(B, np.arange(G), estimator, s_fit, width))
-    loo = np.array([z_estimates(B, np.delete(np.arange(G), i), estimator, s_fit, width) for i in range(G)])
+    full = np.array(z_estimates(B, np.arange(G), estimator, s_fit, width, order))
+    loo = np.array([z_estimates(B, np.delete(np.arange(G), i), estimator, s_fit, width, order) for i in range(G)])
     err = np.sqrt((G - 1) / G * np.sum((loo - loo.mean(0)) ** 2, axis=0))
     return full, err
 
@@ -128,20 +148,26 @@ def systematics(raw: pd.DataFrame) -> pd.DataFrame:
         for s_fit in S_FIT:
             for w in WIDTH:
                 (zf, zx, g0, gc), (ezf, ezx, eg0, egc) = jackknife(B, est, s_fit, w)
-                rows.append(dict(estimator=est, s_fit=s_fit, width=w, Z_free=zf, Z_free_err=ezf, Z_fixed=zx,
+                rows.append(dict(estimator=est, order=2, s_fit=s_fit, width=w, Z_free=zf, Z_free_err=ezf, Z_fixed=zx,
                                  Z_fixed_err=ezx, g0_fit=g0, g0_fit_err=eg0, gc_virial=gc, gc_virial_err=egc,
                                  default=(s_fit, w) == DEFAULT[est]))
+    for s_fit in (0.2, 0.25, 0.3):  # fit model: a cubic in ln g (flux, finest edges)
+        (zf, zx, g0, gc), (ezf, ezx, eg0, egc) = jackknife(B, "flux", s_fit, 0.005, order=3)
+        rows.append(dict(estimator="flux", order=3, s_fit=s_fit, width=0.005, Z_free=zf, Z_free_err=ezf, Z_fixed=zx,
+                         Z_fixed_err=ezx, g0_fit=g0, g0_fit_err=eg0, gc_virial=gc, gc_virial_err=egc, default=False))
     return pd.DataFrame(rows)
 
 
 def _spread(t, est, col):
     """Largest |Z - Z_default| over the one-at-a-time variations of s_fit (0.15 ... 0.3) and width
-    (0.005 ... 0.02) around the default."""
+    (0.005 ... 0.02) around the default, and over the cubic fits (fit model)."""
     s0, w0 = DEFAULT[est]
-    d = t[(t.estimator == est)]
+    d = t[t.estimator == est]
+    cubic = d[d.order == 3] if "order" in d else d.iloc[:0]
+    d = d[d.order == 2] if "order" in d else d
     ref = float(d[d.default][col].iloc[0])
     var = d[((d.s_fit == s0) & (d.width <= 0.02 + 1e-12)) | ((d.width == w0) & (d.s_fit >= 0.15 - 1e-12))]
-    return float(np.max(np.abs(var[col] - ref)))
+    return float(np.max(np.abs(np.concatenate([var[col], cubic[col]]) - ref)))
 
 
 def summary(raw: pd.DataFrame, sys_table: pd.DataFrame | None = None) -> pd.DataFrame:
