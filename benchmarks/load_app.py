@@ -317,7 +317,8 @@ def measure_load(srv, p, sessions=50, seconds=30.0, render=False, deadline=None)
             page.locator(".bk-tab", has_text="Live simulation").first.click()
             page.wait_for_selector(".wg-frame", timeout=120_000)
             page.locator(".wg-play button").first.click()
-            page.wait_for_timeout(300)
+            # either the panel says busy or the simulation runs (the reply may take a while under load)
+            page.locator(".wg-sim-busy, .wg-sim-state:text('running')").first.wait_for(timeout=60_000)
             if page.locator(".wg-sim-busy").count():
                 refused += 1
             else:

@@ -67,9 +67,9 @@ def test_dashboard_switches_between_the_views():
 
     app = create_app()
     d = app.dash
-    assert d.panes["isotherms"].visible and not d.panes["closeup"].visible
+    assert d.plots.figs["isotherms"].visible and not d.closeup.fig.visible
     d.iso_view.value = d.iso_view.options[1]
-    assert d.panes["closeup"].visible and not d.panes["isotherms"].visible
+    assert d.closeup.fig.visible and not d.plots.figs["isotherms"].visible
     assert len(d.closeup.sources["cu_family"].data["xs"]) == len(cu.FACTORS)
     n0 = len(d.closeup.sources["cu_selected"].data["phi"])
     d.T_w.value = 0.25

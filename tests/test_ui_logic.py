@@ -115,14 +115,37 @@ def test_sessions_do_not_share_state():
     assert a.dash.plots.sources["iso_selected"] is not b.dash.plots.sources["iso_selected"]
 
 
+def test_widget_values_from_outside_the_domain_are_clamped():
+    # Panel's sliders accept any value (a URL parameter sets it): the dashboard clamps it to the
+    # slider range (theory.S_RANGE, T_RANGE) and says so; an unknown reading becomes the default
+    from wgdash import create_app
+    from wgdash import reading
+
+    app = create_app()
+    d = app.dash
+    d.s_w.value = 9.0
+    assert d.s_w.value == th.S_RANGE[1] and "clamped" in d.notice.object
+    d.T_w.value = -1.0
+    assert d.T_w.value == th.T_RANGE[0] and "clamped" in d.notice.object
+    d.conv_w.value = "nonsense"
+    assert d.conv_w.value == reading.DEFAULT_CONVENTION
+    assert "error" not in d.state_dict
+    app.live.stop()
+
+
 def test_validation_tables_render_from_shipped_results():
     # The Validation tab reads the tables shipped in validation/results (docs/validation.md).
     from wgdash import validation as v
+    found = 0
     for title, fname, fig, cols in v.STUDIES:
-        path = v.RESULTS / fname
-        assert path.exists(), fname
+        path, label = v.table_path(fname)     # the current table, else the labelled square-well one
+        if path is None:
+            continue
+        found += 1
+        assert (label == "") == (path.name == fname)
         html_, n = v.table_html(path, cols)
         assert n > 0 and html_.count("<tr>") == n + 1
+    assert found >= 3
     assert "Summary" in v.summary_markdown()
     col = v.validation_tab()
     col.fill()

@@ -121,8 +121,11 @@ class Dashboard:
                                        css_classes=[f"wg-plot-{k}"]) for k in names}
         # plot 1 is switchable with the close-up of the loop (linear axes)
         self.closeup = CloseupPlot()
+        # (the figures' own `visible` is switched: setting it on a Bokeh pane raises a TypeError
+        # about 'Bokeh.stylesheets' in Panel 1.9)
+        self.closeup.fig.visible = False
         self.panes["closeup"] = pn.pane.Bokeh(self.closeup.fig, sizing_mode="stretch_width",
-                                              css_classes=["wg-plot-closeup"], visible=False)
+                                              css_classes=["wg-plot-closeup"])
         self.iso_view = pn.widgets.RadioButtonGroup(options=list(ISO_VIEWS), value=ISO_VIEWS[0],
                                                     css_classes=["wg-iso-view"], button_type="primary",
                                                     button_style="outline")
@@ -130,14 +133,20 @@ class Dashboard:
         self._cu_T = None
         for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine, self.sim_w):
             w._debounce = 0   # Panel waits 50 ms for more events by default; one key press is one event
+        # first of all: Panel's sliders and selector take any value the URL gives them (the bounds
+        # only bind the browser's handle), so a value out of the domain is clamped at once
+        for w in (self.s_w, self.T_w, self.phi_w, self.conv_w):
+            w.param.watch(self._keep_in_domain, "value")
         self.s_w.param.watch(self._on_s, "value")
         for w in (self.s_w, self.T_w, self.phi_w):
             w.param.watch(lambda e: self.request(coarse=True), "value")
             w.param.watch(lambda e: self.request(coarse=False), "value_throttled")
-        self.T_w.param.watch(lambda e: setattr(self.T_fine, "value", e.new), "value")
+        self.T_w.param.watch(lambda e: setattr(self.T_fine, "value", e.new)
+                             if self.T_w.start <= e.new <= self.T_w.end else None, "value")
         self.T_fine.param.watch(self._on_T_fine, "value")
         self.conv_w.param.watch(lambda e: self.request(coarse=False), "value")
-        self.conv_w.param.watch(lambda e: setattr(self.reading_info, "object", reading.header_html(e.new)), "value")
+        self.conv_w.param.watch(lambda e: setattr(self.reading_info, "object",
+                                                           reading.header_html(reading.convention_or_default(e.new))), "value")
         self.sc_w.param.watch(lambda e: self.request(coarse=False), "value")
         self._pending = None
         self.update(coarse=False)
@@ -171,8 +180,8 @@ class Dashboard:
 
     def _on_iso_view(self, event):
         shown = self.closeup_shown
-        self.panes["isotherms"].visible = not shown
-        self.panes["closeup"].visible = shown
+        self.plots.figs["isotherms"].visible = not shown
+        self.closeup.fig.visible = shown
         if shown:
             self.update(coarse=False)
 
@@ -180,7 +189,29 @@ class Dashboard:
     def _notice_html(msg):
         return f'<div class="wg-clamp" style="color:#b00020;font-size:0.85em">{html.escape(msg)}</div>' if msg else ""
 
+    def _keep_in_domain(self, event):
+        w = event.obj
+        if w is self.conv_w:
+            conv = reading.convention_or_default(event.new)
+            if conv != event.new:
+                w.value = conv
+            return
+        try:
+            v = float(event.new)
+        except (TypeError, ValueError):
+            v = float(event.old)
+        v = min(max(v, w.start), w.end) if math.isfinite(v) else float(event.old)
+        if v != event.new:
+            w.value = v
+            self.request(coarse=False)
+            s, t, p, msg = th.clamp_state(float(event.new) if w is self.s_w else self.s_w.value,
+                                          float(event.new) if w is self.T_w else self.T_w.value,
+                                          float(event.new) if w is self.phi_w else self.phi_w.value)
+            self.notice.object = self._notice_html(msg or f"{w.name} clamped to {v:g}")
+
     def _on_s(self, event):
+        if not (self.s_w.start <= event.new <= self.s_w.end):
+            return           # out of the domain: _keep_in_domain has set it back (a new event)
         lo = th.phi_lower(th.snap(event.new, th.S_STEP, *th.S_RANGE))
         msg = ""
         if self.phi_w.value < lo:
@@ -201,7 +232,7 @@ class Dashboard:
         s = th.snap(self.s_w.value, th.S_STEP, *th.S_RANGE)
         T = th.snap(self.T_w.value, th.T_STEP, *th.T_RANGE)
         phi = th.snap(self.phi_w.value, th.PHI_STEP, th.phi_lower(s), th.PHI_RANGE[1])
-        return s, T, phi, self.conv_w.value, bool(self.sc_w.value)
+        return s, T, phi, reading.convention_or_default(self.conv_w.value), bool(self.sc_w.value)
 
     def sync_location(self):
         loc = pn.state.location
@@ -213,6 +244,7 @@ class Dashboard:
         loc.sync(self.phi_w, {"value": "phi"}, on_error=ignore)
         loc.sync(self.conv_w, {"value": "convention"}, on_error=ignore)
         loc.sync(self.sc_w, {"value": "self_consistent"}, on_error=ignore)
+
 
     # ------------------------------------------------------------------ data
     def _set(self, name, key, data):
@@ -375,8 +407,28 @@ class Dashboard:
                                           ("phi", "K_sites(s_crit->0)", ks["phi0"], ks["K_sites0"])]
         self._curves["g near contact"] = [("s", c, g["s"], g[c]) for c in ("g_A", "g_B", "g")]
         self.sim_counts = self.simlayer.update(s, T, phi, conv)
+        self._update_measurements(s, phi, conv)
         self.readout.object = self._readout_html(ro, ph)
         self.state_dict = ro
+
+    def show_measurements(self, measurements):
+        """The session's measurements (``measure.Measurement.result`` dicts) on the plots."""
+        self.measurements = list(measurements)
+        self._meas_key = None
+        s, T, phi, conv, sc = self.values()
+        self._update_measurements(s, phi, conv)
+
+    def _update_measurements(self, s, phi, conv):
+        ms = getattr(self, "measurements", [])
+        key = (s, phi, conv, len(ms))
+        if getattr(self, "_meas_key", None) == key:
+            return
+        self._meas_key = key
+        from .measure import plot_row
+        same = lambda a, b: abs(a - b) < 1e-6  # noqa: E731
+        iso = [plot_row(m, conv) for m in ms if same(m["s_crit"], s)]
+        at_phi = [plot_row(m, conv) for m in ms if same(m["s_crit"], s) and same(m["phi"], phi)]
+        self.simlayer.show_measurements(iso, at_phi)
 
     def _readout_html(self, ro, ph):
         rows = []
@@ -424,6 +476,7 @@ class Dashboard:
         cl = fut.result()
         self._cl_shown = key
         self._set("cl_line", key, {"s": _arr(cl["s"]), "T_c": _arr(cl["T_c"]), "phi_c": _arr(cl["phi_c"])})
+        self.plots.ranges["cl_y"].fit(cl["T_c"], [0.0])
         missing = cl["s"][~cl["found"]]
         if missing.size:
             P.cl_note.text = (f"'{conv}': no wet critical point at {missing.size} of {cl['s'].size} s_crit "

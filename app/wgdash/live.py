@@ -21,6 +21,7 @@ from wetgran.tolerances import LIVE_N_STEPS
 
 from . import capacity
 from ._compat import LABEL, TextHTML, label
+from .measurepanel import MeasurePanel
 
 PERIOD_MS = 25
 #: frames sent but not yet drawn by the browser before ticks pause (backpressure: a slow
@@ -100,12 +101,14 @@ class LivePanel:
         self.fig = f
         self.spans = {}
         self.trace_figs = []
+        # one x range for the three traces, moved on the server with each streamed window (a
+        # browser DataRange1d on the still empty traces gives BokehJS "could not set initial ranges")
+        self.trace_x = Range1d(0.0, 1.0, name="sim_trace_x")
         for col, lab in (("T", "m⟨v_x²⟩ [E_cb]"), ("P", "P [E_cb/d²]"), ("K", "bridges per particle K")):
             tf = figure(height=175, sizing_mode="stretch_width", min_width=300, tools="pan,wheel_zoom,reset,save",
-                        name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab,
+                        name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab, x_range=self.trace_x,
                         toolbar_location="right")
             measured = tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
-            tf.x_range.renderers = [measured]   # the reference line runs ahead; the axis follows the data
             sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
             tf.line("t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2, legend_label="theory")
             tf.legend.location = "top_left"
@@ -127,6 +130,7 @@ class LivePanel:
             w.param.watch(lambda e: self.invalidate(), "value_throttled")
         dash.conv_w.param.watch(lambda e: self.invalidate(), "value")
         dash.sc_w.param.watch(lambda e: self._update_reference(), "value")
+        self.measure = MeasurePanel(dash, self)
         self.rebuild()
 
     # ------------------------------------------------------------------ layout
@@ -135,7 +139,8 @@ class LivePanel:
         sliders = pn.Row(self.n_w, self.dt_w, sizing_mode="stretch_width")
         left = pn.Column(controls, sliders, pn.pane.Bokeh(self.fig, css_classes=["wg-plot-sim"]), self.status)
         right = pn.Column(*[pn.pane.Bokeh(tf, sizing_mode="stretch_width", css_classes=[f"wg-plot-trace-{i}"])
-                            for i, tf in enumerate(self.trace_figs)], self.note, sizing_mode="stretch_width")
+                            for i, tf in enumerate(self.trace_figs)], self.note, self.measure.layout(),
+                          sizing_mode="stretch_width")
         return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["wg-live"])
 
     # ------------------------------------------------------------------ simulation
@@ -173,6 +178,7 @@ class LivePanel:
         self.frame = 0
         self._t_start = None
         self.traces.data = {"t": [], "T": [], "P": [], "K": []}
+        self.trace_x.update(start=0.0, end=1.0)
         if self.sim is not None:
             Lx, Ly = self.sim.box
             self.fig.x_range.start, self.fig.x_range.end = 0.0, Lx
@@ -270,6 +276,9 @@ class LivePanel:
                 self.sim.reset_measurements()
                 self.traces.stream({"t": [obs["time"]], "T": [obs["temperature"]], "P": [obs["pressure"]],
                                     "K": [obs["bridges_per_particle"]]}, rollover=TRACE_LEN)
+                t = self.traces.data["t"]
+                t0, t1 = float(t[0]), float(t[-1])   # the axis follows the measured data only
+                self.trace_x.update(start=t0, end=t1 if t1 > t0 else t0 + 1.0)
                 if (self.frame // OBS_EVERY) % REF_EVERY == 0:
                     self._draw_reference()
                 el = now - self._t_start
@@ -333,4 +342,5 @@ class LivePanel:
                 pass
             self.cb = None
         self._release_slot()
+        self.measure.stop()
         self.sim = None

@@ -285,9 +285,11 @@ class EOSPlots:
         tc = [add(f, "line", "s", "T_c", source=S["cl_line"], line_color="#d62728", line_width=2, legend_label="T_c"),
               add(f, "scatter", "s", "T_c", source=S["cl_line"], color="#d62728", size=6),
               add(f, "scatter", "s", "T_c", source=S["cl_state"], level=MARK, marker="star", color="#d62728", size=15)]
-        from bokeh.models import DataRange1d
-        f.y_range = DataRange1d(renderers=tc, start=0.0)   # T_c only; φ_c has its own axis
-        from bokeh.models import LinearAxis, Range1d
+        # T_c only (φ_c has its own axis), fitted on the server: a browser DataRange1d on the
+        # still empty line gives BokehJS "could not set initial ranges"
+        f.y_range = Range1d(0.0, 0.5)
+        self.ranges["cl_y"] = StickyRange(f.y_range)
+        from bokeh.models import LinearAxis
         f.extra_y_ranges = {"phi": Range1d(0.78, 0.91)}
         f.add_layout(LinearAxis(y_range_name="phi", axis_label="φ_c"), "right")
         add(f, "line", "s", "phi_c", source=S["cl_line"], y_range_name="phi", line_color="#1f77b4", line_width=2,

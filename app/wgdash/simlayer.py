@@ -9,8 +9,7 @@ from __future__ import annotations
 
 import math
 
-from bokeh.core.properties import value
-from bokeh.models import HoverTool
+from bokeh.models import HoverTool, Title
 
 from . import mdresults as mr
 from .plots import MARK, add, src
@@ -79,7 +78,10 @@ class SimLayer:
             F[fig].add_tools(HoverTool(renderers=[pts], tooltips=tips + HOVER_MD))
             self.shipped += rs
             if name == "md_iso":
-                self.iso_item = F[fig].legend[0].items[-1]
+                # which MD isotherm is shown (a title line: changing a legend item's label while
+                # the session's document is built made Panel resolve the page's stylesheets from its CDN)
+                self.iso_note = Title(text="", name="md_iso_note", text_font_size="9pt", text_color=MD_COLOR)
+                F[fig].add_layout(self.iso_note, "above")
         for name, fig in (("meas_iso", "isotherms"), ("meas_ks", "ks_T"), ("meas_ratio", "ratio")):
             _, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session", size=9,
                              fill=MEAS_COLOR)
@@ -103,11 +105,12 @@ class SimLayer:
         rows, t_shown, matched = mr.isotherm(s, T, conv, folder)
         key = (s, conv, t_shown, len(rows))
         self._set("md_iso", key, _columns(rows, "phi", "P", yerr="P_err", log_y=True))
-        label = "MD isotherm (constant force)"
+        label = ""
         if rows:
-            label += f", T = {t_shown:.3f}" + ("" if matched else " (nearest)")
-        if self.iso_item.label != value(label):
-            self.iso_item.label = value(label)
+            label = (f"MD points (constant force): the isotherm at T = {t_shown:.3f}"
+                     + (" (the selected T)" if matched else " (the nearest to the selected T)"))
+        if self.iso_note.text != label:
+            self.iso_note.text = label
         self.iso_T = t_shown if rows else None
         b = mr.binodal(s, conv, folder)
         self._set("md_binodal", (s, conv, len(b), tuple(r["T"] for r in b)), _columns(b, "phi", "T", "phi_err", "T_err"))
@@ -120,8 +123,10 @@ class SimLayer:
                                              "ratio_err"))
         return {"isotherm": len(rows), "binodal": len(b), "critical": len(c), "temperature": len(tp)}
 
-    def show_measurements(self, rows):
-        """The session's measurements (dicts of ``measure.Measurement.row()``)."""
-        self.sources["meas_iso"].data = _columns(rows, "phi", "P", yerr="P_err", log_y=True)
-        self.sources["meas_ks"].data = _columns(rows, "T", "K", "T_err", "K_err")
-        self.sources["meas_ratio"].data = _columns(rows, "T", "ratio", "T_err", "ratio_err")
+    def show_measurements(self, iso_rows, t_rows):
+        """The session's measurements (``measure.plot_row`` dicts): ``iso_rows`` on the
+        isotherm plot, ``t_rows`` (those at the selected φ) on the K(T) and P/P_dry plots."""
+        self.sources["meas_iso"].data = _columns(iso_rows, "phi", "P", yerr="P_err", log_y=True)
+        self.sources["meas_ks"].data = _columns(t_rows, "T", "K", "T_err", "K_err")
+        self.sources["meas_ratio"].data = _columns([r for r in t_rows if r["ratio"] is not None], "T", "ratio",
+                                                   "T_err", "ratio_err")

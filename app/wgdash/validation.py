@@ -79,6 +79,18 @@ def summary_markdown():
     return text[start:end if end > 0 else None].replace("## Summary", "### Summary", 1)
 
 
+def table_path(fname):
+    """(path, label) of a study's table: the current one, else the old square-well table
+    (``*_square_well.csv``, labelled as such), else (None, "")."""
+    if (RESULTS / fname).exists():
+        return RESULTS / fname, ""
+    old = RESULTS / fname.replace(".csv", "_square_well.csv")
+    if old.exists():
+        return old, ("From the old square-well bridge model (the constant-force runs are being redone): "
+                     f"{old.name}.")
+    return None, ""
+
+
 def validation_tab():
     """A Column that is filled on first display (cheap to create per session)."""
     col = pn.Column(pn.pane.Markdown("loading the validation tables …"), sizing_mode="stretch_width",
@@ -97,8 +109,11 @@ def validation_tab():
             items.append(pn.pane.Markdown(f"### {title}"))
             if (IMG / fig).exists():
                 items.append(pn.pane.PNG(str(IMG / fig), width=820 if fname.startswith("s5") else 560))
-            if (RESULTS / fname).exists():
-                tbl, n = table_html(RESULTS / fname, cols)
+            path, label = table_path(fname)
+            if path is not None:
+                tbl, n = table_html(path, cols)
+                if label:
+                    items.append(pn.pane.Markdown(f"*{label}*"))
                 items.append(pn.pane.HTML(tbl, sizing_mode="stretch_width", css_classes=[f"wg-val-{fname[:2]}"]))
             else:
                 items.append(pn.pane.Markdown(f"*{fname} has not been produced (run `make validate`).*"))
