@@ -23,7 +23,7 @@ pytestmark = pytest.mark.kernels   # no simulation is started: fast without JIT 
     (dict(delta=0.2), r"delta must be in \[0, 0.2\), got 0.2"),
     (dict(delta=-0.01), r"delta must be in \[0, 0.2\)"),
     (dict(thermostat_rate=0.0), r"thermostat_rate must be in \(0, inf\)"),
-    (dict(aspect=10.0), r"aspect must be in \[0.25, 4\]"),
+    (dict(aspect=10.0), r"aspect must be in \[1/6, 6\]"),
     (dict(seed=-1), r"seed must be an integer >= 0"),
     (dict(n=5, phi=0.8), r"n too small for phi=0.8.*need n >= \d+"),
     (dict(phi="abc"), r"phi must be a number"),
