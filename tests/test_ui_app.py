@@ -499,3 +499,38 @@ def test_measure_point_with_error_bars_cancel_and_sessions_apart(browser, app_ur
 def test_no_stylesheet_from_the_cdn():
     """Runs after the browser tests: none of their pages asked Panel's CDN for a stylesheet."""
     assert not CDN_FAILURES, CDN_FAILURES[:3]
+
+
+JS_PLOT_BOXES = """() => { const out = [];
+  const walk = (root) => { for (const el of root.querySelectorAll('*')) {
+      if (el.shadowRoot) walk(el.shadowRoot);
+      if (el.tagName === 'CANVAS' && el.width > 0) {
+        const r = el.getBoundingClientRect();
+        if (r.width > 0 && r.height > 0) out.push([r.left, r.right, r.width]); } } };
+  walk(document); return out; }"""
+
+
+@pytest.mark.parametrize("width", [412, 1280, 1920])
+def test_every_plot_whole_at_window_width(browser, app_url, width):
+    """Screenshots at 412, 1280 and 1920 px (test-artifacts/app-width-*.png); no plot canvas
+    reaches past the window's right edge (the page does not scroll sideways)."""
+    ctx = browser.new_context(viewport={"width": width, "height": 1000})
+    page = ctx.new_page()
+    try:
+        open_app(page, app_url)
+        page.wait_for_function(JS_CL_READY, timeout=90_000)
+        page.wait_for_timeout(1500)
+        for tab in ("Equation of state", "Live simulation"):
+            _tab(page, tab)
+            page.wait_for_timeout(1000)
+            boxes = page.evaluate(JS_PLOT_BOXES)
+            assert boxes, tab
+            cut = [b for b in boxes if b[1] > width + 1 or b[0] < -1]
+            page.set_viewport_size({"width": width, "height": 3000})
+            page.wait_for_timeout(800)
+            name = "eos" if tab.startswith("Eq") else "live"
+            page.screenshot(path=str(ARTIFACTS / f"app-width-{width}-{name}.png"), full_page=True)
+            page.set_viewport_size({"width": width, "height": 1000})
+            assert not cut, (tab, cut)
+    finally:
+        ctx.close()

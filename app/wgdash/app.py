@@ -11,7 +11,7 @@ import wetgran as wg
 
 from panel.theme.fast import Fast
 
-from . import paintshim
+from . import paintshim, responsive
 from . import theory as th
 from .dashboard import Dashboard
 from .live import LivePanel
@@ -179,14 +179,14 @@ def create_app():
     """Build one session's template (call once per session)."""
     dash = Dashboard(_args())
     paintshim.install(pn.state.curdoc)
+    responsive.install(pn.state.curdoc)
     live = LivePanel(dash)
     dash.sync_location()
     pn.state.on_session_destroyed(lambda ctx: _destroyed(live))
     P = dash.panes
-    grid = pn.GridBox(P["phase"], P["ks_T"], P["ratio"], P["ks_phi"], P["critical_line"],
-                      P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout,
-                                          sizing_mode="stretch_width"),
-                      ncols=2, sizing_mode="stretch_width", css_classes=["wg-grid"])
+    grid = responsive.wrap(P["phase"], P["ks_T"], P["ratio"], P["ks_phi"], P["critical_line"],
+                           P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout),
+                           css_classes=["wg-grid"])
     val = validation_tab()
     about = pn.pane.Markdown("", sizing_mode="stretch_width", css_classes=["wg-about"])
     eos = pn.Column(dash.reading_info, dash.phase_info, dash.iso_view, P["isotherms"], P["closeup"], grid, sizing_mode="stretch_width", name="Equation of state")

@@ -107,9 +107,11 @@ class Dashboard:
         self.sim_w.param.watch(lambda e: self.simlayer.set_shown(e.new), "value")
         self.readout = TextHTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
                                     stylesheets=[TABLE_CSS])
-        self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=44)
+        # fixed heights (text-only updates); on a narrow window the text scrolls inside
+        self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=48,
+                                   styles={"overflow-y": "auto"})
         self.reading_info = TextHTML(reading.header_html(conv0), css_classes=["wg-reading-info"],
-                                     sizing_mode="stretch_width", height=44)
+                                     sizing_mode="stretch_width", height=48, styles={"overflow-y": "auto"})
         self._keys = {}
         self._curves = {}
         self._phase_pending = None

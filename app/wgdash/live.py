@@ -93,6 +93,7 @@ class LivePanel:
         self.mapper = LinearColorMapper(palette=CLUSTER_PALETTE, low=-1.5, high=19.5)
         f = figure(title="Event-driven MD (discs to scale, bridges as segments)", match_aspect=True,
                    tools="pan,wheel_zoom,reset,save", name="fig_sim", width=560, height=560,
+                   sizing_mode="scale_width", max_width=560, min_width=280,
                    x_range=Range1d(0, 1), y_range=Range1d(0, 1), x_axis_label="x [d]", y_axis_label="y [d]")
         f.circle("x", "y", radius="r", source=self.discs, fill_color={"field": "c", "transform": self.mapper},
                  line_color="#333333", line_width=0.5)
@@ -135,13 +136,15 @@ class LivePanel:
 
     # ------------------------------------------------------------------ layout
     def layout(self):
-        controls = pn.Row(self.play, self.reset, self.color_w, sizing_mode="stretch_width")
-        sliders = pn.Row(self.n_w, self.dt_w, sizing_mode="stretch_width")
-        left = pn.Column(controls, sliders, pn.pane.Bokeh(self.fig, css_classes=["wg-plot-sim"]), self.status)
+        from .responsive import wrap
+
+        controls = pn.FlexBox(self.play, self.reset, self.color_w, flex_wrap="wrap", sizing_mode="stretch_width")
+        sliders = pn.FlexBox(self.n_w, self.dt_w, flex_wrap="wrap", sizing_mode="stretch_width")
+        left = pn.Column(controls, sliders, pn.pane.Bokeh(self.fig, css_classes=["wg-plot-sim"],
+                                                          sizing_mode="stretch_width", max_width=580), self.status)
         right = pn.Column(*[pn.pane.Bokeh(tf, sizing_mode="stretch_width", css_classes=[f"wg-plot-trace-{i}"])
-                            for i, tf in enumerate(self.trace_figs)], self.note, self.measure.layout(),
-                          sizing_mode="stretch_width")
-        return pn.Row(left, right, sizing_mode="stretch_width", css_classes=["wg-live"])
+                            for i, tf in enumerate(self.trace_figs)], self.note, self.measure.layout())
+        return wrap(left, right, basis=520, css_classes=["wg-live"])
 
     # ------------------------------------------------------------------ simulation
     def params(self):

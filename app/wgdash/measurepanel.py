@@ -31,7 +31,8 @@ class MeasurePanel:
                                          css_classes=["wg-measure"], width=170)
         self.cancel_b = pn.widgets.Button(**label("Cancel"), button_type="danger", css_classes=["wg-cancel"],
                                           width=90, disabled=True)
-        self.progress = pn.indicators.Progress(value=0, max=100, css_classes=["wg-progress"], width=300, height=16)
+        self.progress = pn.indicators.Progress(value=0, max=100, css_classes=["wg-progress"], sizing_mode="stretch_width",
+                                              max_width=400, height=16)
         self.status = TextHTML(self._help(), css_classes=["wg-meas-status"], sizing_mode="stretch_width", height=48)
         self.table = pn.pane.HTML(table_html([]), css_classes=["wg-meas"], sizing_mode="stretch_width",
                                   stylesheets=["td, th { padding: 1px 6px; border-bottom: 1px solid #eee; }"])
@@ -49,7 +50,8 @@ class MeasurePanel:
 
     def layout(self):
         return pn.Column(pn.pane.Markdown("#### Measure this state"),
-                         pn.Row(self.budget_w, self.start_b, self.cancel_b, sizing_mode="stretch_width"),
+                         pn.FlexBox(self.budget_w, self.start_b, self.cancel_b, flex_wrap="wrap",
+                                    sizing_mode="stretch_width"),
                          self.progress, self.status, self.table, self.download, sizing_mode="stretch_width",
                          css_classes=["wg-measure-panel"])
 
