@@ -532,5 +532,6 @@ def test_every_plot_whole_at_window_width(browser, app_url, width):
             page.screenshot(path=str(ARTIFACTS / f"app-width-{width}-{name}.png"), full_page=True)
             page.set_viewport_size({"width": width, "height": 1000})
             assert not cut, (tab, cut)
+            assert page.evaluate("() => document.documentElement.scrollWidth") <= width + 1, tab
     finally:
         ctx.close()

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "app"))
 
 import wetgran as wg  # noqa: E402
-from wgdash import capacity, live  # noqa: E402
+from wgdash import capacity, closeup, live, measure, responsive  # noqa: E402
 from wgdash import theory as th  # noqa: E402
 
 DOC = (ROOT / "docs" / "app.md").read_text()
@@ -44,7 +44,11 @@ PHRASES = [
     f"(default {capacity.DEFAULT_MAX_SIMULATIONS})",
     f"budget of {capacity.BUDGET_RANGE[0]}–{capacity.BUDGET_RANGE[1]} s",
     f"at most {capacity.MAX_MEASUREMENTS} measurements kept",
+    f"{len(closeup.FACTORS)} isotherms from {g(min(closeup.FACTORS))} to {g(max(closeup.FACTORS))} T_c",
+    f"then {measure.BLOCKS} blocks",
+    f"below {responsive.NARROW_PX} px the sidebar starts collapsed",
 ]
+assert measure.EQUIL_FRACTION == 0.25     # docs/app.md: "a quarter to equilibrate"
 
 
 @pytest.mark.parametrize("phrase", PHRASES)

@@ -89,6 +89,10 @@ def about_markdown():
 
 
 CSS = """
+@media (max-width: 800px) {
+  #header a.title { font-size: 1.05em !important; max-width: calc(100vw - 130px); overflow: hidden;
+                    text-overflow: ellipsis; white-space: nowrap; display: inline-block; }
+}
 .wg-readout-table td, .wg-readout-table th { padding: 1px 6px; border-bottom: 1px solid #eee; }
 .wg-val-table td, .wg-val-table th { padding: 2px 6px; border-bottom: 1px solid #ddd; }
 .wg-repro-table td, .wg-repro-table th { padding: 3px 6px; border-bottom: 1px solid #ddd; vertical-align: top; }
@@ -131,9 +135,9 @@ def _repro_html(rows):
                     f'<td>{cell(r.get("computed"))}</td>'
                     f'<td style="color:{colors.get(st, "#333")};font-weight:bold">{cell(st)}</td>'
                     f'<td style="font-size:0.85em">{cell(r.get("note"))}</td></tr>')
-    return ('<table class="wg-repro-table" style="border-collapse:collapse;font-size:0.9em">'
+    return ('<div style="overflow-x:auto"><table class="wg-repro-table" style="border-collapse:collapse;font-size:0.9em">'
             '<thead><tr><th>id</th><th>claim</th><th>paper</th><th>computed</th><th>status</th><th>note</th>'
-            '</tr></thead><tbody>' + "".join(body) + "</tbody></table>")
+            '</tr></thead><tbody>' + "".join(body) + "</tbody></table></div>")
 
 
 def _repro_pane():

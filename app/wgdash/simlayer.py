@@ -107,8 +107,7 @@ class SimLayer:
         self._set("md_iso", key, _columns(rows, "phi", "P", yerr="P_err", log_y=True))
         label = ""
         if rows:
-            label = (f"MD points (constant force): the isotherm at T = {t_shown:.3f}"
-                     + (" (the selected T)" if matched else " (the nearest to the selected T)"))
+            label = f"MD (constant force): T = {t_shown:.3f}" + (" (the selected T)" if matched else " (nearest)")
         if self.iso_note.text != label:
             self.iso_note.text = label
         self.iso_T = t_shown if rows else None

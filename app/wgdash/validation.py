@@ -62,8 +62,8 @@ def table_html(path, columns):
         cells = "".join(f"<td>{html.escape(_fmt(_num(r.get(c)), _num(r.get(e)) if e else None))}</td>"
                         for c, _, e in columns)
         body.append(f"<tr>{cells}</tr>")
-    return (f'<table class="wg-val-table" style="border-collapse:collapse;font-size:0.85em"><thead><tr>{head}'
-            f'</tr></thead><tbody>{"".join(body)}</tbody></table>'), len(rows)
+    return (f'<div style="overflow-x:auto"><table class="wg-val-table" style="border-collapse:collapse;font-size:0.85em"><thead><tr>{head}'
+            f'</tr></thead><tbody>{"".join(body)}</tbody></table></div>'), len(rows)
 
 
 def summary_markdown():
