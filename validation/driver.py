@@ -2,8 +2,8 @@
 
     python -m validation.driver          # stages 1-5 below; each is a resumable sweep
 
-Stage 1: coexistence, N = 1024, seed 0; 2: studies 4, 5, 5i; 3: studies 3, 7 (Binder), 5c;
-4: coexistence N = 2048, studies 5b, 5h; 5: coexistence at s_crit = 0.03 and seed 1.  Same result files as
+Stage 1: coexistence, N = 1024, seed 0; 2: studies 4, 5, 5i; 3: studies 7 (Binder), 5c;
+4: studies 3, 5h, 5b; 5: coexistence N = 2048, at s_crit = 0.03 and seed 1.  Same result files as
 ``python -m validation.run_all`` (the points are the studies' own, so keys match).
 """
 from __future__ import annotations
@@ -31,8 +31,8 @@ def stages():
     large = _Subset(s6, lambda p: p["n"] == s6.N_LARGE)
     scrit2 = _Subset(s6, lambda p: p["s_crit"] != 0.07)
     main1 = _Subset(s6, lambda p: p["n"] == s6.N_MAIN and p["s_crit"] == 0.07 and p["seed"] == 1)
-    return [[main0], [STUDIES["s4"], STUDIES["s5"], STUDIES["s5i"]], [STUDIES["s3"], STUDIES["s7"], STUDIES["s5c"]],
-            [large, STUDIES["s5b"], STUDIES["s5h"]], [scrit2, main1]]
+    return [[main0], [STUDIES["s4"], STUDIES["s5"], STUDIES["s5i"]], [STUDIES["s7"], STUDIES["s5c"]],
+            [STUDIES["s3"], STUDIES["s5h"], STUDIES["s5b"]], [large, scrit2, main1]]
 
 
 def main(argv=None):

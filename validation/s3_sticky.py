@@ -1,9 +1,10 @@
 """Study 3: sticky limit -- free cooling from T = 50 until the bridge network freezes.
 
 Constant-force bridges (staircase n_steps = MD_N_STEPS = 16; the square-well runs are in
-results/s3_sticky_square_well.csv), N = 1000, polydispersity 0.06, phi = phi_o = 0.71 (the packing at which the theory evaluates
-K_sites), s_crit from 0.002 to 0.1, three seeds; a check at phi = 0.6.  Frozen: no rupture
-and K constant to 0.2 % over the last 5 chunks of 20 events per particle.
+results/s3_sticky_square_well.csv), N = 1000, polydispersity 0.06, frozen-test chunks of 2 time units
+(not 20 events per disc: the staircase makes 16 times more events per time unit), phi = phi_o = 0.71 (the packing at which the theory evaluates
+K_sites), s_crit from 0.002 to 0.1, two seeds (three for the square well); a check at phi = 0.6.  Frozen: no rupture
+and K constant to 0.2 % over the last 5 chunks (10 time units).
 Columns of results/s3_sticky.csv: phi, s_crit; K_sim, K_sim_err (final bridges per particle,
 mean and SEM over seeds); K_sites_theory (K_sites(phi_o = 0.71, s_crit)); K_sites_phi
 (K_sites at the run's phi); diff, diff_sigma; frozen_runs (runs that met the criterion);
@@ -26,8 +27,9 @@ def points(size="full"):
     m = dict(bridge="constant-force", n_steps=MD_N_STEPS)
     if size == "tiny":
         return [dict(n=64, phi=0.71, s_crit=0.05, seed=0, max_events=200_000, **m)]
-    pts = [dict(n=1000, phi=0.71, s_crit=s, seed=k, max_events=60_000_000, **m) for s in S_CRIT for k in range(3)]
-    pts += [dict(n=1000, phi=0.6, s_crit=s, seed=k, max_events=60_000_000, **m) for s in (0.07, 0.01) for k in range(2)]
+    tw = dict(chunk_time=2.0, max_events=60_000_000)
+    pts = [dict(n=1000, phi=0.71, s_crit=s, seed=k, **tw, **m) for s in S_CRIT for k in range(2)]
+    pts += [dict(n=1000, phi=0.6, s_crit=s, seed=k, **tw, **m) for s in (0.07, 0.01) for k in range(2)]
     return pts
 
 

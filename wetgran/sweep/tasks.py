@@ -190,7 +190,10 @@ def md_run(params: dict) -> dict:
 def md_free_cooling(params: dict) -> dict:
     """Free cooling of a wet system from ``temperature`` (default 50 E_cb) until it freezes.
 
-    The run proceeds in chunks of ``chunk`` events per particle.  It is *frozen* when, over
+    The run proceeds in chunks of ``chunk`` events per particle (or, with ``chunk_time``, of that
+    many time units: the fair window for staircases whose event rate grows with n_steps; the
+    constant-force staircase makes 16 times more events per time unit than the square well, so an
+    event-based window would be 16 times shorter in time).  It is *frozen* when, over
     the last ``window`` chunks, there was no rupture and the instantaneous bridge
     coordination changed by less than ``tol`` (relative), or stops at ``max_events``
     (``frozen`` = False).  Returns the final K (bridges per particle), its mean over the last
@@ -202,13 +205,14 @@ def md_free_cooling(params: dict) -> dict:
     sim = _make_sim(p)
     n = sim.n
     chunk = int(p["chunk"]) * n
+    chunk_time = p.get("chunk_time")
     hist_k, hist_r = [], []
     frozen = False
     total = 0
     t_half = float("nan")
     while total < int(p["max_events"]):
         sim.reset_measurements()
-        total += sim.run(events=chunk)
+        total += sim.run(time=float(chunk_time)) if chunk_time else sim.run(events=chunk)
         o = sim.observables()
         hist_k.append(o["bridges_per_particle_instant"])
         hist_r.append(o["ruptures"])
