@@ -58,6 +58,7 @@ class LivePanel:
         self.sim = None
         self.cb = None
         self.slot = None          # this session's simulation slot while playing (capacity.SIMULATIONS)
+        self._frame_sim = None    # the simulation whose radii the disc source holds
         self.busy_note = ""
         self._busy = False
         self.frame = 0
@@ -242,11 +243,18 @@ class LivePanel:
         keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
         a, b = a[keep], b[keep]
         f32 = np.float32
+        c32, nb32 = c.astype(f32), nb.astype(np.int32)
         with pn.io.hold(self.doc):
             self.sent += 1
-            self.discs.data = {"x": pos[:, 0].astype(f32), "y": pos[:, 1].astype(f32),
-                               "r": (0.5 * snap["diameters"]).astype(f32), "c": c.astype(f32),
-                               "nb": nb.astype(np.int32)}
+            cols = {"x": pos[:, 0].astype(f32), "y": pos[:, 1].astype(f32)}
+            full = self._frame_sim is not self.sim or len(self.discs.data.get("x", ())) != len(pos)
+            if full:    # a new simulation: radii too (they never change within one)
+                self._frame_sim = self.sim
+                self.discs.data = {**cols, "r": (0.5 * snap["diameters"]).astype(f32), "c": c32, "nb": nb32}
+            else:       # positions every frame, colours and bond counts only when they changed
+                if not (np.array_equal(c32, self.discs.data["c"]) and np.array_equal(nb32, self.discs.data["nb"])):
+                    cols.update(c=c32, nb=nb32)
+                self.discs.data.update(cols)
             self.bridges.data = {"x0": a[:, 0].astype(f32), "y0": a[:, 1].astype(f32),
                                  "x1": b[:, 0].astype(f32), "y1": b[:, 1].astype(f32)}
 
