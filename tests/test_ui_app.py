@@ -326,7 +326,8 @@ def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
     page.wait_for_timeout(800)
     events = page.evaluate("() => window.__wgev")
     assert any(attr == "data" for _, attr in events), events      # the step did arrive
-    bad = [(t, a) for t, a in events if a in LAYOUT_PROPS]
+    # (a glyph renderer's `visible` is no layout property: renderers are not layout models)
+    bad = [(t, a) for t, a in events if a in LAYOUT_PROPS and t != "GlyphRenderer"]
     assert not bad, bad
     assert not errors, errors
 

@@ -86,9 +86,11 @@ def test_the_switch_shows_and_hides_the_shipped_points(results, monkeypatch):
     assert f"T = {(0.148 + 0.149) / 2:.3f} (the selected T)" in d.simlayer.iso_note.text
     assert len(src["md_binodal"].data["x"]) == 4 and len(src["md_cp"].data["x"]) == 1
     assert src["md_ratio"].data["y"] == [0.28, 0.33]
-    assert all(r.visible for r in d.simlayer.shipped)
+    shown = [r for n in ("md_iso", "md_binodal", "md_cp", "md_ratio") for r in d.simlayer.renderers[n]]
+    assert shown and all(r.visible for r in shown)
+    assert not any(r.visible for r in d.simlayer.renderers["meas_iso"])    # no measurement yet: hidden
     d.sim_w.value = False
-    assert d.simlayer.shipped and not any(r.visible for r in d.simlayer.shipped)
+    assert not any(r.visible for r in d.simlayer.shipped)
     d.sim_w.value = True
-    assert all(r.visible for r in d.simlayer.shipped)
+    assert all(r.visible for r in shown)
     app.live.stop()

@@ -63,6 +63,7 @@ class SimLayer:
         S = self.sources = {n: src(n, **_empty()) for n in (
             "md_iso", "md_binodal", "md_cp", "md_ks", "md_ratio", "meas_iso", "meas_ks", "meas_ratio")}
         self.shipped = []
+        self.renderers = {}     # source name -> its renderers (bars, points, legend proxy)
         self._keys = {}
         F = self.figs
         spec = [("md_iso", "isotherms", "circle", "MD isotherm (constant force)", [("φ", "@x{0.000}"),
@@ -77,28 +78,41 @@ class SimLayer:
             rs, pts = _points(F[fig], S[name], MD_COLOR, marker, legend, size=14 if marker == "star" else 8)
             F[fig].add_tools(HoverTool(renderers=[pts], tooltips=tips + HOVER_MD))
             self.shipped += rs
+            self.renderers[name] = rs
             if name == "md_iso":
                 # which MD isotherm is shown (a title line: changing a legend item's label while
                 # the session's document is built made Panel resolve the page's stylesheets from its CDN)
                 self.iso_note = Title(text="", name="md_iso_note", text_font_size="9pt", text_color=MD_COLOR)
                 F[fig].add_layout(self.iso_note, "above")
         for name, fig in (("meas_iso", "isotherms"), ("meas_ks", "ks_T"), ("meas_ratio", "ratio")):
-            _, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session", size=9,
-                             fill=MEAS_COLOR)
+            rs, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session", size=9,
+                              fill=MEAS_COLOR)
+            self.renderers[name] = rs
             F[fig].add_tools(HoverTool(renderers=[pts], tooltips=[("x", "@x{0.000}"), ("y", "@y{0.000}"),
                                                                   ("T", "@T{0.0000}"), ("N", "@N")]))
         self.shown = True
         self.iso_T = None
+        for name in self.renderers:
+            self._visibility(name)
 
     def _set(self, name, key, data):
         if self._keys.get(name) != key:
             self._keys[name] = key
             self.sources[name].data = data
+            self._visibility(name)
+
+    def _visibility(self, name):
+        """A renderer without points is hidden (BokehJS paints even empty ones, ~10 ms per
+        figure and slider step); the shipped ones also follow the switch."""
+        vis = len(self.sources[name].data["x"]) > 0 and (self.shown or name.startswith("meas_"))
+        for r in self.renderers[name]:
+            if r.visible != vis:
+                r.visible = vis
 
     def set_shown(self, shown):
         self.shown = bool(shown)
-        for r in self.shipped:
-            r.visible = self.shown
+        for name in self.renderers:
+            self._visibility(name)
 
     def update(self, s, T, phi, conv, folder=None):
         """The shipped points at the selected state (sources change only when their rows do)."""
@@ -129,3 +143,5 @@ class SimLayer:
         self.sources["meas_ks"].data = _columns(t_rows, "T", "K", "T_err", "K_err")
         self.sources["meas_ratio"].data = _columns([r for r in t_rows if r["ratio"] is not None], "T", "ratio",
                                                    "T_err", "ratio_err")
+        for name in ("meas_iso", "meas_ks", "meas_ratio"):
+            self._visibility(name)
