@@ -62,7 +62,7 @@ def _z_sim_row(zc):
     status = "reproduced" if abs(z - 2.0009) <= 2 * math.hypot(err, 0.005) else "differs"
     return _row("Z_sim", desc, 2.0009, z, status,
                 f"MD (in-kernel pair flux, N = 2048 dry monodisperse NVE): free fit {z:.4f} +- {e:.4f} (stat) +- {sy:.4f} "
-                f"(fit range, bin width), g(0) from the pressure {zx:.4f} +- {ex:.4f}; theory: simple 2, "
+                f"(fit range, bin width, fit model), g(0) from the pressure {zx:.4f} +- {ex:.4f}; theory: simple 2, "
                 f"Z_corr = {zc:.4f}, Z_AO = {z_ao():.4f} (docs/validation.md, study 2)")
 
 
