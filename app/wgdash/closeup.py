@@ -16,7 +16,7 @@ from bokeh.models import HoverTool, Range1d
 from bokeh.palettes import Viridis6
 
 from . import theory as th
-from .plots import MARK, _fig, _legend, _note, add, src
+from .plots import _fig, _legend, _note, add, src
 
 #: close-up isotherms in units of T_c (the middle one is the critical isotherm)
 FACTORS = (0.88, 0.92, 0.96, 1.0, 1.04, 1.08)
@@ -139,7 +139,8 @@ class CloseupPlot:
                   line_color="#d62728", line_width=2, legend_label="spinodal points (dP/dφ = 0)")
         add(f, "scatter", "phi", "P", source=S["cu_critical"], marker="star", size=16, color="#d62728",
             legend_label="critical point")
-        add(f, "line", "phi", "P", source=S["cu_selected"], level=MARK, line_color="black", line_width=2.5,
+        # (glyph level, not the overlay: an overlay line is not clipped to the frame)
+        add(f, "line", "phi", "P", source=S["cu_selected"], line_color="black", line_width=2.5,
             line_dash="dotdash", legend_label="selected T")
         f.add_tools(HoverTool(renderers=[fam], tooltips=[("T", "@T{0.0000} E_cb"), ("φ", "$data_x{0.0000}"),
                                                          ("P", "$data_y{0.0000}")], line_policy="nearest"))

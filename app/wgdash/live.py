@@ -110,7 +110,7 @@ class LivePanel:
             tf = figure(height=175, sizing_mode="stretch_width", min_width=300, tools="pan,wheel_zoom,reset,save",
                         name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab, x_range=self.trace_x,
                         toolbar_location="right")
-            measured = tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
+            tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
             sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
             tf.line("t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2, legend_label="theory")
             tf.legend.location = "top_left"

@@ -12,7 +12,7 @@ import math
 from bokeh.models import HoverTool, Title
 
 from . import mdresults as mr
-from .plots import MARK, add, src
+from .plots import add, src
 
 MD_COLOR = "#e6550d"
 MEAS_COLOR = "#17becf"
@@ -50,10 +50,10 @@ def _columns(rows, x, y, xerr=None, yerr=None, log_y=False):
 def _points(f, source, color, marker, legend, size=8, fill="white"):
     """Scatter with x and y error bars on ``f``; returns every renderer added (with the legend proxy)."""
     before = list(f.renderers)
-    f.segment("x", "y_lo", "x", "y_hi", source=source, line_color=color, line_width=1.5, level=MARK)
-    f.segment("x_lo", "y", "x_hi", "y", source=source, line_color=color, line_width=1.5, level=MARK)
+    f.segment("x", "y_lo", "x", "y_hi", source=source, line_color=color, line_width=1.5)
+    f.segment("x_lo", "y", "x_hi", "y", source=source, line_color=color, line_width=1.5)
     pts = add(f, "scatter", "x", "y", source=source, marker=marker, size=size, fill_color=fill, line_color=color,
-              line_width=2, level=MARK, legend_label=legend)
+              line_width=2, legend_label=legend)
     return [r for r in f.renderers if r not in before], pts
 
 
