@@ -99,6 +99,13 @@ def sections(root=None) -> dict:
             ("P_T", lambda r: f"{r.pressure_tangential:.3f}"), ("|psi_6|", lambda r: f"{r.psi6_dense:.2f}"),
             ("dense phase", "dense_phase"), ("D dense", lambda r: f"{r.dense_diffusion:.1e}"),
             ("xi", lambda r: f"{r.interface_width:.2f}"), ("separated", "separated"), ("seeds", "seeds")])
+    t = rd("binder")
+    if t is not None:
+        out["s7"] = md_table(t, [
+            ("T target", lambda r: f"{r.temperature:g}"), ("box T_x", lambda r: f"{r.measured_temperature:.4f}"),
+            ("box T_sum", lambda r: f"{r.temperature_sum:.4f}"), ("U (L = 12 d)", lambda r: _pm(r.U_4, r.U_4_err, 3)),
+            ("U (L = 6 d)", lambda r: _pm(r.U_8, r.U_8_err, 3)), ("<m^2> (12 d)", lambda r: f"{r.m2_4:.4f}"),
+            ("<m^2> (6 d)", lambda r: f"{r.m2_8:.4f}"), ("events", lambda r: f"{r.events:.3g}")])
     for name, key in (("s5_hot", "s5h"), ("s5_branch", "s5b"), ("s5_init", "s5i")):
         t = rd(name)
         if t is None:
