@@ -86,7 +86,7 @@ def binder_crossing(df, d1, d2):
     return None, None, g
 
 
-def analyze(root=None, s_crit=0.07, n=2048):
+def analyze(root=None, s_crit=0.07, n=1024):
     res_dir = common.RESULTS if root is None else root
     c = pd.read_csv(res_dir / "coexistence.csv")
     c = c[(c["s_crit"] == s_crit) & (c["n"] == n)].sort_values("T_x")
@@ -101,7 +101,9 @@ def analyze(root=None, s_crit=0.07, n=2048):
     unsep = c[(c["T_x"] > highest_sep)]
     out["highest_separated_T_x"] = highest_sep
     out["lowest_merged_T_x"] = float(unsep["T_x"].min()) if len(unsep) else None
-    top = sep.tail(N_TOP)
+    # the order-parameter fit uses separated states where the dense phase moves (above the arrested regime)
+    moving = sep[sep["dense_diffusion"] > 1e-3] if "dense_diffusion" in sep else sep
+    top = moving.tail(N_TOP)
     reached = len(top) >= 3 and out["lowest_merged_T_x"] is not None
     if len(top) >= 3:
         T = top["T_x"].to_numpy()
@@ -121,6 +123,10 @@ def analyze(root=None, s_crit=0.07, n=2048):
                                    "phi_c": pc, "phi_c_err": pce, "beta": f["beta"], "beta_err": f["beta_err"],
                                    "chi2_dof": f["chi2_dof"], "points": int(T.size),
                                    "T_range": [float(T.min()), float(T.max())]})
+    else:
+        out["methods"].append({"method": "order-parameter fit (beta = 1/8 and free) with rectilinear diameter",
+                               "note": f"not possible: {len(top)} separated state(s) with a mobile dense phase "
+                                       "(3 needed)"})
     bpath = res_dir / "binder.csv"
     if bpath.exists():
         b = pd.read_csv(bpath)
@@ -139,9 +145,14 @@ def analyze(root=None, s_crit=0.07, n=2048):
             else:
                 entry["note"] = "no crossing in the temperature range simulated"
             out["methods"].append(entry)
-    out["reached"] = bool(reached)
-    if not reached:
-        out["bound"] = f"T_c(T_x) > {highest_sep:.4g} (highest temperature with two plateaus)"
+    out["reached"] = bool(reached and any(m.get("T_c") is not None for m in out["methods"]))
+    if not out["reached"]:
+        lo, hi = highest_sep, out["lowest_merged_T_x"]
+        out["bound"] = (f"T_c(T_x) > {lo:.4g} (highest gas temperature with two plateaus)" if hi is None else
+                        f"{lo:.4g} < T_c(T_x) < {hi:.4g}: two plateaus at the lower, none at the upper gas "
+                        f"temperature (N = {n}; the upper end may be a finite-size effect of broad interfaces)")
+        out["bracket_T_x"] = [lo, hi]
+        out["bracket_T_sum"] = [lo * t_sum_ratio, None if hi is None else hi * t_sum_ratio]
     return out
 
 
