@@ -39,7 +39,7 @@ def staircase(t: pd.DataFrame, out):
 
 def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
     """Simulated binodal (gas T_x) with theory spinodals, critical points and Maxwell binodals."""
-    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    fig, ax = plt.subplots(figsize=(8.5, 7.5))
     c = c[c["s_crit"] == s_crit]
     for (n,), g in c.groupby(["n"]):
         g = g.sort_values("T_x")
@@ -74,16 +74,19 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
             ax.errorbar([m["phi_c"] if m.get("phi_c") is not None else np.nan], [m["T_c"]],
                         xerr=[m.get("phi_c_err") or 0], yerr=[m["T_c_err"]], fmt="D", ms=7, capsize=3,
                         label=f"MD critical point: {m['method']}: T_c = {m['T_c']:.3f} +- {m['T_c_err']:.3f}")
-        if not crit.get("reached", False) and crit.get("bound"):
-            ax.axhline(crit["highest_separated_T_x"], color="0.5", ls=":", lw=1, label=f"MD bound: {crit['bound']}")
+        if not crit.get("reached", False) and crit.get("bracket_T_x"):
+            lo, hi = crit["bracket_T_x"]
+            ax.axhspan(lo, hi if hi is not None else 0.45, color="0.85", alpha=0.6,
+                       label=f"MD: top of the binodal between gas T_x = {lo:.3f} and {hi:.3f} (not reached)")
     ax.axhline(0.273 / 2, color="k", ls=":", lw=0.8, label="paper's T_c = 0.273(5) (as T_sum, i.e. T_x = 0.137)")
     ax.set_xlabel("phi")
     ax.set_ylabel("T_x = m<v_x^2> of the gas [E_cb]   (T_sum = 2 T_x)")
-    ax.set_xlim(0, 0.9)
-    ax.set_yscale("log")
-    ax.set_title(f"Phase diagram at s_crit = {s_crit:g}: direct simulation (Andersen rate 1) vs theory", fontsize=9)
-    ax.legend(fontsize=5.5, loc="upper left")
-    fig.tight_layout()
+    ax.set_xlim(0, 0.92)
+    ax.set_ylim(0, 0.45)
+    ax.set_title(f"Phase diagram at s_crit = {s_crit:g}: direct simulation (constant force, Andersen rate 1) vs theory",
+                 fontsize=9)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="lower center", ncol=2, frameon=False)
+    fig.tight_layout(rect=(0, 0.22, 1, 1))
     fig.savefig(out, dpi=110)
     plt.close(fig)
 
