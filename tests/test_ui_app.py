@@ -406,7 +406,7 @@ def test_out_of_domain_url_values_render_clamped(page, app_url, warnings):
     assert float(ro["s_crit"]) == pytest.approx(0.15)     # theory.S_RANGE[1]
     assert float(ro["temperature"]) == pytest.approx(0.05)  # theory.T_RANGE[0]
     assert float(ro["phi"]) == pytest.approx(0.8)          # phi=abc is ignored: the default
-    assert ro["convention"] == "per-dof"                   # reading.DEFAULT_CONVENTION
+    assert ro["convention"] == "literal"                   # reading.DEFAULT_CONVENTION
     assert "clamped" in (text_of(page, ".wg-clamp") or "")
     for name in CURVES:
         assert len(next(iter(cds(page, name).values()))) > 0, name

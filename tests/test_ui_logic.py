@@ -76,9 +76,10 @@ def test_session_updates_and_csv(session):
     d.s_w.value = 0.15
     assert d.phi_w.start >= wg.phi_min(0.15)
     d.phi_w.value = d.phi_w.start
+    d.conv_w.value = "per-dof"
     d.conv_w.value = "literal"
     assert "No wet critical point" in d.phase_info.object
-    assert d.plots.sources["pd_spinodal"].data["phi"].size == 0
+    assert len(d.plots.sources["pd_spinodal"].data["phi"]) == 0
     text = d.csv().read()
     assert "P/P_dry vs T" in text and "g near contact" in text
 

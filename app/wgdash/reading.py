@@ -6,16 +6,17 @@ from __future__ import annotations
 import wetgran as wg
 
 #: the reading a session starts on (a URL ``convention=`` overrides it)
-DEFAULT_CONVENTION = "per-dof"
+DEFAULT_CONVENTION = "literal"   # the reading the constant-force validation supports (docs/validation.md)
 assert DEFAULT_CONVENTION in wg.CONVENTIONS
 
 #: one line per reading: what direct simulation (docs/validation.md) says about it.  To be
 #: rewritten from the redone constant-force validation when its verdict is in.
 SIMULATION_VERDICT = {
-    "literal": ("simulation: the MD's m⟨v_x²⟩ is this reading's T; the redone constant-force validation "
-                "will say whether its P and K follow (docs/validation.md)."),
-    "per-dof": ("simulation: this reading has the paper's van der Waals loop; the redone constant-force "
-                "validation will say whether the MD has it where this reading puts it (docs/validation.md)."),
+    "literal": ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
+                "but its P is too high where the MD's turns negative, and it has no loop at s_crit = 0.07 "
+                "where the MD coexists (docs/validation.md)."),
+    "per-dof": ("simulation (constant-force bridges): excluded: P 2-54 × the dry pressure where the MD's is at most "
+                "0.37 of it; the MD's coexistence lies at twice this reading's T_c (docs/validation.md)."),
 }
 
 

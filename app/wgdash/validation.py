@@ -16,21 +16,30 @@ DOC = ROOT / "docs" / "validation.md"
 
 #: (title, csv file, figure, [(column, header, error column or None)]) of each study.
 STUDIES = [
+    ("0. Which staircase is the paper's constant-force bridge (K, P, T against n_steps)", "s0_staircase.csv",
+     "md-staircase-dense.png",
+     [("phi", "φ", None), ("T_target", "T target", None), ("n_steps", "n_steps", None), ("T_sim", "T_x MD", "T_sim_err"),
+      ("K_sim", "K MD", "K_sim_err"), ("P_sim", "P MD", "P_sim_err")]),
     ("1. Dry equation of state: P/(nT) and the contact value g_c", "s1_dry_eos.csv", "val-dry-eos.png",
      [("phi", "φ", None), ("Z_sim", "P/(nT) MD", "Z_sim_err"), ("Z_theory", "P/(nT) theory", None),
       ("dev_pct", "g_c theory/MD − 1 [%]", "dev_pct_err")]),
     ("2. Near-contact slope Z = −g'(0)/(φ g(0)²)", "s2_contact_slope.csv", "val-contact-slope.png",
      [("phi", "φ", None), ("Z_sim", "Z (g(0) from P)", "Z_sim_err"), ("Z_free", "Z (free fit)", "Z_free_err"),
       ("Z_AO", "Z_AO", None), ("Z_corr", "Z_corr", None)]),
-    ("3. Sticky limit: frozen bridge coordination K against s_crit", "s3_sticky.csv", "val-sticky.png",
+    ("3. Sticky limit: frozen bridge coordination K against s_crit (constant force, n_steps = 16)", "s3_sticky.csv", "val-sticky.png",
      [("phi", "φ", None), ("s_crit", "s_crit [d]", None), ("K_sim", "K MD", "K_sim_err"),
       ("K_sites_theory", "K_sites(φ_o, s_crit)", None)]),
-    ("4. Bridge coordination K(T) at φ = 0.75, s_crit = 0.07", "s4_k_vs_t.csv", "val-k-vs-t.png",
+    ("4. Bridge coordination K(T) at φ = 0.75, s_crit = 0.07 (constant force, n_steps = 16)", "s4_k_vs_t.csv", "val-k-vs-t.png",
      [("T_sim", "T MD = m⟨v_x²⟩ [E_cb]", "T_sim_err"), ("K_sim", "K MD", "K_sim_err"),
       ("K_literal", "K theory", None), ("K_sites", "K_sites", None)]),
-    ("5. Driven isotherms P(φ) at s_crit = 0.07 (N = 512, thermostat rate 1)", "s5_isotherms.csv", "val-isotherms.png",
+    ("5. Driven isotherms P(φ) at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 1)", "s5_isotherms.csv", "val-isotherms.png",
      [("T_sim", "T MD [E_cb]", "T_sim_err"), ("phi", "φ", None), ("P_sim", "P MD [E_cb/d²]", "P_sim_err"),
       ("P_literal", "P literal", None), ("P_perdof", "P per-dof", None), ("K_sim", "K MD", "K_sim_err")]),
+    ("6. Coexistence by slab runs at s_crit = 0.07 (constant force, n_steps = 16, N = 1024, rate 1)",
+     "coexistence.csv", "val-phase-diagram.png",
+     [("T_target", "T target", None), ("T_x", "gas T_x", "T_x_err"), ("T_dense", "dense T_x", "T_dense_err"),
+      ("phi_gas", "φ gas", "phi_gas_err"), ("phi_dense", "φ dense", "phi_dense_err"),
+      ("psi6_dense", "|ψ6| dense", None), ("separated", "separated", None)]),
 ]
 
 
@@ -59,7 +68,7 @@ def table_html(path, columns):
     head = "".join(f"<th>{html.escape(h)}</th>" for _, h, _ in columns)
     body = []
     for r in rows:
-        cells = "".join(f"<td>{html.escape(_fmt(_num(r.get(c)), _num(r.get(e)) if e else None))}</td>"
+        cells = "".join(f"<td>{html.escape(_fmt(_num(r.get(c)), _num(r.get(e)) if e else None) if _num(r.get(c)) is not None or not r.get(c) else str(r.get(c)))}</td>"
                         for c, _, e in columns)
         body.append(f"<tr>{cells}</tr>")
     return (f'<div style="overflow-x:auto"><table class="wg-val-table" style="border-collapse:collapse;font-size:0.85em"><thead><tr>{head}'
