@@ -43,3 +43,13 @@ def test_binder_crossing_of_two_lines():
     assert tc == pytest.approx(1.8, abs=1e-9) and err > 0
     none, _, _ = binder_crossing(pd.DataFrame(rows[:1] + rows[1:2]), 4, 8)
     assert none is None
+
+
+def test_two_state_solve_is_exact():
+    from validation.critical_md import two_state_tc
+    Tc, B, beta = 0.3, 0.8, 0.125
+    T = np.array([0.2, 0.28])
+    dphi = B * (Tc - T) ** beta
+    diam = 0.33 + 0.5 * (Tc - T)
+    tc, pc = two_state_tc(T, dphi, diam, beta)
+    assert tc == pytest.approx(Tc, rel=1e-10) and pc == pytest.approx(0.33, abs=1e-10)

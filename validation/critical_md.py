@@ -66,6 +66,19 @@ def fit_diameter(T, diam, err, T_c, T_c_err):
     return float(phi_c), float(math.sqrt(max(var, 0.0)))
 
 
+def two_state_tc(T, dphi, diam, beta):
+    """T_c and phi_c from two states: dphi_i = B (T_c - T_i)^beta solved exactly for (B, T_c);
+    phi_c from the straight diameter through the two states at T_c.  NaN if no solution above both T."""
+    T, dphi, diam = (np.asarray(a, float) for a in (T, dphi, diam))
+    i, j = np.argsort(T)
+    if not (dphi[i] > dphi[j] > 0):
+        return float("nan"), float("nan")
+    r = (dphi[i] / dphi[j]) ** (1.0 / beta)          # (T_c - T_i) / (T_c - T_j)
+    tc = (r * T[j] - T[i]) / (r - 1.0)
+    slope = (diam[j] - diam[i]) / (T[j] - T[i])
+    return float(tc), float(diam[i] + slope * (tc - T[i]))
+
+
 def binder_crossing(df, d1, d2):
     """T where U_d1(T) and U_d2(T) cross (linear interpolation of the difference); error from
     the scatter of the difference propagated to the crossing."""
@@ -123,10 +136,30 @@ def analyze(root=None, s_crit=0.07, n=1024):
                                    "phi_c": pc, "phi_c_err": pce, "beta": f["beta"], "beta_err": f["beta_err"],
                                    "chi2_dof": f["chi2_dof"], "points": int(T.size),
                                    "T_range": [float(T.min()), float(T.max())]})
+    elif len(top) == 2:
+        # two states: B and T_c exactly determined for a fixed beta; errors by resampling the inputs
+        T = top["T_x"].to_numpy()
+        Te = top["T_x_err"].to_numpy()
+        dphi = (top["phi_dense"] - top["phi_gas"]).to_numpy()
+        derr = np.hypot(top["phi_dense_err"], top["phi_gas_err"]).to_numpy()
+        diam = 0.5 * (top["phi_dense"] + top["phi_gas"]).to_numpy()
+        for beta, name in ((BETA_ISING, "two-state order-parameter solve, beta = 1/8 (2D Ising)"),
+                           (0.5, "two-state order-parameter solve, beta = 1/2 (mean field), for the spread")):
+            tc, pc = two_state_tc(T, dphi, diam, beta)
+            rng = np.random.default_rng(0)
+            samp = [two_state_tc(T + rng.normal(0, 1, 2) * Te, dphi + rng.normal(0, 1, 2) * derr,
+                                 diam + rng.normal(0, 1, 2) * 0.5 * derr, beta) for _ in range(2000)]
+            samp = np.array([x for x in samp if np.isfinite(x[0])])
+            out["methods"].append({"method": name, "T_c": tc, "T_c_err": float(np.std(samp[:, 0])),
+                                   "T_c_sum": tc * t_sum_ratio, "T_c_sum_err": float(np.std(samp[:, 0])) * t_sum_ratio,
+                                   "phi_c": pc, "phi_c_err": float(np.std(samp[:, 1])), "beta": beta, "points": 2,
+                                   "T_range": [float(T.min()), float(T.max())],
+                                   "note": "exactly determined by two separated states with a mobile dense phase "
+                                           "(no degrees of freedom left); a free-beta fit needs three"})
     else:
         out["methods"].append({"method": "order-parameter fit (beta = 1/8 and free) with rectilinear diameter",
                                "note": f"not possible: {len(top)} separated state(s) with a mobile dense phase "
-                                       "(3 needed)"})
+                                       "(2 needed for a fixed beta, 3 for a free one)"})
     bpath = res_dir / "binder.csv"
     if bpath.exists():
         b = pd.read_csv(bpath)
@@ -145,7 +178,11 @@ def analyze(root=None, s_crit=0.07, n=1024):
             else:
                 entry["note"] = "no crossing in the temperature range simulated"
             out["methods"].append(entry)
-    out["reached"] = bool(reached and any(m.get("T_c") is not None for m in out["methods"]))
+    # reached: a T_c from a fit with degrees of freedom left (>= 3 states) or from a Binder crossing;
+    # an exactly determined two-state solve is reported, but does not count as having reached the top
+    out["reached"] = bool(out["lowest_merged_T_x"] is not None and any(
+        m.get("T_c") is not None and (m.get("points", 0) >= 3 or m["method"].startswith("Binder"))
+        for m in out["methods"]))
     if not out["reached"]:
         lo, hi = highest_sep, out["lowest_merged_T_x"]
         out["bound"] = (f"T_c(T_x) > {lo:.4g} (highest gas temperature with two plateaus)" if hi is None else

@@ -48,7 +48,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
         for col, lab in (("phi_gas", "gas"), ("phi_dense", "dense")):
             ax.errorbar(g[col][sep], g["T_x"][sep], xerr=g[col + "_err"][sep], yerr=g["T_x_err"][sep], fmt=mk,
                         color="C3" if col == "phi_dense" else "C0", ms=5 if mk == "o" else 4, mfc="none" if n != c["n"].min() else None,
-                        capsize=2, label=f"MD {lab}, N = {n} (constant force, n_steps = {int(g['n_steps'].iloc[0])})")
+                        capsize=2, label=f"MD {lab}, N = {n}, constant force n_steps {int(g['n_steps'].iloc[0])}")
         ax.plot(g["phi_dense"][~sep], g["T_x"][~sep], "x", color="0.4", label=f"MD not separated, N = {n}" if (~sep).any() else None)
     for conv, col in (("per-dof", "C2"), ("literal", "C1")):
         cp = wg.critical_point(s_crit, convention=conv)
@@ -65,7 +65,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
             ax.plot(b.phi_gas, b.temperature * f, "-", color=col, lw=1, label=f"theory {conv}: Maxwell binodal (equilibrium analogue)")
             ax.plot(b.phi_dense, b.temperature * f, "-", color=col, lw=1)
         ax.plot([cp.phi_c], [cp.T_c * f], "*", color=col, ms=12,
-                label=f"theory {conv}: T_c = {cp.T_c:.4f} (T_x = {cp.T_c * f:.4f}), phi_c = {cp.phi_c:.3f}")
+                label=f"theory {conv}: T_c {cp.T_c:.4f} (T_x {cp.T_c * f:.4f}), phi_c {cp.phi_c:.3f}")
     ax.plot([wg.PHI_O], [np.nan], " ")
     if crit:
         for m in crit.get("methods", []):
@@ -73,11 +73,13 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
                 continue
             ax.errorbar([m["phi_c"] if m.get("phi_c") is not None else np.nan], [m["T_c"]],
                         xerr=[m.get("phi_c_err") or 0], yerr=[m["T_c_err"]], fmt="D", ms=7, capsize=3,
-                        label=f"MD critical point: {m['method']}: T_c = {m['T_c']:.3f} +- {m['T_c_err']:.3f}")
+                        label=(f"MD T_c, two-state solve, beta = {m['beta']:g}: {m['T_c']:.3f} +- {m['T_c_err']:.3f}"
+                               if m["method"].startswith("two-state") else
+                               f"MD T_c ({m['method'][:30]}): {m['T_c']:.3f} +- {m['T_c_err']:.3f}"))
         if not crit.get("reached", False) and crit.get("bracket_T_x"):
             lo, hi = crit["bracket_T_x"]
             ax.axhspan(lo, hi if hi is not None else 0.45, color="0.85", alpha=0.6,
-                       label=f"MD: top of the binodal between gas T_x = {lo:.3f} and {hi:.3f} (not reached)")
+                       label=f"MD: top between gas T_x = {lo:.3f} and {hi:.3f} (not reached)")
     ax.axhline(0.273 / 2, color="k", ls=":", lw=0.8, label="paper's T_c = 0.273(5) (as T_sum, i.e. T_x = 0.137)")
     ax.set_xlabel("phi")
     ax.set_ylabel("T_x = m<v_x^2> of the gas [E_cb]   (T_sum = 2 T_x)")
@@ -85,7 +87,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
     ax.set_ylim(0, 0.45)
     ax.set_title(f"Phase diagram at s_crit = {s_crit:g}: direct simulation (constant force, Andersen rate 1) vs theory",
                  fontsize=9)
-    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="lower center", ncol=2, frameon=False)
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=6.5, loc="lower center", ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.22, 1, 1))
     fig.savefig(out, dpi=110)
     plt.close(fig)
