@@ -125,7 +125,8 @@ def test_page_loads_and_every_plot_renders(page, app_url, errors):
     ("wg-slider-s", "PageUp", ["iso_family", "iso_selected", "pd_spinodal", "ks_phi", "ks_T", "cl_state"], "s_crit"),
 ])
 def test_each_slider_changes_plots_and_readout(page, app_url, errors, slider, key, sources, readout_key):
-    open_app(page, app_url)
+    # per-dof: the reading with a spinodal at s_crit = 0.07, so every listed source must move
+    open_app(page, app_url, "?convention=per-dof")
     before = {n: cds(page, n) for n in sources}
     ro0 = readout(page)
     press_slider(page, slider, key, times=3)
