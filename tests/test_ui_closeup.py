@@ -67,6 +67,7 @@ def test_dashboard_switches_between_the_views():
 
     app = create_app()
     d = app.dash
+    d.conv_w.value = "per-dof"   # the reading with a loop at s_crit = 0.07 (the default is literal)
     assert d.plots.figs["isotherms"].visible and not d.closeup.fig.visible
     d.iso_view.value = d.iso_view.options[1]
     assert d.closeup.fig.visible and not d.plots.figs["isotherms"].visible
