@@ -90,14 +90,8 @@ def theory_T(row, convention, tx="T_sim", tsum=("T_sum", "temperature_sum")):
 
 
 def theory_T_err(row, convention, tx_err="T_sim_err", tsum_err=("T_sum_err", "temperature_sum_err")):
-    e = num(row.get(tx_err))
-    if convention == "per-dof":
-        for k in tsum_err:
-            v = num(row.get(k))
-            if v is not None:
-                return v
-        return None if e is None else 2.0 * e
-    return e
+    """The error of :func:`theory_T` (the same rule applied to the error columns)."""
+    return theory_T(row, convention, tx=tx_err, tsum=tsum_err)
 
 
 def hover_fields(row):

@@ -559,6 +559,31 @@ def _ph_span(c, n, h):
 
 
 @jit_inline
+def _ph_path_extent(p, v, tl, t0, t1, origin):
+    """(low, high) of one coordinate of a free path over [t0, t1], relative to ``origin``."""
+    a = p + v * (t0 - tl) - origin
+    b = p + v * (t1 - tl) - origin
+    if a > b:
+        a, b = b, a
+    return a, b
+
+
+@jit_inline
+def _ph_cell_gap(a, w, lo, hi):
+    """Gap along one axis between a path spanning [lo, hi] (local to its cell of width w) and
+    the cell ``a`` cells away (0 for the path's own cell and for overlaps)."""
+    if a > 0:
+        g = (a - 1) * w + (w - hi)
+    elif a < 0:
+        g = (-a - 1) * w + lo
+    else:
+        g = 0.0
+    if g < 0.0:
+        g = 0.0
+    return g
+
+
+@jit_inline
 def _ph_neighbours(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph, only_above):
     """Integrate the pairs (i, j) with j in the cell stencil of i (j > i only if
     ``only_above``) over [max(tseg[i], tseg[j]), t].  The stencil is (2h+1)^2 cells without
@@ -579,36 +604,14 @@ def _ph_neighbours(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar
     ti = tseg[i]
     # i's path since ti, in coordinates local to its cell: cells farther from it than the
     # pair range are skipped
-    ua = pos[i, 0] + vel[i, 0] * (ti - tloc[i]) - cx * wx
-    ub = pos[i, 0] + vel[i, 0] * (t - tloc[i]) - cx * wx
-    if ua > ub:
-        ua, ub = ub, ua
-    va = pos[i, 1] + vel[i, 1] * (ti - tloc[i]) - cy * wy
-    vb = pos[i, 1] + vel[i, 1] * (t - tloc[i]) - cy * wy
-    if va > vb:
-        va, vb = vb, va
+    ua, ub = _ph_path_extent(pos[i, 0], vel[i, 0], tloc[i], ti, t, cx * wx)
+    va, vb = _ph_path_extent(pos[i, 1], vel[i, 1], tloc[i], ti, t, cy * wy)
     ccy = sy
     for oy in range(nyr):
-        a = oy - h
-        if a > 0:
-            gy = (a - 1) * wy + (wy - vb)
-        elif a < 0:
-            gy = (-a - 1) * wy + va
-        else:
-            gy = 0.0
-        if gy < 0.0:
-            gy = 0.0
+        gy = _ph_cell_gap(oy - h, wy, va, vb)
         ccx = sx
         for ox in range(nxr):
-            a = ox - h
-            if a > 0:
-                gx = (a - 1) * wx + (wx - ub)
-            elif a < 0:
-                gx = (-a - 1) * wx + ua
-            else:
-                gx = 0.0
-            if gx < 0.0:
-                gx = 0.0
+            gx = _ph_cell_gap(ox - h, wx, ua, ub)
             if full or gx * gx + gy * gy < rmax2:
                 j = head[ccy * ncx + ccx]
                 while j >= 0:

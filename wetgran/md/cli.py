@@ -73,6 +73,16 @@ def register(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def print_result(obs: dict, keys, as_json: bool) -> None:
+    """Print ``obs`` (NaN/inf as null) as one JSON object, or the ``keys`` as an aligned table."""
+    obs = _clean(obs)
+    if as_json:
+        print(json.dumps(obs, allow_nan=False))
+    else:
+        for k in keys:
+            print(f"{k:>22s}  {obs[k]}")
+
+
 def _clean(x):
     if isinstance(x, dict):
         return {k: _clean(v) for k, v in x.items()}
@@ -164,12 +174,7 @@ def main(args) -> int:
     obs = sim.observables_json()
     obs["init_seconds"] = t_init
     obs["init_method"] = sim.init_method
-    obs = _clean(obs)
-    if args.json:
-        print(json.dumps(obs, allow_nan=False))
-    else:
-        for k in _SUMMARY:
-            print(f"{k:>22s}  {obs[k]}")
+    print_result(obs, _SUMMARY, args.json)
     return 0
 
 

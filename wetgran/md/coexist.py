@@ -248,7 +248,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     samples = max(2, int(round(per_block / dt_sample)))
     dt = per_block / samples
     prof_b, kx_b, ky_b, cnt_b, pxx_b, pyy_b, k_b, psi_b, psil_b, dif_b = [], [], [], [], [], [], [], [], [], []
-    mask_hist = []   # per-block dense/gas masks for the phase temperatures are made after the fit
+    t_b = []         # per-block T_x of the whole box
     done = 0
     for b in range(blocks):
         sim.reset_measurements()
@@ -314,7 +314,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         psi_b.append((psi_c, psi_n))
         psil_b.append((psi_a, psi_n))
         dif_b.append((start_bins, disp, samples * dt))
-        mask_hist.append(o["temperature"])
+        t_b.append(o["temperature"])
     st.acc = np.concatenate([st.acc[:K.NACC], base_acc[K.NACC:]])
     prof_b = np.array(prof_b)
     mean_prof = prof_b.mean(0)
@@ -404,7 +404,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         phi_gas_drift=drift_g, phi_dense_drift=drift_d,
         temperature_gas=tg, temperature_gas_err=tg_e, temperature_gas_sum=tg_s,
         temperature_dense=td, temperature_dense_err=td_e, temperature_dense_sum=td_s,
-        temperature=_mean(mask_hist),
+        temperature=_mean(t_b),
         pressure_normal=_mean(pxx_b), pressure_normal_err=_sem(pxx_b),
         pressure_tangential=_mean(pyy_b), pressure_tangential_err=_sem(pyy_b),
         psi6_dense=psi6, psi6_dense_local=psi6l, dense_phase=phase, dense_diffusion=diff,

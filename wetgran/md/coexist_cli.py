@@ -2,11 +2,11 @@
 from __future__ import annotations
 
 import csv
-import json
 import math
 import sys
 
 from ..tolerances import MD_N_STEPS
+from .cli import print_result
 
 #: keys printed (in this order) without --json, and always present in the JSON
 KEYS = ("phi_gas", "phi_gas_err", "phi_dense", "phi_dense_err", "temperature_gas", "temperature_dense",
@@ -46,10 +46,6 @@ def register(subparsers):
     return p
 
 
-def _clean(d):
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in d.items()}
-
-
 def main(args) -> int:
     from .coexist import equilibrate_balanced, is_balanced, measure, slab_simulation
 
@@ -71,7 +67,7 @@ def main(args) -> int:
     except (ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2)
-    d = _clean({**res.to_dict(), "balanced": is_balanced(res), **extra})
+    d = {**res.to_dict(), "balanced": is_balanced(res), **extra}
     if args.profile_out:
         with open(args.profile_out, "w", newline="") as fh:
             w = csv.writer(fh, lineterminator="\n")
@@ -79,9 +75,5 @@ def main(args) -> int:
             for row in zip(res.profile_x, res.profile_phi, res.profile_phi_err, res.profile_tx, res.profile_pxx,
                            res.profile_pyy):
                 w.writerow([f"{v:.6g}" for v in row])
-    if args.json:
-        print(json.dumps(d, allow_nan=False))
-    else:
-        for k in KEYS:
-            print(f"{k:>22s}  {d[k]}")
+    print_result(d, KEYS, args.json)
     return 0

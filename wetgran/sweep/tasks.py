@@ -409,7 +409,7 @@ COEXIST_DEFAULTS = dict(n=4096, temperature=0.1, s_crit=0.07, aspect=4.0, phi=0.
 def md_coexist(params: dict) -> dict:
     """One slab run (wetgran.md.coexist): the coexistence state, without the profile arrays
     (the profile is returned as space-separated strings ``profile_phi`` / ``profile_phi_err``)."""
-    from wetgran.md.coexist import equilibrate_balanced, measure, slab_simulation
+    from wetgran.md.coexist import balance, equilibrate_balanced, is_balanced, measure, slab_simulation
     p = {**COEXIST_DEFAULTS, **params}
     model = model_params({k: v for k, v in params.items() if k in ("bridge", "n_steps")})
     sim = slab_simulation(n=int(p["n"]), temperature=float(p["temperature"]), s_crit=float(p["s_crit"]),
@@ -426,7 +426,6 @@ def md_coexist(params: dict) -> dict:
         eq = 0.0
     res = measure(sim, time=float(p["time"]), equilibrate=None if eq in (None, "") else float(eq),
                   blocks=int(p["blocks"]), dt_sample=float(p["dt_sample"]))
-    from wetgran.md.coexist import balance, is_balanced
     d = res.to_dict(profile=True)
     out = {k: v for k, v in d.items() if not isinstance(v, list)}
     out.update(extra)
