@@ -3,7 +3,8 @@
     python -m validation.driver          # stages 1-5 below; each is a resumable sweep
 
 Stage 1: coexistence, N = 1024, seed 0; 2: studies 4, 5, 5i; 3: studies 7 (Binder), 5c;
-4: studies 3, 5h, 5b; 5: coexistence N = 2048, at s_crit = 0.03 and seed 1.  Same result files as
+4: studies 3, 5h, 5b; 5: coexistence N = 2048, seed 1,
+the Binder runs (study 7) and s_crit = 0.03.  Same result files as
 ``python -m validation.run_all`` (the points are the studies' own, so keys match).
 """
 from __future__ import annotations
@@ -32,7 +33,7 @@ def stages():
     scrit2 = _Subset(s6, lambda p: p["s_crit"] != 0.07)
     main1 = _Subset(s6, lambda p: p["n"] == s6.N_MAIN and p["s_crit"] == 0.07 and p["seed"] == 1)
     return [[main0], [STUDIES["s4"], STUDIES["s5"], STUDIES["s5i"]], [STUDIES["s7"], STUDIES["s5c"]],
-            [STUDIES["s3"], STUDIES["s5h"], STUDIES["s5b"]], [large, scrit2, main1]]
+            [STUDIES["s3"], STUDIES["s5h"], STUDIES["s5b"]], [large, main1, STUDIES["s7"], scrit2]]
 
 
 def main(argv=None):

@@ -8,7 +8,7 @@ Equilibration: at least 200 time units, then in chunks of 100 until the normal p
 uniform (P_xx of the dense plateau equal to the gas's within 3 errors + 0.005, on two
 consecutive chunks: momentum balance of a steady slab) or 800 time units; then 300 measured in
 6 blocks (wetgran.md.coexist).  Main size N = 1024 (Lx x Ly = 90 x 22), finite-size check
-N = 2048 at two temperatures; s_crit = 0.03 at three.  A first pass with 80 + 160 time units
+N = 2048 at three temperatures; a second seed at six; s_crit = 0.03 at three.  A first pass with 80 + 160 time units
 (N = 2048) was not steady -- the dense slab kept expanding and the gas changing -- and is not used.
 Columns of results/coexistence.csv (one row per s_crit, T_target, N): T_target; T_x, T_x_err
 (gas-phase m<v_x^2>: the state's temperature), T_sum (gas <m v.v>), T_dense, T_dense_sum; phi_gas,
@@ -28,9 +28,11 @@ NAME = "coexistence"
 TASK = "coexist"
 #: thermostat targets of the main grid (s_crit = 0.07, N = 1024), hot and cold interleaved so that
 #: a partial run already brackets the top
-T_MAIN = [0.3, 0.45, 0.2, 0.38, 0.55, 0.25, 0.7, 0.34, 0.41]
+T_MAIN = [0.3, 0.45, 0.38, 0.25, 0.34, 0.41, 0.2, 0.15, 0.1]
 N_MAIN = 1024
-T_LARGE = [0.3, 0.38]
+#: the second seed: the separated states near the top, where the critical-point fit needs them
+T_SEED1 = [0.25, 0.3, 0.34, 0.38, 0.41, 0.2]
+T_LARGE = [0.25, 0.3, 0.38]
 N_LARGE = 2048
 T_SCRIT2 = [0.25, 0.35, 0.45]
 
@@ -47,7 +49,7 @@ def points(size="full"):
     pts = [_pt(N_MAIN, t, 0) for t in T_MAIN]
     pts += [_pt(N_LARGE, t, 0) for t in T_LARGE]
     pts += [_pt(N_MAIN, t, 0, s_crit=0.03) for t in T_SCRIT2]
-    pts += [_pt(N_MAIN, t, 1) for t in T_MAIN]
+    pts += [_pt(N_MAIN, t, 1) for t in T_SEED1]
     return pts
 
 

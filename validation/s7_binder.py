@@ -15,6 +15,8 @@ from wetgran.tolerances import MD_N_STEPS
 NAME = "binder"
 TASK = "subbox"
 T_TARGET = [0.3, 0.45, 0.38, 0.55]
+#: the larger box: N = 4096 (L = 98 d) cut into 4, 8 and 16 per side (sub-boxes 24.5, 12.3, 6.1 d)
+T_TARGET_4096 = [0.3, 0.38, 0.45, 0.34, 0.55]
 
 
 def points(size="full"):
@@ -22,7 +24,9 @@ def points(size="full"):
         return [dict(n=300, phi=0.33, temperature=0.3, s_crit=0.07, seed=0, time=4.0, equilibrate=1.0, blocks=2,
                      divisions="2 4", bridge="constant-force", n_steps=MD_N_STEPS)]
     return [dict(n=1024, phi=0.33, temperature=t, s_crit=0.07, seed=0, time=250.0, equilibrate=150.0, blocks=5,
-                 divisions="4 8", bridge="constant-force", n_steps=MD_N_STEPS) for t in T_TARGET]
+                 divisions="4 8", bridge="constant-force", n_steps=MD_N_STEPS) for t in T_TARGET] + [
+        dict(n=4096, phi=0.33, temperature=t, s_crit=0.07, seed=0, time=300.0, equilibrate=150.0, blocks=6,
+             divisions="4 8 16", bridge="constant-force", n_steps=MD_N_STEPS) for t in T_TARGET_4096]
 
 
 def analyze(raw: pd.DataFrame) -> pd.DataFrame:
