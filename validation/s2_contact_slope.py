@@ -59,7 +59,7 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
 class Histogram:
     """Study 2 redone at phi = 0.097 with the in-kernel pair histogram (task
     ``contact_slope_hist``, wetgran.md.pairhist): N = 2048 dry monodisperse NVE discs at T = 1,
-    10 seeds x 60 blocks x 1000 time units, s_max = 0.3 in 60 bins (0.005 d).  Analysis in
+    14 seeds x 60 blocks x 1000 time units, s_max = 0.3 in 60 bins (0.005 d).  Analysis in
     :mod:`validation.s2_hist_analysis` (both estimators, jackknife over blocks, fit-range and
     bin-width systematics)."""
 
@@ -71,7 +71,7 @@ class Histogram:
         if size == "tiny":
             return [dict(n=256, phi=0.097, seed=0, blocks=4, block_time=20.0, equilibrate=5000)]
         return [dict(n=2048, phi=0.097, seed=1000 + s, blocks=60, block_time=1000.0, equilibrate=200_000)
-                for s in range(10)]
+                for s in range(14)]
 
     @staticmethod
     def analyze(raw):
