@@ -190,3 +190,39 @@ def test_cli_gsd_every_and_restart(tmp_path, capsys):
     st = ref.state()
     for k in ("pos", "vel", "rng", "acc", "cnt", "heap", "etime"):
         assert np.array_equal(last["wetgran/state/" + k], st[k]), k
+
+
+def test_recorder_keeps_the_last_frames_and_writes_them(tmp_path, wet):
+    """TrajectoryRecorder (the live panel's download): ring buffer of light frames; read back
+    with gsd.hoomd (reference reader) the positions and bridges are the engine's at each frame."""
+    from wetgran.md import TrajectoryRecorder
+
+    sim = Simulation.from_state(wet.state())
+    rec = TrajectoryRecorder(max_frames=3)
+    expected = []
+    for _ in range(5):
+        sim.advance(0.5)
+        rec.record(sim)
+        expected.append((sim.time, _engine_centred(sim), sim.bond_pairs()))
+    assert len(rec) == 3 and rec.time_span == pytest.approx(1.0)
+    p = str(tmp_path / "rec.gsd")
+    assert rec.write(p) == 3
+    with gsd_hoomd.open(p, "r") as f:
+        assert len(f) == 3
+        for fr, (t, pos, bonds) in zip(f, expected[-3:]):
+            assert float(fr.log["wetgran/time"][0]) == pytest.approx(t)
+            assert np.allclose(fr.particles.position[:, :2], pos, atol=1e-4)
+            assert np.array_equal(np.sort(fr.bonds.group, axis=1), np.sort(bonds, axis=1))
+            assert int(fr.log["wetgran/has_state"][0]) == 0
+    assert rec.to_bytes() == open(p, "rb").read()
+    # a light frame restarts statistically: same physical state, same model
+    back = Simulation.from_gsd(p)
+    assert back.n == sim.n and back.s_crit == sim.s_crit and back.n_steps == sim.n_steps
+    assert np.allclose(np.mod(back.state()["pos"], np.array(sim.box)), np.mod(sim.state()["pos"], np.array(sim.box)))
+    other = Simulation(n=64, phi=0.3, temperature=0.3, seed=1)
+    rec.record(other)                     # another simulation starts afresh
+    assert len(rec) == 1
+    with pytest.raises(ValueError, match="max_frames"):
+        TrajectoryRecorder(0)
+    with pytest.raises(ValueError, match="no frames"):
+        TrajectoryRecorder(2).write(p)

@@ -239,6 +239,31 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     assert not errors, errors
 
 
+def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, errors, tmp_path):
+    """Issue 12: "download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
+    (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""
+    gsd_hoomd = pytest.importorskip("gsd.hoomd")
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page.locator(".wg-play button").first.click()
+    wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 12, False, timeout=30)
+    page.locator(".wg-play button").first.click()
+    with page.expect_download(timeout=30_000) as dl:
+        page.locator(".wg-gsd a, .wg-gsd button").first.click()
+    assert dl.value.suggested_filename == "wetgran-live.gsd"
+    path = str(tmp_path / "live.gsd")
+    dl.value.save_as(path)
+    with gsd_hoomd.open(path, "r") as f:
+        assert len(f) >= 4                       # one frame every RECORD_EVERY = 3 shown frames
+        times = [float(fr.log["wetgran/time"][0]) for fr in f]
+        assert times == sorted(times) and times[-1] > times[0]
+        last = f[-1]
+        assert last.particles.N == 500
+        assert last.bonds.N > 0 and last.bonds.group.max() < 500
+    assert not errors, errors
+
+
 def test_two_sessions_are_independent(browser, app_url):
     ctx_a, ctx_b = browser.new_context(), browser.new_context()
     a, b = ctx_a.new_page(), ctx_b.new_page()

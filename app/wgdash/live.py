@@ -34,10 +34,15 @@ REF_EVERY = 10             # trace windows between moves of the theory reference
 CLUSTER_PALETTE = ["#d9d9d9"] + list(Category20_20)
 BOND_PALETTE = list(Viridis8)
 
+#: frames kept for "download trajectory (GSD)": one every RECORD_EVERY shown frames, the last
+#: RECORD_FRAMES of them (at the default 0.1 time units per frame: the last 30 time units)
+RECORD_EVERY = 3
+RECORD_FRAMES = 100
+
 try:  # the MD engine is optional for the theory tabs
-    from wetgran.md import Simulation
+    from wetgran.md import Simulation, TrajectoryRecorder
 except Exception:  # pragma: no cover
-    Simulation = None
+    Simulation = TrajectoryRecorder = None
 
 
 def bridge_text(n_steps=LIVE_N_STEPS):
@@ -122,6 +127,10 @@ class LivePanel:
             self.spans[col] = sp
             self.trace_figs.append(tf)
         self.note = pn.pane.HTML("", css_classes=["wg-sim-note"], sizing_mode="stretch_width")
+        self.recorder = TrajectoryRecorder(RECORD_FRAMES) if TrajectoryRecorder is not None else None
+        self.gsd_w = pn.widgets.FileDownload(callback=self._gsd_bytes, filename="wetgran-live.gsd",
+                                             label="download trajectory (GSD)", button_type="light",
+                                             css_classes=["wg-gsd"], width=230, disabled=True)
         self.play.param.watch(self._on_play, "value")
         self.reset.on_click(lambda e: self.rebuild())
         self.n_w.param.watch(lambda e: self.rebuild(), "value_throttled")
@@ -139,7 +148,8 @@ class LivePanel:
     def layout(self):
         from .responsive import wrap
 
-        controls = pn.FlexBox(self.play, self.reset, self.color_w, flex_wrap="wrap", sizing_mode="stretch_width")
+        controls = pn.FlexBox(self.play, self.reset, self.color_w, self.gsd_w, flex_wrap="wrap",
+                              sizing_mode="stretch_width")
         sliders = pn.FlexBox(self.n_w, self.dt_w, flex_wrap="wrap", sizing_mode="stretch_width")
         left = pn.Column(controls, sliders, pn.pane.Bokeh(self.fig, css_classes=["wg-plot-sim"],
                                                           sizing_mode="stretch_width", max_width=580), self.status)
@@ -181,6 +191,11 @@ class LivePanel:
         self._dirty = False
         self.frame = 0
         self._t_start = None
+        if self.recorder is not None:
+            self.recorder.clear()
+            if self.sim is not None:
+                self.recorder.record(self.sim)
+            self.gsd_w.disabled = self.sim is None
         self.traces.data = {"t": [], "T": [], "P": [], "K": []}
         self.trace_x.update(start=0.0, end=1.0)
         if self.sim is not None:
@@ -258,6 +273,20 @@ class LivePanel:
             self.bridges.data = {"x0": a[:, 0].astype(f32), "y0": a[:, 1].astype(f32),
                                  "x1": b[:, 0].astype(f32), "y1": b[:, 1].astype(f32)}
 
+    def _gsd_bytes(self):
+        """The recorded frames as a GSD file (HOOMD-blue schema; bridges as bonds)."""
+        import io
+        if self.recorder is None or not len(self.recorder):
+            return io.BytesIO(b"")
+        return io.BytesIO(self.recorder.to_bytes())
+
+    def gsd_text(self):
+        """What the download holds, in words."""
+        r = self.recorder
+        if r is None or not len(r):
+            return "no frames yet"
+        return f"{len(r)} frames, the last {r.time_span:.1f} MD time units"
+
     def _on_ack(self, attr, old, new):
         try:
             self.acked = int(new["n"][0])
@@ -280,6 +309,8 @@ class LivePanel:
                 self._t_start, self._frames_start = now, self.frame
             self.sim.advance(float(self.dt_w.value))
             self.frame += 1
+            if self.recorder is not None and self.frame % RECORD_EVERY == 0:
+                self.recorder.record(self.sim)
             self.draw()
             self.tick_ms = 0.9 * self.tick_ms + 0.1 * 1e3 * (time.perf_counter() - now)
             if self.frame % OBS_EVERY == 0:

@@ -9,6 +9,7 @@ potential), Andersen thermostat or free cooling.  Independent of the analytic co
 """
 from .bridge_model import BRIDGE_MODELS, DEFAULT_BRIDGE, resolve_bridge
 from .simulation import MAX_BONDS, CompressionError, MDState, Simulation
+from .trajectory import TrajectoryRecorder
 
 __all__ = ["Simulation", "MDState", "MAX_BONDS", "CompressionError", "BRIDGE_MODELS", "DEFAULT_BRIDGE",
-           "resolve_bridge"]
+           "resolve_bridge", "TrajectoryRecorder"]

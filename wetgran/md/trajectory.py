@@ -58,16 +58,18 @@ def _centred(pos64: np.ndarray, L: np.ndarray) -> np.ndarray:
     return p32
 
 
-def make_frame(sim, state: bool = True):
-    """A :class:`gsd.hoomd.Frame` of the simulation's current (synchronised) state."""
+def _params(sim) -> np.ndarray:
+    meta = sim._st.meta
+    return np.array([sim.s_crit, sim.n_steps, float(sim.dry), sim.temperature_target, meta[3], meta[5], meta[8]])
+
+
+def _frame(step, L, pos, vel, diam, mass, bonds, bond_steps, time, params, state=None):
+    """A gsd.hoomd.Frame from engine arrays (positions at one common time, in [0, L) or unwrapped)."""
     hoomd = _gsd()
-    st = sim.state()
-    n = sim.n
-    L = np.array(sim.box, dtype=np.float64)
-    # positions are stored at the particles' local times (all equal after run/advance)
-    pos = st["pos"] + st["vel"] * (-st["tloc"])[:, None]
+    n = len(pos)
+    L = np.asarray(L, dtype=np.float64)
     fr = hoomd.Frame()
-    fr.configuration.step = int(st["cnt"][K.C_TOTAL])
+    fr.configuration.step = int(step)
     fr.configuration.dimensions = 2
     fr.configuration.box = [float(L[0]), float(L[1]), 0.0, 0.0, 0.0, 0.0]
     fr.particles.N = n
@@ -77,25 +79,95 @@ def make_frame(sim, state: bool = True):
     p3[:, :2] = _centred(pos, L)
     fr.particles.position = p3
     v3 = np.zeros((n, 3), dtype=np.float32)
-    v3[:, :2] = st["vel"]
+    v3[:, :2] = vel
     fr.particles.velocity = v3
-    fr.particles.diameter = st["diam"].astype(np.float32)
-    fr.particles.mass = st["mass"].astype(np.float32)
-    bonds = sim.bond_pairs()
+    fr.particles.diameter = np.asarray(diam).astype(np.float32)
+    fr.particles.mass = np.asarray(mass).astype(np.float32)
     fr.bonds.N = len(bonds)
     fr.bonds.types = ["bridge"]
     fr.bonds.typeid = np.zeros(len(bonds), dtype=np.uint32)
-    fr.bonds.group = bonds.astype(np.uint32).reshape(-1, 2)
-    meta = st["meta"]
-    params = np.array([sim.s_crit, sim.n_steps, float(sim.dry), sim.temperature_target, meta[3], meta[5], meta[8]])
-    log = {"wetgran/time": np.array([sim.time]), "wetgran/position": np.mod(pos, L),
-           "wetgran/velocity": st["vel"].copy(), "wetgran/bond_steps": sim.bond_steps().astype(np.int64),
-           "wetgran/params": params, "wetgran/has_state": np.array([1 if state else 0], dtype=np.uint8)}
-    if state:
-        for k, v in st.items():
+    fr.bonds.group = np.asarray(bonds).astype(np.uint32).reshape(-1, 2)
+    log = {"wetgran/time": np.array([time]), "wetgran/position": np.mod(pos, L),
+           "wetgran/velocity": np.array(vel, dtype=np.float64), "wetgran/bond_steps": np.asarray(bond_steps, np.int64),
+           "wetgran/params": params, "wetgran/has_state": np.array([1 if state is not None else 0], dtype=np.uint8)}
+    if state is not None:
+        for k, v in state.items():
             log[_STATE + k] = np.ascontiguousarray(v)
     fr.log = log
     return fr
+
+
+def make_frame(sim, state: bool = True):
+    """A :class:`gsd.hoomd.Frame` of the simulation's current (synchronised) state."""
+    st = sim.state()
+    # positions are stored at the particles' local times (all equal after run/advance)
+    pos = st["pos"] + st["vel"] * (-st["tloc"])[:, None]
+    return _frame(st["cnt"][K.C_TOTAL], sim.box, pos, st["vel"], st["diam"], st["mass"], sim.bond_pairs(),
+                  sim.bond_steps(), sim.time, _params(sim), st if state else None)
+
+
+class TrajectoryRecorder:
+    """The last ``max_frames`` frames of a running simulation, kept light in memory (positions,
+    velocities, bridges; no engine state) and written as GSD on demand (the live panel's
+    "download trajectory").  Record after ``advance``/``run`` (positions synchronised).
+
+    Memory: about 40 bytes per particle and frame (N = 2000, 100 frames: 8 MB).  A file of
+    light frames opens in OVITO, freud and HOOMD-blue; :func:`from_gsd` continues from any of
+    its frames statistically (new RNG stream), not bitwise.
+    """
+
+    def __init__(self, max_frames: int = 100):
+        if int(max_frames) < 1:
+            raise ValueError(f"max_frames must be >= 1, got {max_frames}")
+        self.max_frames = int(max_frames)
+        self._frames = []
+        self._sim = None
+
+    def __len__(self):
+        return len(self._frames)
+
+    def clear(self):
+        self._frames = []
+        self._sim = None
+
+    def record(self, sim) -> int:
+        """Keep the current state of ``sim`` (a different simulation than before clears the buffer)."""
+        if self._sim is not sim:
+            self.clear()
+            self._sim = sim
+            st = sim._st
+            self._static = (np.array(sim.box, float), st.diam.copy(), st.mass.copy(), _params(sim))
+        st = sim._st
+        pos = st.pos - st.vel * st.tloc[:, None]    # at the common time (tloc = 0 after advance)
+        self._frames.append((int(st.cnt[K.C_TOTAL]), float(sim.time), pos, st.vel.copy(),
+                             sim.bond_pairs(), sim.bond_steps()))
+        if len(self._frames) > self.max_frames:
+            del self._frames[0]
+        return len(self._frames)
+
+    @property
+    def time_span(self) -> float:
+        """Simulated time [d sqrt(m/E_cb)] from the first to the last frame held."""
+        return self._frames[-1][1] - self._frames[0][1] if len(self._frames) > 1 else 0.0
+
+    def write(self, path) -> int:
+        """Write the frames held to ``path`` (overwritten); returns the number of frames."""
+        if not self._frames:
+            raise ValueError("no frames recorded yet")
+        L, diam, mass, params = self._static
+        with _gsd().open(path, "w") as f:
+            for step, t, pos, vel, bonds, steps in self._frames:
+                f.append(_frame(step, L, pos, vel, diam, mass, bonds, steps, t, params))
+        return len(self._frames)
+
+    def to_bytes(self) -> bytes:
+        """The GSD file of the frames held, as bytes (for a download button)."""
+        import tempfile
+        with tempfile.TemporaryDirectory() as d:
+            p = os.path.join(d, "trajectory.gsd")
+            self.write(p)
+            with open(p, "rb") as fh:
+                return fh.read()
 
 
 class TrajectoryWriter:
