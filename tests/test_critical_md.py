@@ -53,3 +53,34 @@ def test_two_state_solve_is_exact():
     diam = 0.33 + 0.5 * (Tc - T)
     tc, pc = two_state_tc(T, dphi, diam, beta)
     assert tc == pytest.approx(Tc, rel=1e-10) and pc == pytest.approx(0.33, abs=1e-10)
+
+
+def test_target_to_gas_interpolates_and_extrapolates_linearly():
+    """Exact for a linear (T_target, T_x) relation: T_x = 0.8 T_target + 0.01."""
+    from validation.critical_md import target_to_gas
+    c = pd.DataFrame({"T_target": [0.3, 0.2, 0.45], "T_x": [0.25, 0.17, 0.37]})
+    for t in (0.1, 0.25, 0.33, 0.6):
+        assert target_to_gas(t, c) == pytest.approx(0.8 * t + 0.01, abs=1e-12)
+
+
+def test_binder_methods_use_the_largest_box_and_each_pair_of_sizes():
+    """Synthetic cumulants crossing at target 0.40 (pair 4/8) and 0.42 (pair 8/16) at N = 4096; rows
+    of a smaller box with no crossing must be ignored; T_c maps through T_x = 0.8 T_target + 0.01."""
+    from validation.critical_md import binder_methods
+    rows = []
+    for t in (0.3, 0.35, 0.45, 0.5):
+        rows.append({"temperature": t, "measured_temperature": 0.7 * t, "n": 4096, "phi": 0.33,
+                     "U_4": 0.5 - 2.0 * (t - 0.4), "U_8": 0.5 - 1.0 * (t - 0.4),
+                     "U_16": 0.5 - 1.0 * (t - 0.4) + 0.5 * (t - 0.42),
+                     "U_4_err": 0.01, "U_8_err": 0.01, "U_16_err": 0.01})
+        rows.append({"temperature": t, "measured_temperature": 0.7 * t, "n": 1024, "phi": 0.33,
+                     "U_4": 0.1, "U_8": 0.3, "U_4_err": 0.01, "U_8_err": 0.01})
+    coex = pd.DataFrame({"T_target": [0.2, 0.5], "T_x": [0.17, 0.41]})
+    m = binder_methods(pd.DataFrame(rows), coex, 2.0)
+    assert [e["method"] for e in m] == ["Binder cumulant crossing (sub-boxes L/4 and L/8)",
+                                        "Binder cumulant crossing (sub-boxes L/8 and L/16)"]
+    assert all(e["n"] == 4096 for e in m)
+    assert m[0]["T_c_target"] == pytest.approx(0.4, abs=1e-9)
+    assert m[0]["T_c"] == pytest.approx(0.8 * 0.4 + 0.01, abs=1e-9) and m[0]["T_c_sum"] == pytest.approx(2 * m[0]["T_c"])
+    # U_8 - U_16 = -0.5 (t - 0.42) crosses zero at t = 0.42
+    assert m[1]["T_c_target"] == pytest.approx(0.42, abs=1e-9)

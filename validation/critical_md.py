@@ -79,14 +79,15 @@ def two_state_tc(T, dphi, diam, beta):
     return float(tc), float(diam[i] + slope * (tc - T[i]))
 
 
-def binder_crossing(df, d1, d2):
+def binder_crossing(df, d1, d2, tcol="measured_temperature"):
     """T where U_d1(T) and U_d2(T) cross (linear interpolation of the difference); error from
-    the scatter of the difference propagated to the crossing."""
+    the scatter of the difference propagated to the crossing.  ``tcol``: the temperature scale
+    ("measured_temperature", the box's T_x, or "temperature", the thermostat target)."""
     g = df.groupby("temperature").agg({"measured_temperature": "mean", f"U_{d1}": "mean", f"U_{d2}": "mean",
                                        f"U_{d1}_err": lambda e: math.sqrt(np.sum(np.square(e))) / len(e),
                                        f"U_{d2}_err": lambda e: math.sqrt(np.sum(np.square(e))) / len(e)})
-    g = g.sort_values("measured_temperature")
-    T = g["measured_temperature"].to_numpy()
+    g = g.reset_index().sort_values(tcol)
+    T = g[tcol].to_numpy()
     diff = (g[f"U_{d1}"] - g[f"U_{d2}"]).to_numpy()
     derr = np.hypot(g[f"U_{d1}_err"], g[f"U_{d2}_err"]).to_numpy()
     for i in range(len(T) - 1):
@@ -99,7 +100,51 @@ def binder_crossing(df, d1, d2):
     return None, None, g
 
 
-def analyze(root=None, s_crit=0.07, n=1024):
+def target_to_gas(T_target, coex):
+    """The gas-phase T_x of a slab run at thermostat target ``T_target``: linear interpolation
+    (and extrapolation by the end segments) of the slab runs' (T_target, T_x); the common scale
+    for a method run in a homogeneous box, whose mean T_x differs from the gas's."""
+    c = coex.sort_values("T_target")
+    x, y = c["T_target"].to_numpy(float), c["T_x"].to_numpy(float)
+    if x.size < 2:
+        return float("nan")
+    if T_target <= x[0]:
+        return float(y[0] + (y[1] - y[0]) / (x[1] - x[0]) * (T_target - x[0]))
+    if T_target >= x[-1]:
+        return float(y[-1] + (y[-1] - y[-2]) / (x[-1] - x[-2]) * (T_target - x[-1]))
+    return float(np.interp(T_target, x, y))
+
+
+def binder_methods(b, coex, t_sum_ratio):
+    """Binder crossings of every pair of neighbouring sub-box sizes at the largest N of ``b``,
+    located on the thermostat-target scale and carried to the gas T_x with :func:`target_to_gas`."""
+    out = []
+    n = int(b["n"].max())
+    b = b[b["n"] == n].dropna(axis=1, how="all")
+    divs = sorted(int(k[2:]) for k in b.columns if k.startswith("U_") and not k.endswith("_err"))
+    for d1, d2 in zip(divs[:-1], divs[1:]):
+        tc_t, tce_t, g = binder_crossing(b, d1, d2, tcol="temperature")
+        entry = {"method": f"Binder cumulant crossing (sub-boxes L/{d1} and L/{d2})", "phi": float(b["phi"].iloc[0]),
+                 "n": n, "table": {"T_target": g["temperature"].round(4).tolist(),
+                                   "T_x_box": g["measured_temperature"].round(5).tolist(),
+                                   f"U_{d1}": g[f"U_{d1}"].round(4).tolist(), f"U_{d2}": g[f"U_{d2}"].round(4).tolist(),
+                                   f"U_{d1}_err": g[f"U_{d1}_err"].round(4).tolist(),
+                                   f"U_{d2}_err": g[f"U_{d2}_err"].round(4).tolist()}}
+        if tc_t is not None:
+            tc = target_to_gas(tc_t, coex)
+            slope = (target_to_gas(tc_t + 0.01, coex) - target_to_gas(tc_t - 0.01, coex)) / 0.02
+            tce = abs(slope) * tce_t
+            entry.update(T_c_target=tc_t, T_c_target_err=tce_t, T_c=tc, T_c_err=tce, T_c_sum=tc * t_sum_ratio,
+                         T_c_sum_err=tce * t_sum_ratio, phi_c=float(b["phi"].iloc[0]), phi_c_err=None,
+                         note="crossing located in the thermostat target; T_c is the gas T_x of a slab run at that "
+                              "target (the homogeneous box's own mean T_x is lower: its dense regions dissipate more)")
+        else:
+            entry["note"] = "no crossing in the temperature range simulated"
+        out.append(entry)
+    return out
+
+
+def analyze(root=None, s_crit=0.07, n=1024, binder=True):
     res_dir = common.RESULTS if root is None else root
     c = pd.read_csv(res_dir / "coexistence.csv")
     c = c[(c["s_crit"] == s_crit) & (c["n"] == n)].sort_values("T_x")
@@ -161,23 +206,11 @@ def analyze(root=None, s_crit=0.07, n=1024):
                                "note": f"not possible: {len(top)} separated state(s) with a mobile dense phase "
                                        "(2 needed for a fixed beta, 3 for a free one)"})
     bpath = res_dir / "binder.csv"
-    if bpath.exists():
+    if binder and bpath.exists():
         b = pd.read_csv(bpath)
         b = b[(b["status"] == "ok") & (b["s_crit"] == s_crit)]
-        divs = sorted(int(k[2:]) for k in b.columns if k.startswith("U_") and not k.endswith("_err"))
-        if len(divs) >= 2 and len(b):
-            tc, tce, g = binder_crossing(b, divs[0], divs[-1])
-            entry = {"method": f"Binder cumulant crossing (sub-boxes L/{divs[0]} and L/{divs[-1]})",
-                     "phi": float(b["phi"].iloc[0]), "n": int(b["n"].iloc[0]),
-                     "table": {"T_x": g["measured_temperature"].round(5).tolist(),
-                               f"U_{divs[0]}": g[f"U_{divs[0]}"].round(4).tolist(),
-                               f"U_{divs[-1]}": g[f"U_{divs[-1]}"].round(4).tolist()}}
-            if tc is not None:
-                entry.update(T_c=tc, T_c_err=tce, T_c_sum=tc * t_sum_ratio, T_c_sum_err=tce * t_sum_ratio,
-                             phi_c=float(b["phi"].iloc[0]), phi_c_err=None)
-            else:
-                entry["note"] = "no crossing in the temperature range simulated"
-            out["methods"].append(entry)
+        if len(b):
+            out["methods"] += binder_methods(b, c, t_sum_ratio)
     # reached: a T_c from a fit with degrees of freedom left (>= 3 states) or from a Binder crossing;
     # an exactly determined two-state solve is reported, but does not count as having reached the top
     out["reached"] = bool(out["lowest_merged_T_x"] is not None and any(
@@ -193,8 +226,26 @@ def analyze(root=None, s_crit=0.07, n=1024):
     return out
 
 
+def analyze_all(root=None):
+    """The main estimate (s_crit = 0.07, N = 1024, both methods) plus the same order-parameter
+    analysis for every other (s_crit, N) of the coexistence table: the finite-size check and the
+    second s_crit."""
+    res_dir = common.RESULTS if root is None else root
+    out = analyze(root)
+    c = pd.read_csv(res_dir / "coexistence.csv")
+    others = []
+    for (sc, n), _ in c.groupby(["s_crit", "n"]):
+        if sc == out["s_crit"] and n == out["n"]:
+            continue
+        o = analyze(root, s_crit=float(sc), n=int(n), binder=False)
+        others.append({k: o[k] for k in ("s_crit", "n", "reached", "highest_separated_T_x", "lowest_merged_T_x",
+                                         "methods", "bound", "bracket_T_x") if k in o})
+    out["other_runs"] = others
+    return out
+
+
 def main(argv=None):
-    out = analyze()
+    out = analyze_all()
     path = common.RESULTS / "critical_point_md.json"
     path.write_text(json.dumps(out, indent=1, allow_nan=False, default=lambda x: None) + "\n")
     print(json.dumps(out, indent=1, default=lambda x: None))
