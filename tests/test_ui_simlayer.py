@@ -68,6 +68,18 @@ def test_binodal_and_critical_point(results):
     assert len(c) == 1 and c[0]["T"] == 0.13 and c[0]["phi"] == 0.5
     assert mr.critical_points(0.07, "per-dof", results)[0]["T"] == pytest.approx(0.26)
     assert mr.critical_points(0.1, "literal", results) == []
+    assert c[0]["method"].endswith("top of the binodal reached")
+
+
+def test_an_unreached_top_is_labelled_an_estimate_with_its_bracket(results):
+    """critical_point_md.json with reached = false: each method's point says so, with the bracket
+    in the selected reading's T (per-dof: twice the file's m<v_x^2>)."""
+    (results / "critical_point_md.json").write_text(
+        '{"s_crit": 0.07, "bridge": "constant-force", "n_steps": 16, "reached": false, "bracket_T_x": [0.28, 0.356], '
+        '"methods": [{"method": "two-state solve", "T_c": 0.282, "T_c_err": 0.003, "phi_c": 0.32, "phi_c_err": 0.004}]}')
+    c = mr.critical_points(0.07, "literal", results)
+    assert c[0]["method"] == "two-state solve; top not reached: 0.280 < T_c < 0.356" and c[0]["reached"] is False
+    assert mr.critical_points(0.07, "per-dof", results)[0]["method"].endswith("0.560 < T_c < 0.712")
 
 
 def test_the_switch_shows_and_hides_the_shipped_points(results, monkeypatch):

@@ -198,6 +198,15 @@ def critical_points(s_crit, convention, folder=None):
     if s is None and not _close(STUDY_PARAMS["coexistence.csv"]["s_crit"], s_crit):
         return []
     f = 2.0 if convention == "per-dof" else 1.0
+    reached = bool(d.get("reached"))
+    br = d.get("bracket_T_x") or []
+    lo, hi = (num(br[0]), num(br[1])) if len(br) == 2 else (None, None)
+    if reached:
+        status = "top of the binodal reached"
+    elif lo is not None and hi is not None:
+        status = f"top not reached: {f * lo:.3f} < T_c < {f * hi:.3f}"
+    else:
+        status = "top not reached"
     out = []
     for m in d.get("methods") or []:
         if not isinstance(m, dict):
@@ -205,7 +214,7 @@ def critical_points(s_crit, convention, folder=None):
         T, phi = num(m.get("T_c")), num(m.get("phi_c"))
         if T is None or phi is None:
             continue
-        out.append({"method": str(m.get("method", "")), "T": f * T, "T_err": f * (num(m.get("T_c_err")) or 0.0),
-                    "phi": phi, "phi_err": num(m.get("phi_c_err")) or 0.0, "reached": bool(d.get("reached")),
+        out.append({"method": f"{m.get('method', '')}; {status}", "T": f * T, "T_err": f * (num(m.get("T_c_err")) or 0.0),
+                    "phi": phi, "phi_err": num(m.get("phi_c_err")) or 0.0, "reached": reached,
                     "N": "–", "n_steps": str(d.get("n_steps", "–")), "seeds": "–", "events": "–"})
     return out

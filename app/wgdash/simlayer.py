@@ -17,7 +17,7 @@ from .plots import add, src
 MD_COLOR = "#e6550d"
 MEAS_COLOR = "#17becf"
 HOVER_MD = [("N", "@N"), ("n_steps", "@n_steps"), ("seeds", "@seeds"), ("events", "@events")]
-COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "seeds", "events")
+COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "seeds", "events", "method")
 
 
 def _empty():
@@ -42,7 +42,7 @@ def _columns(rows, x, y, xerr=None, yerr=None, log_y=False):
         for k, v in (("x", xv), ("y", yv), ("x_lo", xv - ex), ("x_hi", xv + ex), ("y_lo", lo), ("y_hi", yv + ey),
                      ("T", r.get("T", float("nan")))):
             out[k].append(float(v))
-        for k in ("N", "n_steps", "seeds", "events"):
+        for k in ("N", "n_steps", "seeds", "events", "method"):
             out[k].append(str(r.get(k, "–")))
     return out
 
@@ -70,7 +70,8 @@ class SimLayer:
                  ("P", "@y{0.000e}"), ("T", "@T{0.0000}")]),
                 ("md_binodal", "phase", "diamond", "MD coexistence (constant force)", [("φ", "@x{0.000}"),
                  ("T", "@y{0.0000}")]),
-                ("md_cp", "phase", "star", "MD critical point", [("φ_c", "@x{0.000}"), ("T_c", "@y{0.0000}")]),
+                ("md_cp", "phase", "star", "MD critical-point estimate", [("φ_c", "@x{0.000}"), ("T_c", "@y{0.0000}"),
+                                                                       ("method", "@method")]),
                 ("md_ks", "ks_T", "circle", "MD K (constant force)", [("T", "@x{0.000}"), ("K", "@y{0.000}")]),
                 ("md_ratio", "ratio", "circle", "MD P/P_dry (constant force)", [("T", "@x{0.000}"),
                  ("P/P_dry", "@y{0.000}")])]
