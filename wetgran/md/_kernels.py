@@ -176,6 +176,46 @@ def heap_update(idx, heap, hpos, etime, n):
     hpos[idx] = p
 
 
+@jit_inline
+def heap_update_key(idx, key, heap, hpos, hkey, n):
+    """:func:`heap_update` on a heap that stores its keys inline (``hkey[p] = etime[heap[p]]``):
+    the sift compares contiguous keys instead of gathering ``etime`` at random particles (the
+    same comparisons, so the same heap, bitwise; it matters once the state outgrows the cache)."""
+    p = hpos[idx]
+    while p > 0:
+        q = (p - 1) >> 1
+        kq = hkey[q]
+        if kq > key:
+            hq = heap[q]
+            heap[p] = hq
+            hkey[p] = kq
+            hpos[hq] = p
+            p = q
+        else:
+            break
+    while True:
+        c = 2 * p + 1
+        if c >= n:
+            break
+        kc = hkey[c]
+        if c + 1 < n:
+            kc1 = hkey[c + 1]
+            if kc1 < kc:
+                c += 1
+                kc = kc1
+        if kc < key:
+            hc = heap[c]
+            heap[p] = hc
+            hkey[p] = kc
+            hpos[hc] = p
+            p = c
+        else:
+            break
+    heap[p] = idx
+    hkey[p] = key
+    hpos[idx] = p
+
+
 @jit
 def heap_build(heap, hpos, etime):
     order = np.argsort(etime, kind="mergesort")
@@ -713,6 +753,9 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
     rate = fpar[F_RATE]
     hon = ph[PH_ON] != 0.0
     tseg = np.zeros(n if hon else 0)
+    hkey = np.empty(nh)
+    for p in range(nh):
+        hkey[p] = etime[heap[p]]
 
     kxx = 0.0
     kyy = 0.0
@@ -732,7 +775,7 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
     reached_end = False
     while nev < max_events:
         idx = heap[0]
-        te = etime[idx]
+        te = hkey[0]
         if te > t_end or te == INF:
             reached_end = True
             break
@@ -766,9 +809,9 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             ecount[i] += 1
             predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
                     etime, etype, epart, estamp, fpar, ipar)
-            heap_update(i, heap, hpos, etime, nh)
+            heap_update_key(i, etime[i], heap, hpos, hkey, nh)
             etime[n] = t - math.log(rng_uniform(rng)) / rate
-            heap_update(n, heap, hpos, etime, nh)
+            heap_update_key(n, etime[n], heap, hpos, hkey, nh)
             cnt[C_THERMO] += 1
             nev += 1
             continue
@@ -811,7 +854,7 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             cell_insert(i, cy * ncx + cx, cell, head, nxt, prv)
             predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
                     etime, etype, epart, estamp, fpar, ipar)
-            heap_update(i, heap, hpos, etime, nh)
+            heap_update_key(i, etime[i], heap, hpos, hkey, nh)
             cnt[C_CELL] += 1
             nev += 1
             continue
@@ -821,7 +864,7 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             # ------------------------------------------------------ stale: re-predict
             predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
                     etime, etype, epart, estamp, fpar, ipar)
-            heap_update(i, heap, hpos, etime, nh)
+            heap_update_key(i, etime[i], heap, hpos, hkey, nh)
             cnt[C_STALE] += 1
             continue
 
@@ -921,10 +964,10 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
         ecount[j] += 1
         predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
                 etime, etype, epart, estamp, fpar, ipar)
-        heap_update(i, heap, hpos, etime, nh)
+        heap_update_key(i, etime[i], heap, hpos, hkey, nh)
         predict(j, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
                 etime, etype, epart, estamp, fpar, ipar)
-        heap_update(j, heap, hpos, etime, nh)
+        heap_update_key(j, etime[j], heap, hpos, hkey, nh)
         nev += 1
 
     tf = t
