@@ -95,3 +95,15 @@ def test_cli_keys_and_bad_input(tmp_path):
         bad = subprocess.run([sys.executable, "-m", "wetgran", "coexist", *args], capture_output=True, text=True,
                              timeout=60)
         assert bad.returncode == 2 and msg in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_classify_dense_by_order_and_mobility():
+    """The class boundaries are the module's constants (|Psi_6| 0.3 and 0.7, D = 1e-3 d^2/time)."""
+    from wetgran.md.coexist import DENSE_MOBILE_MIN, PSI6_CRYSTAL_MIN, PSI6_LIQUID_MAX, classify_dense
+    assert classify_dense(0.1, 0.01) == "wet liquid"
+    assert classify_dense(PSI6_LIQUID_MAX, 0.01) == "hexatic-like"
+    assert classify_dense(PSI6_CRYSTAL_MIN, 0.01) == "crystal-like"
+    assert classify_dense(0.1, 0.5 * DENSE_MOBILE_MIN) == "arrested wet liquid"
+    assert classify_dense(0.1, float("nan")) == "wet liquid"      # mobility not measured: not called arrested
+    assert classify_dense(0.8, 0.01, separated=False) == "none"
+    assert classify_dense(float("nan"), 0.01) == "none"

@@ -22,6 +22,8 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import brentq, curve_fit
 
+from wetgran.md.coexist import DENSE_MOBILE_MIN
+
 from . import common
 
 BETA_ISING = 0.125
@@ -160,7 +162,7 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
     out["highest_separated_T_x"] = highest_sep
     out["lowest_merged_T_x"] = float(unsep["T_x"].min()) if len(unsep) else None
     # the order-parameter fit uses separated states where the dense phase moves (above the arrested regime)
-    moving = sep[sep["dense_diffusion"] > 1e-3] if "dense_diffusion" in sep else sep
+    moving = sep[sep["dense_diffusion"] >= DENSE_MOBILE_MIN] if "dense_diffusion" in sep else sep
     top = moving.tail(N_TOP)
     reached = len(top) >= 3 and out["lowest_merged_T_x"] is not None
     if len(top) >= 3:

@@ -4,7 +4,7 @@
 
 Stage 1: coexistence, N = 1024, seed 0; 2: studies 4, 5, 5i; 3: studies 7 (Binder), 5c;
 4: studies 3, 5h, 5b; 5: coexistence N = 2048, seed 1,
-the Binder runs (study 7) and s_crit = 0.03.  Same result files as
+the Binder runs (study 7), s_crit = 0.03 and the extra seeds of study 2h.  Same result files as
 ``python -m validation.run_all`` (the points are the studies' own, so keys match).
 """
 from __future__ import annotations
@@ -33,7 +33,7 @@ def stages():
     scrit2 = _Subset(s6, lambda p: p["s_crit"] != 0.07)
     main1 = _Subset(s6, lambda p: p["n"] == s6.N_MAIN and p["s_crit"] == 0.07 and p["seed"] == 1)
     return [[main0], [STUDIES["s4"], STUDIES["s5"], STUDIES["s5i"]], [STUDIES["s7"], STUDIES["s5c"]],
-            [STUDIES["s3"], STUDIES["s5h"], STUDIES["s5b"]], [large, main1, STUDIES["s7"], scrit2]]
+            [STUDIES["s3"], STUDIES["s5h"], STUDIES["s5b"]], [large, main1, STUDIES["s7"], scrit2, STUDIES["s2h"]]]
 
 
 def main(argv=None):

@@ -20,6 +20,7 @@ run_wall_s.
 import numpy as np
 import pandas as pd
 
+from wetgran.md.coexist import classify_dense
 from wetgran.tolerances import MD_N_STEPS
 
 from . import common
@@ -28,16 +29,22 @@ NAME = "coexistence"
 TASK = "coexist"
 #: thermostat targets of the main grid (s_crit = 0.07, N = 1024), hot and cold interleaved so that
 #: a partial run already brackets the top
-T_MAIN = [0.3, 0.45, 0.38, 0.25, 0.34, 0.41, 0.2, 0.15, 0.1]
+T_MAIN = [0.3, 0.45, 0.38, 0.25, 0.34, 0.41, 0.2, 0.15, 0.1, 0.36]
 N_MAIN = 1024
 #: the second seed: the separated states near the top, where the critical-point fit needs them
-T_SEED1 = [0.25, 0.3, 0.34, 0.38, 0.41, 0.2]
-T_LARGE = [0.25, 0.3, 0.38]
+T_SEED1 = [0.25, 0.3, 0.34, 0.38, 0.2]
+T_LARGE = [0.25, 0.3, 0.34]
+#: from this thermostat target up the slab is given up to TE_MAX_TOP time units to balance
+#: (at 0.34 and 0.38 it was still evaporating after 800: the first runs there are superseded)
+T_TOP = 0.34
+TE_MAX_TOP = 2400.0
 N_LARGE = 2048
 T_SCRIT2 = [0.25, 0.35, 0.45]
 
 
-def _pt(n, t, seed, s_crit=0.07, tm=300.0, te=200.0, te_max=800.0):
+def _pt(n, t, seed, s_crit=0.07, tm=300.0, te=200.0, te_max=None):
+    if te_max is None:
+        te_max = TE_MAX_TOP if (s_crit == 0.07 and T_TOP <= t <= 0.4) else 800.0
     return dict(n=n, temperature=t, s_crit=s_crit, aspect=4.0, phi=0.35, seed=seed, thermostat_rate=1.0,
                 delta=0.06, time=tm, equilibrate=te, equilibrate_max=te_max, blocks=6, dt_sample=1.0,
                 bridge="constant-force", n_steps=MD_N_STEPS)
@@ -53,8 +60,17 @@ def points(size="full"):
     return pts
 
 
-def analyze(raw: pd.DataFrame) -> pd.DataFrame:
+def latest(raw: pd.DataFrame) -> pd.DataFrame:
+    """Per (s_crit, temperature, n, seed) only the run with the longest equilibration allowed
+    (a rerun with a larger equilibrate_max supersedes the earlier one)."""
     raw = raw.copy()
+    raw["_te"] = pd.to_numeric(raw["equilibrate_max"], errors="coerce").fillna(0.0)
+    keep = raw.groupby(["s_crit", "temperature", "n", "seed"])["_te"].transform("max") == raw["_te"]
+    return raw[keep].drop(columns="_te")
+
+
+def analyze(raw: pd.DataFrame) -> pd.DataFrame:
+    raw = latest(raw)
     raw["separated"] = raw["separated"].astype(str).str.lower().eq("true")
     rows = []
     for (s, t, n), g in raw.groupby(["s_crit", "temperature", "n"], sort=True):
@@ -76,7 +92,8 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
         row["T_sum"] = float(np.nanmean(g["temperature_gas_sum"])) if g["temperature_gas_sum"].notna().any() else np.nan
         row["T_dense_sum"] = float(np.nanmean(g["temperature_dense_sum"])) if g["temperature_dense_sum"].notna().any() else np.nan
         row["psi6_dense"] = float(np.nanmean(g["psi6_dense"])) if g["psi6_dense"].notna().any() else np.nan
-        row["dense_phase"] = "/".join(sorted(set(g["dense_phase"].astype(str))))
+        row["dense_phase"] = "/".join(sorted({classify_dense(float(p), float(d), bool(sp)) for p, d, sp in
+                                              zip(g["psi6_dense"], g["dense_diffusion"], g["separated"])}))
         row["dense_diffusion"] = float(np.nanmean(g["dense_diffusion"])) if g["dense_diffusion"].notna().any() else np.nan
         row["interface_width"] = float(np.nanmean(g["interface_width"]))
         row["bridges_per_particle"] = float(np.nanmean(g["bridges_per_particle"]))

@@ -39,6 +39,22 @@ PHI_MEAN_DEFAULT = 0.4
 #: heuristic classes of the dense phase by its global hexatic order |Psi_6|
 PSI6_LIQUID_MAX = 0.3
 PSI6_CRYSTAL_MIN = 0.7
+#: a dense phase whose lateral diffusion coefficient is below this [d^2/time] is called arrested:
+#: over a 300-time-unit measurement its discs move less than sqrt(2 D t) = 0.8 d
+DENSE_MOBILE_MIN = 1e-3
+
+
+def classify_dense(psi6: float, diffusion: float, separated: bool = True) -> str:
+    """The dense phase in words: "wet liquid", "hexatic-like" or "crystal-like" by its global
+    |Psi_6| (< PSI6_LIQUID_MAX, in between, >= PSI6_CRYSTAL_MIN), prefixed "arrested " when its
+    lateral diffusion is below DENSE_MOBILE_MIN; "none" without a dense phase."""
+    if not separated or not math.isfinite(psi6):
+        return "none"
+    phase = ("wet liquid" if psi6 < PSI6_LIQUID_MAX else
+             "crystal-like" if psi6 >= PSI6_CRYSTAL_MIN else "hexatic-like")
+    if math.isfinite(diffusion) and diffusion < DENSE_MOBILE_MIN:
+        phase = "arrested " + phase
+    return phase
 
 
 @dataclass
@@ -65,7 +81,8 @@ class CoexistenceResult:
     pressure_tangential_err: float
     psi6_dense: float               # |<psi_6>| over the dense plateau (global hexatic order)
     psi6_dense_local: float         # <|psi_6,j|> over the dense plateau
-    dense_phase: str                # "wet liquid", "hexatic-like", "crystal-like" or "none"
+    dense_phase: str                # classify_dense: "wet liquid", "hexatic-like", "crystal-like" (each
+                                    # maybe "arrested ..."), or "none"
     dense_diffusion: float          # lateral (y) diffusion coefficient of dense-phase discs [d^2/time]
     interface_width: float          # tanh width xi of the fitted profile [d]
     slab_half_width: float          # [d]
@@ -363,10 +380,6 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         psi6 = float(num / den) if den > 0 else float("nan")
         num = sum(a[dense_m].sum() for a, _ in psil_b)
         psi6l = float(num / den) if den > 0 else float("nan")
-    phase = "none"
-    if sep and math.isfinite(psi6):
-        phase = ("wet liquid" if psi6 < PSI6_LIQUID_MAX else
-                 "crystal-like" if psi6 >= PSI6_CRYSTAL_MIN else "hexatic-like")
     diff = float("nan")
     if dense_m.any():
         ds = []
@@ -407,7 +420,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         temperature=_mean(t_b),
         pressure_normal=_mean(pxx_b), pressure_normal_err=_sem(pxx_b),
         pressure_tangential=_mean(pyy_b), pressure_tangential_err=_sem(pyy_b),
-        psi6_dense=psi6, psi6_dense_local=psi6l, dense_phase=phase, dense_diffusion=diff,
+        psi6_dense=psi6, psi6_dense_local=psi6l, dense_phase=classify_dense(psi6, diff, sep), dense_diffusion=diff,
         interface_width=float(xi), slab_half_width=float(h), bridges_per_particle=_mean(k_b),
         n=n, aspect=float(Lx / Ly), box=[Lx, Ly], s_crit=sim.s_crit, temperature_target=sim.temperature_target,
         thermostat_rate=float(st.meta[3]), bridge=sim.bridge, n_steps=sim.n_steps, seed=int(st.meta[8]),
