@@ -84,3 +84,34 @@ def test_binder_methods_use_the_largest_box_and_each_pair_of_sizes():
     assert m[0]["T_c"] == pytest.approx(0.8 * 0.4 + 0.01, abs=1e-9) and m[0]["T_c_sum"] == pytest.approx(2 * m[0]["T_c"])
     # U_8 - U_16 = -0.5 (t - 0.42) crosses zero at t = 0.42
     assert m[1]["T_c_target"] == pytest.approx(0.42, abs=1e-9)
+
+
+def _coex_csv(folder, rows):
+    cols = ["s_crit", "T_target", "T_x", "T_x_err", "T_sum", "phi_gas", "phi_gas_err", "phi_dense", "phi_dense_err",
+            "dense_diffusion", "separated", "balanced", "n", "bridge", "n_steps", "thermostat_rate"]
+    pd.DataFrame([dict(zip(cols, r)) for r in rows]).to_csv(folder / "coexistence.csv", index=False)
+
+
+def test_reached_needs_balanced_states_and_a_fit_that_describes_them(tmp_path):
+    """Synthetic binodal from the exact law (T_c = 0.3, beta = 1/8, diameter 0.35): three balanced mobile
+    states give T_c back and count as reached; marking one unbalanced leaves an exactly determined
+    two-state solve, which does not."""
+    from validation.critical_md import analyze
+    Tc, B = 0.3, 0.8
+
+    def row(T, bal="1/1", sep="1/1"):
+        w = B * (Tc - T) ** BETA_ISING if T < Tc else 0.0
+        return [0.07, T + 0.05, T, 1e-4, 2 * T, 0.35 - w / 2, 1e-4, 0.35 + w / 2, 1e-4, 0.01, sep, bal, 1024,
+                "constant-force", 16, 1.0]
+
+    rows = [row(0.2), row(0.25), row(0.28), row(0.32, sep="0/1")]
+    _coex_csv(tmp_path, rows)
+    out = analyze(tmp_path, binder=False)
+    fit = out["methods"][0]
+    assert fit["T_c"] == pytest.approx(Tc, abs=1e-4) and fit["acceptable"] and out["reached"]
+    rows[2] = row(0.28, bal="0/1")
+    _coex_csv(tmp_path, rows)
+    out = analyze(tmp_path, binder=False)
+    assert out["excluded_unbalanced_T_x"] == [0.28]
+    assert out["methods"][0]["points"] == 2 and not out["reached"]
+    assert out["bracket_T_x"] == [0.28, 0.32]

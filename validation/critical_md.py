@@ -29,6 +29,8 @@ from . import common
 BETA_ISING = 0.125
 #: states used for the order-parameter fit: the separated ones nearest the top
 N_TOP = 6
+#: a fit whose chi2 per degree of freedom exceeds this does not describe the data (not "reached")
+CHI2_OK = 4.0
 
 
 def _width(T, B, Tc, beta=BETA_ISING):
@@ -161,10 +163,15 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
     unsep = c[(c["T_x"] > highest_sep)]
     out["highest_separated_T_x"] = highest_sep
     out["lowest_merged_T_x"] = float(unsep["T_x"].min()) if len(unsep) else None
-    # the order-parameter fit uses separated states where the dense phase moves (above the arrested regime)
+    # the order-parameter fit uses separated states where the dense phase moves (above the arrested
+    # regime) and the slab is in mechanical balance (steady: no net evaporation or condensation)
     moving = sep[sep["dense_diffusion"] >= DENSE_MOBILE_MIN] if "dense_diffusion" in sep else sep
+    if "balanced" in moving:
+        nb = moving["balanced"].astype(str).str.split("/")
+        ok = nb.str[0].astype(int) == nb.str[1].astype(int)
+        out["excluded_unbalanced_T_x"] = [float(x) for x in moving.loc[~ok, "T_x"]]
+        moving = moving[ok]
     top = moving.tail(N_TOP)
-    reached = len(top) >= 3 and out["lowest_merged_T_x"] is not None
     if len(top) >= 3:
         T = top["T_x"].to_numpy()
         dphi = (top["phi_dense"] - top["phi_gas"]).to_numpy()
@@ -213,11 +220,21 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
         b = b[(b["status"] == "ok") & (b["s_crit"] == s_crit)]
         if len(b):
             out["methods"] += binder_methods(b, c, t_sum_ratio)
-    # reached: a T_c from a fit with degrees of freedom left (>= 3 states) or from a Binder crossing;
+    # reached: a T_c from a Binder crossing, or from an acceptable fit with degrees of freedom left
+    # (>= 3 states, chi2/dof <= CHI2_OK, T_c between the highest separated and the lowest merged state);
     # an exactly determined two-state solve is reported, but does not count as having reached the top
-    out["reached"] = bool(out["lowest_merged_T_x"] is not None and any(
-        m.get("T_c") is not None and (m.get("points", 0) >= 3 or m["method"].startswith("Binder"))
-        for m in out["methods"]))
+    def acceptable(m):
+        if m.get("T_c") is None:
+            return False
+        if m["method"].startswith("Binder"):
+            return True
+        hi = out["lowest_merged_T_x"]
+        return (m.get("points", 0) >= 3 and m.get("chi2_dof", np.inf) <= CHI2_OK and hi is not None
+                and highest_sep <= m["T_c"] <= hi)
+    for m in out["methods"]:
+        if m.get("T_c") is not None:
+            m["acceptable"] = bool(acceptable(m))
+    out["reached"] = bool(out["lowest_merged_T_x"] is not None and any(acceptable(m) for m in out["methods"]))
     if not out["reached"]:
         lo, hi = highest_sep, out["lowest_merged_T_x"]
         out["bound"] = (f"T_c(T_x) > {lo:.4g} (highest gas temperature with two plateaus)" if hi is None else
