@@ -75,3 +75,17 @@ def test_md_subprocess_wrapper():
     r = subprocess.run([sys.executable, "-c", code, "md", "--phi", "0.95"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and r.stderr.startswith("error: phi must be in (0, 0.89], got 0.95")
+
+
+def test_json_separates_physical_from_bookkeeping_events():
+    """Issue 13: events = physical + bookkeeping (cell crossings); the physical count is the sum of
+    the kernel's physical counters (collisions, steps in/out, reflections, ruptures, kicks)."""
+    from wetgran.md import Simulation
+    sim = Simulation(n=128, phi=0.5, temperature=0.3, seed=2)
+    sim.run(events=20_000)
+    o = sim.observables()
+    phys = (o["collisions"] + o["steps_in"] + o["steps_out"] + o["reflections"] + o["ruptures"]
+            + o["thermostat_kicks"])
+    assert o["events_physical"] == phys and o["events_bookkeeping"] == o["cell_crossings"] > 0
+    assert o["events"] == o["events_physical"] + o["events_bookkeeping"]
+    assert o["events_per_time"] == pytest.approx(phys / o["time_measured"])

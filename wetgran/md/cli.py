@@ -16,7 +16,8 @@ from ..tolerances import MD_N_STEPS
 
 # Keys printed (in this order) when --json is not given.
 _SUMMARY = ("n", "phi", "bridge", "n_steps", "temperature", "temperature_sum", "pressure", "compressibility",
-            "bridges_per_particle", "events", "collisions", "ruptures", "events_per_second",
+            "bridges_per_particle", "events", "events_physical", "collisions", "ruptures", "events_per_second",
+            "physical_events_per_second",
             "energy_drift", "max_overlap")
 
 

@@ -495,6 +495,12 @@ class Simulation:
             "thermostat_kicks": int(c[K.C_THERMO]),
             "cell_crossings": int(c[K.C_CELL]),
             "stale_events": int(c[K.C_STALE]),
+            # physical events (collisions incl. formations, step crossings, reflections, ruptures,
+            # thermostat kicks) apart from bookkeeping (cell crossings); stale heap entries
+            # (re-predictions) are in neither
+            "events_physical": ev - int(c[K.C_CELL]),
+            "events_bookkeeping": int(c[K.C_CELL]),
+            "events_per_time": float((ev - int(c[K.C_CELL])) / t) if t > 0 else float("nan"),
             "bond_overflows": int(c[K.C_OVERFLOW]),
             "kinetic_energy": ke,
             "potential_energy": self.potential_energy(),
@@ -507,6 +513,8 @@ class Simulation:
             "max_overlap": self.max_overlap(),
             "wall_time": self._wall,
             "events_per_second": float(ev / self._wall) if self._wall > 0 else float("nan"),
+            "physical_events_per_second": float((ev - int(c[K.C_CELL])) / self._wall) if self._wall > 0
+            else float("nan"),
         }
         return obs
 
