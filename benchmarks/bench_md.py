@@ -32,9 +32,18 @@ def warm_up():
     s.advance(0.1)
 
 
-def events_per_second(n, dry, phi=0.5, events=None, seed=1, repeats=3):
+#: the workloads of the engine-speed issue: (name, Simulation keywords, phi, T)
+WORKLOADS = (("dry", dict(dry=True), 0.5, 0.5),
+             ("constant force", dict(bridge="constant-force"), 0.75, 0.2),
+             ("square well", dict(bridge="square-well"), 0.5, 0.5))
+
+
+def events_per_second(n, model="dry", events=None, seed=1, repeats=3):
+    """Physical events (everything but cell crossings) per CPU second, best of ``repeats``
+    windows after a warm-up of 30 events per disc (JIT compile and set-up excluded)."""
+    kw, phi, T = next((k, p, t) for name, k, p, t in WORKLOADS if name == model)
     t0 = time.perf_counter()
-    sim = Simulation(n=n, phi=phi, temperature=0.5, s_crit=0.07, dry=dry, seed=seed)
+    sim = Simulation(n=n, phi=phi, temperature=T, s_crit=0.07, seed=seed, **kw)
     t_init = time.perf_counter() - t0
     sim.run(events=30 * n)
     events = events or max(2_000_000, 40 * n)
@@ -50,11 +59,13 @@ def events_per_second(n, dry, phi=0.5, events=None, seed=1, repeats=3):
             best = (cpu, wall, sim.observables())
     cpu, wall, o = best
     return {
-        "n": n, "dry": dry, "init_s": t_init, "events": o["events"], "wall_s": wall, "cpu_s": cpu,
-        "events_per_s": o["events"] / cpu, "events_per_wall_s": o["events"] / wall,
-        "collisions_per_s": o["collisions"] / cpu,
+        "n": n, "model": model, "dry": model == "dry", "phi": phi, "T_target": T, "n_steps": sim.n_steps,
+        "init_s": t_init, "events": o["events"], "events_physical": o["events_physical"],
+        "wall_s": wall, "cpu_s": cpu,
+        "physical_per_cpu_s": o["events_physical"] / cpu, "events_per_s": o["events"] / cpu,
+        "events_per_wall_s": o["events"] / wall, "collisions_per_s": o["collisions"] / cpu,
         "cell_fraction": o["cell_crossings"] / o["events"],
-        "stale_per_event": o["stale_events"] / o["events"],
+        "stale_per_event": o["stale_events"] / o["events"], "events_per_time": o["events_per_time"],
         "K": o["bridges_per_particle"], "T": o["temperature"], "Z": o["compressibility"],
     }
 
@@ -145,7 +156,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     sections = set(a.sections.split(","))
     warm_up()
-    sizes = [1000, 4096] if a.quick else [1000, 4096, 16384, 65536]
+    sizes = [1024, 4096] if a.quick else [1024, 4096, 16384, 65536]
     res = {"events": [], "frame": None, "staircase": []}
     if a.merge:
         with open(a.merge) as fh:
@@ -167,17 +178,19 @@ def main(argv=None):
 
 
 def _events(res, sizes):
-    print("## Events per second (phi = 0.5, T = 0.5, s_crit = 0.07)\n")
-    print(f"(load average before: {os.getloadavg()[0]:.1f}; events/s per CPU second, best of 3)\n")
-    print("| N | system | events/s (CPU) | events/s (wall) | collisions/s | cell crossings | stale/event | K | init s |")
-    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("## Physical events per CPU second (s_crit = 0.07; dry and square well phi = 0.5, T = 0.5; "
+          "constant force phi = 0.75, T = 0.2, n_steps = default)\n")
+    print(f"(load average before: {os.getloadavg()[0]:.1f}; best of 3 windows of max(2e6, 40 N) events)\n")
+    print("| N | model | n_steps | physical events/CPU-s | all events/CPU-s | cell crossings | stale/event | "
+          "physical events per time unit | K | init s |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for n in sizes:
-        for dry in (True, False):
-            r = events_per_second(n, dry)
+        for model, *_ in WORKLOADS:
+            r = events_per_second(n, model)
             res["events"].append(r)
-            print(f"| {n} | {'dry' if dry else 'wet'} | {r['events_per_s']:.3g} | {r['events_per_wall_s']:.3g} | "
-                  f"{r['collisions_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | "
-                  f"{r['stale_per_event']:.2f} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
+            print(f"| {n} | {model} | {r['n_steps'] if model != 'dry' else '-'} | {r['physical_per_cpu_s']:.3g} | "
+                  f"{r['events_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | {r['stale_per_event']:.2f} | "
+                  f"{r['events_per_time']:.3g} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
 
 
 def _frame(res):
@@ -214,15 +227,18 @@ def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img"
     import matplotlib.pyplot as plt
     os.makedirs(outdir, exist_ok=True)
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for dry, lab in ((True, "dry"), (False, "wet, s_crit=0.07")):
-        rows = [r for r in res["events"] if r["dry"] == dry]
-        ax.semilogx([r["n"] for r in rows], [r["events_per_s"] / 1e6 for r in rows], "o-", label=lab)
-    ax.axhline(0.14, color="gray", ls=":", label="DynamO (C++) ~1.4e5")
+    for model, *_ in WORKLOADS:
+        rows = [r for r in res["events"] if r.get("model", "dry" if r["dry"] else "wet") == model]
+        if rows:
+            ax.semilogx([r["n"] for r in rows], [r.get("physical_per_cpu_s", r["events_per_s"]) / 1e6 for r in rows],
+                        "o-", label=model)
+    ax.axhline(0.174, color="gray", ls=":", label="DynamO dry N = 4096 (1.74e5)")
     ax.set_xlabel("N")
-    ax.set_ylabel("events per CPU second  [1e6]")
+    ax.set_ylabel("physical events per CPU second  [1e6]")
     ax.set_ylim(0, None)
     ax.legend(fontsize=8)
-    ax.set_title("wetgran.md, phi=0.5, T=0.5, one core (numba)", fontsize=9)
+    ax.set_title("wetgran.md, one core (numba); dry/square well phi 0.5 T 0.5, constant force phi 0.75 T 0.2",
+                 fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "md-events-per-second.png"), dpi=120)
     plt.close(fig)
