@@ -106,3 +106,12 @@ def test_the_switch_shows_and_hides_the_shipped_points(results, monkeypatch):
     d.sim_w.value = True
     assert all(r.visible for r in shown)
     app.live.stop()
+
+
+def test_an_estimate_outside_the_bracket_is_not_drawn(results):
+    """critical_md marks an estimate that contradicts the runs' bracket (inside_bracket = false)."""
+    (results / "critical_point_md.json").write_text(
+        '{"s_crit": 0.07, "bridge": "constant-force", "n_steps": 16, "reached": false, "bracket_T_x": [0.248, 0.273], '
+        '"methods": [{"method": "a", "T_c": 0.30, "phi_c": 0.3, "inside_bracket": false}, '
+        '{"method": "b", "T_c": 0.26, "phi_c": 0.3, "inside_bracket": true}]}')
+    assert [c["method"].split(";")[0] for c in mr.critical_points(0.07, "literal", results)] == ["b"]

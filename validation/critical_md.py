@@ -159,10 +159,19 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
            "methods": []}
     t_sum_ratio = float(np.nanmean(c["T_sum"] / c["T_x"]))
     out["T_sum_over_T_x"] = t_sum_ratio
-    highest_sep = float(sep["T_x"].max()) if len(sep) else float("nan")
-    unsep = c[(c["T_x"] > highest_sep)]
+    # the bracket is located in the control parameter (the thermostat target): a run without two
+    # plateaus has no gas phase, so no gas T_x of its own; its upper end is carried to the gas T_x
+    # by the separated runs' target -> gas-T_x relation (target_to_gas, extrapolated)
+    top_sep = sep.sort_values("T_target").tail(1)
+    highest_sep = float(top_sep["T_x"].iloc[0]) if len(sep) else float("nan")
+    hs_target = float(top_sep["T_target"].iloc[0]) if len(sep) else float("nan")
+    unsep = c[(c["T_target"] > hs_target) & ~c.index.isin(sep.index)]
     out["highest_separated_T_x"] = highest_sep
-    out["lowest_merged_T_x"] = float(unsep["T_x"].min()) if len(unsep) else None
+    out["highest_separated_T_target"] = hs_target
+    lm_target = float(unsep["T_target"].min()) if len(unsep) else None
+    out["lowest_merged_T_target"] = lm_target
+    out["lowest_merged_T_x"] = (target_to_gas(lm_target, sep) if lm_target is not None and len(sep) >= 2
+                                else None)
     # the order-parameter fit uses separated states where the dense phase moves (above the arrested
     # regime) and the slab is in mechanical balance (steady: no net evaporation or condensation)
     moving = sep[sep["dense_diffusion"] >= DENSE_MOBILE_MIN] if "dense_diffusion" in sep else sep
@@ -231,16 +240,22 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
         hi = out["lowest_merged_T_x"]
         return (m.get("points", 0) >= 3 and m.get("chi2_dof", np.inf) <= CHI2_OK and hi is not None
                 and highest_sep <= m["T_c"] <= hi)
+    hi = out["lowest_merged_T_x"]
     for m in out["methods"]:
         if m.get("T_c") is not None:
             m["acceptable"] = bool(acceptable(m))
+            # an estimate outside the simulated bracket contradicts the runs themselves
+            m["inside_bracket"] = bool(highest_sep <= m["T_c"] and (hi is None or m["T_c"] <= hi))
     out["reached"] = bool(out["lowest_merged_T_x"] is not None and any(acceptable(m) for m in out["methods"]))
     if not out["reached"]:
         lo, hi = highest_sep, out["lowest_merged_T_x"]
         out["bound"] = (f"T_c(T_x) > {lo:.4g} (highest gas temperature with two plateaus)" if hi is None else
-                        f"{lo:.4g} < T_c(T_x) < {hi:.4g}: two plateaus at the lower, none at the upper gas "
-                        f"temperature (N = {n}; the upper end may be a finite-size effect of broad interfaces)")
+                        f"{lo:.4g} < T_c(T_x) < {hi:.4g}: two plateaus at thermostat target {hs_target:g} (gas "
+                        f"T_x {lo:.4g}), none at {lm_target:g} (gas T_x of a slab there: {hi:.4g}, extrapolated "
+                        f"from the separated runs) (N = {n}; the upper end may be a finite-size effect of broad "
+                        f"interfaces)")
         out["bracket_T_x"] = [lo, hi]
+        out["bracket_T_target"] = [hs_target, lm_target]
         out["bracket_T_sum"] = [lo * t_sum_ratio, None if hi is None else hi * t_sum_ratio]
     return out
 
@@ -258,6 +273,7 @@ def analyze_all(root=None):
             continue
         o = analyze(root, s_crit=float(sc), n=int(n), binder=False)
         others.append({k: o[k] for k in ("s_crit", "n", "reached", "highest_separated_T_x", "lowest_merged_T_x",
+                                         "highest_separated_T_target", "lowest_merged_T_target", "bracket_T_target",
                                          "methods", "bound", "bracket_T_x") if k in o})
     out["other_runs"] = others
     return out

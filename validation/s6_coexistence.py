@@ -11,7 +11,7 @@ consecutive chunks: momentum balance of a steady slab) or 800 time units; then 3
 N = 2048 at three temperatures; a second seed at six; s_crit = 0.03 at three.  A first pass with 80 + 160 time units
 (N = 2048) was not steady -- the dense slab kept expanding and the gas changing -- and is not used.
 Columns of results/coexistence.csv (one row per s_crit, T_target, N): T_target; T_x, T_x_err
-(gas-phase m<v_x^2>: the state's temperature), T_sum (gas <m v.v>), T_dense, T_dense_sum; phi_gas,
+(gas-phase m<v_x^2>: the state's temperature; without two plateaus the box mean, T_x_kind says which), T_sum (gas <m v.v>), T_dense, T_dense_sum; phi_gas,
 phi_gas_err, phi_dense, phi_dense_err; pressure_normal (P_xx), pressure_normal_err,
 pressure_tangential; psi6_dense, dense_phase, dense_diffusion; interface_width; separated
 (runs with two plateaus / runs); n, aspect, seeds, bridge, n_steps, thermostat_rate, events,
@@ -60,6 +60,10 @@ def points(size="full"):
     return pts
 
 
+#: columns that describe one phase: meaningless (and left out) for a run without two plateaus
+PHASE_COLUMNS = ("phi_gas", "phi_dense", "temperature_dense")
+
+
 def latest(raw: pd.DataFrame) -> pd.DataFrame:
     """Per (s_crit, temperature, n, seed) only the run with the longest equilibration allowed
     (a rerun with a larger equilibrate_max supersedes the earlier one)."""
@@ -82,6 +86,12 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
             v = g[col].to_numpy(float)
             e = g[ec].to_numpy(float) if ec in g else None
             ok = np.isfinite(v)
+            if col in PHASE_COLUMNS or (col == "temperature_gas" and g["separated"].any()):
+                ok &= g["separated"].to_numpy(bool)     # a phase's property: from the separated runs only
+            elif col == "temperature_gas":               # no gas phase: the box's mean T_x
+                v = g["measured_temperature"].to_numpy(float)
+                e = None
+                ok = np.isfinite(v)
             if ok.any():
                 m, se = common.mean_sem(v[ok], None if e is None else e[ok])
             else:
@@ -89,12 +99,15 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
             row[out] = m
             if out in ("T_x", "phi_gas", "phi_dense", "T_dense", "pressure_normal", "pressure_tangential"):
                 row[out + "_err"] = se
+        row["T_x_kind"] = "gas" if g["separated"].any() else "box (one phase)"
         row["T_sum"] = float(np.nanmean(g["temperature_gas_sum"])) if g["temperature_gas_sum"].notna().any() else np.nan
         row["T_dense_sum"] = float(np.nanmean(g["temperature_dense_sum"])) if g["temperature_dense_sum"].notna().any() else np.nan
-        row["psi6_dense"] = float(np.nanmean(g["psi6_dense"])) if g["psi6_dense"].notna().any() else np.nan
+        gs = g[g["separated"]]
+        row["psi6_dense"] = float(np.nanmean(gs["psi6_dense"])) if gs["psi6_dense"].notna().any() else np.nan
         row["dense_phase"] = "/".join(sorted({classify_dense(float(p), float(d), bool(sp)) for p, d, sp in
                                               zip(g["psi6_dense"], g["dense_diffusion"], g["separated"])}))
-        row["dense_diffusion"] = float(np.nanmean(g["dense_diffusion"])) if g["dense_diffusion"].notna().any() else np.nan
+        row["dense_diffusion"] = (float(np.nanmean(gs["dense_diffusion"])) if gs["dense_diffusion"].notna().any()
+                                  else np.nan)
         row["interface_width"] = float(np.nanmean(g["interface_width"]))
         row["bridges_per_particle"] = float(np.nanmean(g["bridges_per_particle"]))
         row["separated"] = f"{int(g['separated'].sum())}/{len(g)}"

@@ -212,8 +212,8 @@ def critical_points(s_crit, convention, folder=None):
         if not isinstance(m, dict):
             continue
         T, phi = num(m.get("T_c")), num(m.get("phi_c"))
-        if T is None or phi is None:
-            continue
+        if T is None or phi is None or m.get("inside_bracket") is False:
+            continue     # (an estimate outside the runs' own bracket is not drawn)
         out.append({"method": f"{m.get('method', '')}; {status}", "T": f * T, "T_err": f * (num(m.get("T_c_err")) or 0.0),
                     "phi": phi, "phi_err": num(m.get("phi_c_err")) or 0.0, "reached": reached,
                     "N": "–", "n_steps": str(d.get("n_steps", "–")), "seeds": "–", "events": "–"})
