@@ -29,14 +29,14 @@ NAME = "coexistence"
 TASK = "coexist"
 #: thermostat targets of the main grid (s_crit = 0.07, N = 1024), hot and cold interleaved so that
 #: a partial run already brackets the top
-T_MAIN = [0.3, 0.45, 0.38, 0.25, 0.34, 0.41, 0.2, 0.15, 0.1, 0.36]
+T_MAIN = [0.3, 0.45, 0.38, 0.25, 0.34, 0.41, 0.2, 0.15, 0.1, 0.36, 0.32]
 N_MAIN = 1024
 #: the second seed: the separated states near the top, where the critical-point fit needs them
-T_SEED1 = [0.25, 0.3, 0.34, 0.38, 0.2]
+T_SEED1 = [0.25, 0.3, 0.34, 0.38, 0.2, 0.32]
 T_LARGE = [0.25, 0.3, 0.34]
-#: from this thermostat target up the slab is given up to TE_MAX_TOP time units to balance
+#: from this thermostat target up (to 0.4) the slab is given up to TE_MAX_TOP time units to balance
 #: (at 0.34 and 0.38 it was still evaporating after 800: the first runs there are superseded)
-T_TOP = 0.34
+T_TOP = 0.32
 TE_MAX_TOP = 2400.0
 N_LARGE = 2048
 T_SCRIT2 = [0.25, 0.35, 0.45]
