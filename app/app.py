@@ -33,4 +33,12 @@ else:
     except Exception:
         capacity.SESSIONS.release(_slot)
         raise
-    _app.servable(title="wetgran dashboard")
+    # Adding the template's ~18 roots one by one makes Bokeh walk the session's whole model graph
+    # after each (about 2 s per session); inside one freeze the walk happens once, on exit.
+    _doc = pn.state.curdoc
+    _freeze = getattr(getattr(_doc, "models", None), "freeze", None)
+    if _freeze is None:   # pragma: no cover - a Bokeh without DocumentModelManager.freeze
+        _app.servable(title="wetgran dashboard")
+    else:
+        with _freeze():
+            _app.servable(title="wetgran dashboard")
