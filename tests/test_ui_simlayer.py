@@ -115,3 +115,15 @@ def test_an_estimate_outside_the_bracket_is_not_drawn(results):
         '"methods": [{"method": "a", "T_c": 0.30, "phi_c": 0.3, "inside_bracket": false}, '
         '{"method": "b", "T_c": 0.26, "phi_c": 0.3, "inside_bracket": true}]}')
     assert [c["method"].split(";")[0] for c in mr.critical_points(0.07, "literal", results)] == ["b"]
+
+
+def test_an_arrested_dense_phase_is_not_a_binodal_point(results):
+    """coexistence.csv rows whose dense phase is arrested keep the gas point only."""
+    p = results / "coexistence.csv"
+    lines = p.read_text().splitlines()
+    lines[0] += ",dense_phase"
+    lines[1] += ",arrested wet liquid"
+    lines[2] += ",wet liquid"
+    p.write_text("\n".join(lines) + "\n")
+    b = mr.binodal(0.07, "literal", results)
+    assert sorted((r["branch"], r["T"]) for r in b) == [("dense", 0.12), ("gas", 0.1), ("gas", 0.12)]

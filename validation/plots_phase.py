@@ -37,6 +37,10 @@ def staircase(t: pd.DataFrame, out):
     plt.close(fig)
 
 
+#: mean packing fraction of the slab runs' box (validation/s6_coexistence.py)
+PHI_MEAN = 0.35
+
+
 def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
     """Simulated binodal (gas T_x) with theory spinodals, critical points and Maxwell binodals."""
     fig, ax = plt.subplots(figsize=(8.5, 7.5))
@@ -45,11 +49,22 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
         g = g.sort_values("T_x")
         sep = g["separated"].astype(str).str.split("/").str[0].astype(int) > 0
         mk = "o" if n == c["n"].min() else "s"
+        arrested = g["dense_phase"].astype(str).str.startswith("arrested") if "dense_phase" in g else sep & False
         for col, lab in (("phi_gas", "gas"), ("phi_dense", "dense")):
-            ax.errorbar(g[col][sep], g["T_x"][sep], xerr=g[col + "_err"][sep], yerr=g["T_x_err"][sep], fmt=mk,
+            m = sep & ~arrested if col == "phi_dense" else sep
+            ax.errorbar(g[col][m], g["T_x"][m], xerr=g[col + "_err"][m], yerr=g["T_x_err"][m], fmt=mk,
                         color="C3" if col == "phi_dense" else "C0", ms=5 if mk == "o" else 4, mfc="none" if n != c["n"].min() else None,
                         capsize=2, label=f"MD {lab}, N = {n}, constant force n_steps {int(g['n_steps'].iloc[0])}")
-        ax.plot(g["phi_dense"][~sep], g["T_x"][~sep], "x", color="0.4", label=f"MD not separated, N = {n}" if (~sep).any() else None)
+        if (sep & arrested).any():
+            ax.plot(g["phi_dense"][sep & arrested], g["T_x"][sep & arrested], mk, mfc="none", color="0.5",
+                    label=f"MD dense phase arrested (D < 1e-3: its start density), N = {n}")
+        if (~sep).any() and sep.sum() >= 2:
+            # one phase: no gas of its own, so drawn at the gas T_x a slab has at that thermostat target
+            # (the separated runs' target -> T_x line, extrapolated), at the box's mean phi
+            from .critical_md import target_to_gas
+            ty = [target_to_gas(t, g[sep]) for t in g["T_target"][~sep]]
+            ax.plot(np.full(len(ty), PHI_MEAN), ty, "x", color="0.4",
+                    label=f"MD one phase (no two plateaus) at mean phi; T_x of a slab at its thermostat target, N = {n}")
     for conv, col in (("per-dof", "C2"), ("literal", "C1")):
         cp = wg.critical_point(s_crit, convention=conv)
         if not cp.found:
@@ -69,7 +84,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
     ax.plot([wg.PHI_O], [np.nan], " ")
     if crit:
         for m in crit.get("methods", []):
-            if m.get("T_c") is None:
+            if m.get("T_c") is None or m.get("inside_bracket") is False:
                 continue
             ax.errorbar([m["phi_c"] if m.get("phi_c") is not None else np.nan], [m["T_c"]],
                         xerr=[m.get("phi_c_err") or 0], yerr=[m["T_c_err"]], fmt="D", ms=7, capsize=3,

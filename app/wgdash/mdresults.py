@@ -173,10 +173,11 @@ def binodal(s_crit, convention, folder=None):
             continue
         t = theory_T(r, convention, tx="T_x", tsum=("T_sum",))
         te = theory_T_err(r, convention, tx_err="T_x_err", tsum_err=("T_sum_err",)) or 0.0
+        arrested = str(r.get("dense_phase", "")).startswith("arrested")
         for branch in ("gas", "dense"):
             phi = num(r.get(f"phi_{branch}"))
-            if phi is None or t is None:
-                continue
+            if phi is None or t is None or (branch == "dense" and arrested):
+                continue     # (an arrested dense phase keeps its start density: not a coexistence point)
             out.append({"phi": phi, "phi_err": num(r.get(f"phi_{branch}_err")) or 0.0, "T": t, "T_err": te,
                         "branch": branch, **hover_fields(r)})
     return out
