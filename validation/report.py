@@ -11,7 +11,9 @@ from .common import RESULTS
 
 
 def _pm(v, e, nd=3):
-    """v ± e with the error to two significant digits (at least ``nd`` decimals shown)."""
+    """v ± e with the error to two significant digits (at least ``nd`` decimals shown); "–" for NaN."""
+    if not np.isfinite(v):
+        return "–"
     if not np.isfinite(e):
         return f"{v:.{nd}f}"
     if e > 0:
@@ -92,20 +94,30 @@ def sections(root=None) -> dict:
     if t is not None:
         out["s6"] = md_table(t.sort_values(["s_crit", "n", "T_target"]), [
             ("s_crit", lambda r: f"{r.s_crit:g}"), ("N", lambda r: f"{int(r.n)}"), ("T target", lambda r: f"{r.T_target:g}"),
-            ("T_x gas", lambda r: _pm(r.T_x, r.T_x_err, 3)), ("T_sum gas", lambda r: f"{r.T_sum:.3f}"),
+            ("T_x (gas, or box if one phase)", lambda r: _pm(r.T_x, r.T_x_err, 3) + ("" if r.get("T_x_kind", "gas") == "gas"
+                                                                                    else " (box)")),
             ("T_x dense", lambda r: _pm(r.T_dense, r.T_dense_err, 3)),
             ("phi gas", lambda r: _pm(r.phi_gas, r.phi_gas_err, 3)), ("phi dense", lambda r: _pm(r.phi_dense, r.phi_dense_err, 3)),
             ("P_N", lambda r: _pm(r.pressure_normal, r.pressure_normal_err, 3)),
-            ("P_T", lambda r: f"{r.pressure_tangential:.3f}"), ("|psi_6|", lambda r: f"{r.psi6_dense:.2f}"),
-            ("dense phase", "dense_phase"), ("D dense", lambda r: f"{r.dense_diffusion:.1e}"),
-            ("xi", lambda r: f"{r.interface_width:.2f}"), ("separated", "separated"), ("seeds", "seeds")])
+            ("|psi_6|", lambda r: f"{r.psi6_dense:.2f}" if np.isfinite(r.psi6_dense) else "–"),
+            ("dense phase", "dense_phase"),
+            ("D dense", lambda r: f"{r.dense_diffusion:.1e}" if np.isfinite(r.dense_diffusion) else "–"),
+            ("xi", lambda r: f"{r.interface_width:.1f}"), ("separated", "separated"), ("balanced", "balanced"),
+            ("t_eq", lambda r: f"{r.time_equilibrate:.0f}"), ("seeds", "seeds"), ("events", lambda r: f"{r.events:.2g}")])
     t = rd("binder")
     if t is not None:
-        out["s7"] = md_table(t, [
-            ("T target", lambda r: f"{r.temperature:g}"), ("box T_x", lambda r: f"{r.measured_temperature:.4f}"),
-            ("box T_sum", lambda r: f"{r.temperature_sum:.4f}"), ("U (L = 12 d)", lambda r: _pm(r.U_4, r.U_4_err, 3)),
-            ("U (L = 6 d)", lambda r: _pm(r.U_8, r.U_8_err, 3)), ("<m^2> (12 d)", lambda r: f"{r.m2_4:.4f}"),
-            ("<m^2> (6 d)", lambda r: f"{r.m2_8:.4f}"), ("events", lambda r: f"{r.events:.3g}")])
+        parts = []
+        for n, g in t.groupby("n"):
+            g = g.dropna(axis=1, how="all")
+            divs = sorted(int(k[2:]) for k in g.columns if k.startswith("U_") and not k.endswith("_err"))
+            cols = [("N", lambda r: f"{int(r.n)}"), ("T target", lambda r: f"{r.temperature:g}"),
+                    ("box T_x", lambda r: f"{r.measured_temperature:.4f}")]
+            for d in divs:
+                cols.append((f"U (L/{d} = {g[f'L_{d}'].iloc[0]:.1f} d)",
+                             lambda r, d=d: _pm(r[f"U_{d}"], r[f"U_{d}_err"], 3)))
+            cols.append(("events", lambda r: f"{r.events:.3g}"))
+            parts.append(md_table(g.sort_values("temperature"), cols))
+        out["s7"] = "\n".join(parts)
     for name, key in (("s5_hot", "s5h"), ("s5_branch", "s5b"), ("s5_init", "s5i")):
         t = rd(name)
         if t is None:
