@@ -237,11 +237,13 @@ def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img"
     ax.set_ylabel("physical events per CPU second  [1e6]")
     ax.set_ylim(0, None)
     ax.legend(fontsize=8)
-    ax.set_title("wetgran.md, one core (numba); dry/square well phi 0.5 T 0.5, constant force phi 0.75 T 0.2",
+    ax.set_title("wetgran.md, one core (numba)\ndry, square well: phi 0.5, T 0.5; constant force: phi 0.75, T 0.2",
                  fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(outdir, "md-events-per-second.png"), dpi=120)
     plt.close(fig)
+    if not res.get("staircase"):
+        return
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.5))
     for r in res["staircase"]:
         a1.plot(np.array(r["s"]) / 0.07, r["density"], "o-", ms=3, label=f"n_steps={r['n_steps']}")
