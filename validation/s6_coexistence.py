@@ -32,7 +32,8 @@ TASK = "coexist"
 T_MAIN = [0.3, 0.45, 0.38, 0.25, 0.34, 0.41, 0.2, 0.15, 0.1, 0.36, 0.32]
 N_MAIN = 1024
 #: the second seed: the separated states near the top, where the critical-point fit needs them
-T_SEED1 = [0.25, 0.3, 0.34, 0.38, 0.2, 0.32]
+#: (at N = 1024 no slab survives from T_target 0.34 up)
+T_SEED1 = [0.25, 0.3, 0.32, 0.2]
 T_LARGE = [0.25, 0.3, 0.34]
 #: from this thermostat target up (to 0.4) the slab is given up to TE_MAX_TOP time units to balance
 #: (at 0.34 and 0.38 it was still evaporating after 800: the first runs there are superseded)

@@ -16,7 +16,7 @@ NAME = "binder"
 TASK = "subbox"
 T_TARGET = [0.3, 0.45, 0.38, 0.55]
 #: the larger box: N = 4096 (L = 98 d) cut into 4, 8 and 16 per side (sub-boxes 24.5, 12.3, 6.1 d)
-T_TARGET_4096 = [0.3, 0.38, 0.45, 0.34, 0.55]
+T_TARGET_4096 = [0.3, 0.38, 0.45]
 
 
 def points(size="full"):
