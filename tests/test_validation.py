@@ -19,6 +19,8 @@ RESULTS = ROOT / "validation" / "results"
 
 
 def test_tiny_pipeline(tmp_path, client):
+    shipped = RESULTS / "s2_contact_slope_hist_systematics.csv"
+    before = shipped.read_bytes() if shipped.exists() else None
     for st in STUDIES.values():
         res, table = common.run(st, "tiny", root=tmp_path, client=client, progress=False)
         assert res.failed == 0, res.errors
@@ -30,6 +32,9 @@ def test_tiny_pipeline(tmp_path, client):
     # the per-dof theory at T = temperature_sum has the same bond factors as literal at T
     assert s4["K_literal"].iloc[0] == pytest.approx(s4["K_perdof"].iloc[0], rel=1e-10)
     assert s4["T_sim_err"].notna().all()
+    # a study's extra tables go to the run's own folder, never over the shipped ones
+    assert (tmp_path / "s2_contact_slope_hist_systematics.csv").exists()
+    assert (shipped.read_bytes() if shipped.exists() else None) == before
 
 
 def test_mean_sem():

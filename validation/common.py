@@ -45,16 +45,25 @@ def run(study, size: str = "full", root: Path | None = None, client=None, n_work
                     res.skipped, res.failed, res.n_workers, f"{elapsed:.1f}", platform.node()])
     df = pd.read_csv(raw)
     df = df[df["status"] == "ok"]
-    table = study.analyze(df)
+    table = _analyze(study, df, summary.parent)
     table.to_csv(summary, index=False, float_format="%.6g")
     return res, table
+
+
+def _analyze(study, df, folder):
+    """``study.analyze(df)``; a study that writes extra tables takes ``folder`` (the results folder
+    of this run: a test's temporary folder must never overwrite the shipped tables)."""
+    import inspect
+    if "folder" in inspect.signature(study.analyze).parameters:
+        return study.analyze(df, folder=folder)
+    return study.analyze(df)
 
 
 def reanalyze(study, size: str = "full", root: Path | None = None):
     """Rewrite the summary table of a study from its raw sweep rows (nothing is run)."""
     raw, summary, _ = paths(study.NAME, size, root)
     df = pd.read_csv(raw)
-    table = study.analyze(df[df["status"] == "ok"])
+    table = _analyze(study, df[df["status"] == "ok"], summary.parent)
     table.to_csv(summary, index=False, float_format="%.6g")
     return table
 

@@ -74,8 +74,9 @@ class Histogram:
                 for s in range(14)]
 
     @staticmethod
-    def analyze(raw):
+    def analyze(raw, folder=None):
         from .s2_hist_analysis import summary, systematics
         sys_table = systematics(raw)
-        sys_table.to_csv(common.RESULTS / "s2_contact_slope_hist_systematics.csv", index=False, float_format="%.6g")
+        folder = common.RESULTS if folder is None else folder
+        sys_table.to_csv(folder / "s2_contact_slope_hist_systematics.csv", index=False, float_format="%.6g")
         return summary(raw, sys_table)
