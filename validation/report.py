@@ -33,6 +33,49 @@ def md_table(df, cols, fmt=None):
     return head + "\n".join(lines) + "\n"
 
 
+def s2h_tables(t, sy) -> str:
+    """Study 2h (Z at phi = 0.097 from the in-kernel pair histogram): estimates, distances from the
+    theories in total errors, cubic fits and the fit-range x bin-width systematics."""
+    est = {"pair flux": t[t["method"].str.contains("flux")].iloc[0],
+           "time average": t[t["method"].str.contains("time")].iloc[0]}
+    lines = ["| estimator | Z, free fit | Z, g(0) from P | g(0) of the free fit | g_c from P | g_c theory |",
+             "|---|---|---|---|---|---|"]
+    for name, r in est.items():
+        lines.append(f"| {name} | {r.Z_free:.4f} ± {r.Z_free_err:.4f} (stat) ± {r.Z_free_sys:.4f} (sys) | "
+                     f"{r.Z_sim:.4f} ± {r.Z_sim_err:.4f} (stat) ± {r.Z_sim_sys:.4f} (sys) | "
+                     f"{r.g0_fit:.5f} ± {r.g0_fit_err:.5f} | {r.gc_virial:.5f} ± {r.gc_virial_err:.5f} | {r.gc_theory:.5f} |")
+    r0 = est["pair flux"]
+    lines += ["", f"Theory: simple Z = {r0.Z_theory:g}, corrected depletion Z_corr = {r0.Z_corr:.4f}, "
+              f"Asakura-Oosawa Z_AO = {r0.Z_AO:.4f}; the paper's own simulation 2.0009 ± 0.0050. Distance in "
+              "total errors (stat and sys in quadrature):", "",
+              "| estimator | Z | from 2 | from Z_corr | from Z_AO | from the paper's 2.0009 ± 0.0050 |",
+              "|---|---|---|---|---|---|"]
+    for name, r in est.items():
+        for lab, z, e, sy_ in (("free", r.Z_free, r.Z_free_err, r.Z_free_sys), ("g(0) from P", r.Z_sim, r.Z_sim_err,
+                                                                               r.Z_sim_sys)):
+            tot = float(np.hypot(e, sy_))
+            lines.append(f"| {name.split()[-1] if name == 'pair flux' else 'time'}, {lab} | {z:.4f} ± {tot:.4f} | "
+                         f"{(z - 2) / tot:+.1f} | {(z - r.Z_corr) / tot:+.1f} | {(z - r.Z_AO) / tot:+.1f} | "
+                         f"{(z - 2.0009) / np.hypot(tot, 0.005):+.1f} |")
+    cub = sy[(sy["estimator"] == "flux") & (sy["order"] == 3)].sort_values("s_fit")
+    lines += ["", "Fit model, pair flux, width 0.005: a cubic in ln g instead of the quadratic:", "",
+              "| s_fit | Z free (cubic) | Z g(0) from P (cubic) |", "|---|---|---|"]
+    for _, r in cub[cub["width"] == 0.005].iterrows():
+        lines.append(f"| {r.s_fit:g} | {r.Z_free:.4f} ± {r.Z_free_err:.4f} | {r.Z_fixed:.4f} ± {r.Z_fixed_err:.4f} |")
+    for e, ename in (("flux", "pair flux"), ("time", "time average")):
+        for col, lab in (("Z_free", "free fit"), ("Z_fixed", "g(0) from P")):
+            q = sy[(sy["estimator"] == e) & (sy["order"] == 2)]
+            widths = sorted(q["width"].unique())
+            lines += ["", f"Systematics, {ename}, {lab} (rows: fit range s_fit [d]; columns: bin width / edge "
+                      "spacing [d]):", "", "| s_fit \\ width | " + " | ".join(f"{w:g}" for w in widths) + " |",
+                      "|---|" + "---|" * len(widths)]
+            for sf, g in q.groupby("s_fit"):
+                g = g.set_index("width")
+                lines.append(f"| {sf:g} | " + " | ".join(f"{g.loc[w, col]:.4f} ± {g.loc[w, col + '_err']:.4f}"
+                                                        if w in g.index else "–" for w in widths) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def sections(root=None) -> dict:
     """Markdown tables keyed by study name."""
     root = Path(root) if root else RESULTS
@@ -54,6 +97,9 @@ def sections(root=None) -> dict:
             ("phi", lambda r: f"{r.phi:g}"), ("Z MD (g(0) from P)", lambda r: _pm(r.Z_sim, r.Z_sim_err)),
             ("Z MD (free fit)", lambda r: _pm(r.Z_free, r.Z_free_err)), ("g(0) fit", lambda r: _pm(r.g0_fit, r.g0_fit_err)), ("g_c from P", lambda r: _pm(r.gc_virial, r.gc_virial_err)),
             ("g_c theory", lambda r: f"{r.gc_theory:.3f}"), ("pairs", lambda r: f"{int(r.pairs):,}"), ("runs", "runs")]))
+    t, sy = rd("s2_contact_slope_hist"), rd("s2_contact_slope_hist_systematics")
+    if t is not None and sy is not None:
+        out["s2h"] = s2h_tables(t, sy)
     t = rd("s3_sticky")
     if t is not None:
         out["s3"] = (md_table(t.sort_values(["phi", "s_crit"]), [
