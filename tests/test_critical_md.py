@@ -71,7 +71,7 @@ def test_binder_methods_use_the_largest_box_and_each_pair_of_sizes():
     for t in (0.3, 0.35, 0.45, 0.5):
         rows.append({"temperature": t, "measured_temperature": 0.7 * t, "n": 4096, "phi": 0.33,
                      "U_4": 0.5 - 2.0 * (t - 0.4), "U_8": 0.5 - 1.0 * (t - 0.4),
-                     "U_16": 0.5 - 1.0 * (t - 0.4) + 0.5 * (t - 0.42),
+                     "U_16": 0.5 - 1.0 * (t - 0.4) + 2.0 * (t - 0.42),
                      "U_4_err": 0.01, "U_8_err": 0.01, "U_16_err": 0.01})
         rows.append({"temperature": t, "measured_temperature": 0.7 * t, "n": 1024, "phi": 0.33,
                      "U_4": 0.1, "U_8": 0.3, "U_4_err": 0.01, "U_8_err": 0.01})
@@ -82,7 +82,7 @@ def test_binder_methods_use_the_largest_box_and_each_pair_of_sizes():
     assert all(e["n"] == 4096 for e in m)
     assert m[0]["T_c_target"] == pytest.approx(0.4, abs=1e-9)
     assert m[0]["T_c"] == pytest.approx(0.8 * 0.4 + 0.01, abs=1e-9) and m[0]["T_c_sum"] == pytest.approx(2 * m[0]["T_c"])
-    # U_8 - U_16 = -0.5 (t - 0.42) crosses zero at t = 0.42
+    # U_8 - U_16 = -2 (t - 0.42) crosses zero at t = 0.42
     assert m[1]["T_c_target"] == pytest.approx(0.42, abs=1e-9)
 
 
@@ -115,3 +115,12 @@ def test_reached_needs_balanced_states_and_a_fit_that_describes_them(tmp_path):
     assert out["excluded_unbalanced_T_x"] == [0.28]
     assert out["methods"][0]["points"] == 2 and not out["reached"]
     assert out["bracket_T_x"] == [0.28, 0.32]
+
+
+def test_a_crossing_within_the_errors_is_not_a_crossing():
+    """Two one-phase cumulants near zero whose difference changes sign by less than BINDER_SIGMA errors."""
+    from validation.critical_md import BINDER_SIGMA
+    rows = [{"temperature": t, "measured_temperature": t, "U_4": u4, "U_8": u8, "U_4_err": 0.05, "U_8_err": 0.05}
+            for t, u4, u8 in ((0.38, -0.02, 0.13), (0.45, 0.01, -0.04))]
+    tc, _, _ = binder_crossing(pd.DataFrame(rows), 4, 8)
+    assert tc is None and BINDER_SIGMA >= 1

@@ -29,6 +29,8 @@ from . import common
 BETA_ISING = 0.125
 #: states used for the order-parameter fit: the separated ones nearest the top
 N_TOP = 6
+#: a Binder crossing must be a sign change of U_a - U_b by more than this many errors on each side
+BINDER_SIGMA = 2.0
 #: a fit whose chi2 per degree of freedom exceeds this does not describe the data (not "reached")
 CHI2_OK = 4.0
 
@@ -95,7 +97,9 @@ def binder_crossing(df, d1, d2, tcol="measured_temperature"):
     diff = (g[f"U_{d1}"] - g[f"U_{d2}"]).to_numpy()
     derr = np.hypot(g[f"U_{d1}_err"], g[f"U_{d2}_err"]).to_numpy()
     for i in range(len(T) - 1):
-        if diff[i] == 0 or diff[i] * diff[i + 1] < 0:
+        # a crossing counts when the difference changes sign by more than BINDER_SIGMA errors on
+        # both sides (two noisy near-zero cumulants of a one-phase system "cross" by chance)
+        if diff[i] * diff[i + 1] < 0 and min(abs(diff[i]) / derr[i], abs(diff[i + 1]) / derr[i + 1]) > BINDER_SIGMA:
             t0, t1, a, b = T[i], T[i + 1], diff[i], diff[i + 1]
             tc = t0 + (t1 - t0) * a / (a - b)
             slope = (b - a) / (t1 - t0)
@@ -143,7 +147,8 @@ def binder_methods(b, coex, t_sum_ratio):
                          note="crossing located in the thermostat target; T_c is the gas T_x of a slab run at that "
                               "target (the homogeneous box's own mean T_x is lower: its dense regions dissipate more)")
         else:
-            entry["note"] = "no crossing in the temperature range simulated"
+            entry["note"] = (f"no crossing in the temperature range simulated (none where U_{d1} - U_{d2} changes "
+                             f"sign by more than {BINDER_SIGMA:g} errors on both sides)")
         out.append(entry)
     return out
 
@@ -177,7 +182,7 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
     moving = sep[sep["dense_diffusion"] >= DENSE_MOBILE_MIN] if "dense_diffusion" in sep else sep
     if "balanced" in moving:
         nb = moving["balanced"].astype(str).str.split("/")
-        ok = nb.str[0].astype(int) == nb.str[1].astype(int)
+        ok = nb.str[0].astype(int) >= 1      # at least one of the state's runs in mechanical balance
         out["excluded_unbalanced_T_x"] = [float(x) for x in moving.loc[~ok, "T_x"]]
         moving = moving[ok]
     top = moving.tail(N_TOP)
@@ -236,7 +241,8 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
         if m.get("T_c") is None:
             return False
         if m["method"].startswith("Binder"):
-            return True
+            hi_ = out["lowest_merged_T_x"]
+            return highest_sep <= m["T_c"] and (hi_ is None or m["T_c"] <= hi_)
         hi = out["lowest_merged_T_x"]
         return (m.get("points", 0) >= 3 and m.get("chi2_dof", np.inf) <= CHI2_OK and hi is not None
                 and highest_sep <= m["T_c"] <= hi)
@@ -276,6 +282,25 @@ def analyze_all(root=None):
                                          "highest_separated_T_target", "lowest_merged_T_target", "bracket_T_target",
                                          "methods", "bound", "bracket_T_x") if k in o})
     out["other_runs"] = others
+    # all sizes at this s_crit: a larger box that still separates above the main size's upper
+    # bracket end shows that end to be a finite-size effect (the slab dissolves in the small box)
+    same = [o for o in others if o["s_crit"] == out["s_crit"]]
+    lo_all = max([out["highest_separated_T_x"]] + [o["highest_separated_T_x"] for o in same
+                                                   if o.get("highest_separated_T_x") is not None])
+    out["highest_separated_T_x_all_sizes"] = lo_all
+    hi = out["lowest_merged_T_x"]
+    if hi is not None and lo_all > hi:
+        n_big = max(o["n"] for o in same if o.get("highest_separated_T_x") == lo_all)
+        out["reached"] = False
+        out["bound"] = (f"T_c(T_x) > {lo_all:.4g}: N = {n_big} still has two plateaus at gas T_x {lo_all:.4g}, above "
+                        f"the N = {out['n']} bracket's upper end ({hi:.4g}), which is therefore a finite-size effect "
+                        f"(the slab dissolves in the smaller box)")
+        out["bracket_T_x"] = [lo_all, None]
+        out["bracket_T_sum"] = [lo_all * out["T_sum_over_T_x"], None]
+        for m in out["methods"]:
+            if m.get("T_c") is not None:
+                m["inside_bracket"] = bool(m["T_c"] >= lo_all)
+                m["acceptable"] = bool(m.get("acceptable") and m["inside_bracket"])
     return out
 
 
