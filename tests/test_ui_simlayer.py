@@ -80,6 +80,10 @@ def test_an_unreached_top_is_labelled_an_estimate_with_its_bracket(results):
     c = mr.critical_points(0.07, "literal", results)
     assert c[0]["method"] == "two-state solve; top not reached: 0.280 < T_c < 0.356" and c[0]["reached"] is False
     assert mr.critical_points(0.07, "per-dof", results)[0]["method"].endswith("0.560 < T_c < 0.712")
+    (results / "critical_point_md.json").write_text(
+        '{"s_crit": 0.07, "bridge": "constant-force", "reached": false, "bracket_T_x": [0.262, null], '
+        '"methods": [{"method": "m", "T_c": 0.265, "phi_c": 0.3}]}')
+    assert mr.critical_points(0.07, "literal", results)[0]["method"] == "m; top not reached: T_c > 0.262"
 
 
 def test_the_switch_shows_and_hides_the_shipped_points(results, monkeypatch):

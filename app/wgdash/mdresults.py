@@ -206,6 +206,8 @@ def critical_points(s_crit, convention, folder=None):
         status = "top of the binodal reached"
     elif lo is not None and hi is not None:
         status = f"top not reached: {f * lo:.3f} < T_c < {f * hi:.3f}"
+    elif lo is not None:
+        status = f"top not reached: T_c > {f * lo:.3f}"
     else:
         status = "top not reached"
     out = []
