@@ -162,7 +162,8 @@ def analyze(root=None, s_crit=0.07, n=1024, binder=True):
     out = {"s_crit": s_crit, "n": n, "bridge": str(c["bridge"].iloc[0]), "n_steps": int(c["n_steps"].iloc[0]),
            "thermostat_rate": float(c["thermostat_rate"].iloc[0]), "temperature": "gas T_x = m<v_x^2>",
            "methods": []}
-    t_sum_ratio = float(np.nanmean(c["T_sum"] / c["T_x"]))
+    # T_sum / T_x of the gas (from the separated runs: a one-phase row's T_x is the box's)
+    t_sum_ratio = float(np.nanmean(sep["T_sum"] / sep["T_x"])) if len(sep) else float(np.nanmean(c["T_sum"] / c["T_x"]))
     out["T_sum_over_T_x"] = t_sum_ratio
     # the bracket is located in the control parameter (the thermostat target): a run without two
     # plateaus has no gas phase, so no gas T_x of its own; its upper end is carried to the gas T_x

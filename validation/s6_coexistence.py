@@ -101,7 +101,9 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
             if out in ("T_x", "phi_gas", "phi_dense", "T_dense", "pressure_normal", "pressure_tangential"):
                 row[out + "_err"] = se
         row["T_x_kind"] = "gas" if g["separated"].any() else "box (one phase)"
-        row["T_sum"] = float(np.nanmean(g["temperature_gas_sum"])) if g["temperature_gas_sum"].notna().any() else np.nan
+        gt = g[g["separated"]] if g["separated"].any() else g     # the gas's T_sum, from separated runs
+        row["T_sum"] = (float(np.nanmean(gt["temperature_gas_sum"])) if g["separated"].any() and
+                        gt["temperature_gas_sum"].notna().any() else 2.0 * row["T_x"])
         row["T_dense_sum"] = float(np.nanmean(g["temperature_dense_sum"])) if g["temperature_dense_sum"].notna().any() else np.nan
         gs = g[g["separated"]]
         row["psi6_dense"] = float(np.nanmean(gs["psi6_dense"])) if gs["psi6_dense"].notna().any() else np.nan
@@ -113,7 +115,10 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
         row["bridges_per_particle"] = float(np.nanmean(g["bridges_per_particle"]))
         row["separated"] = f"{int(g['separated'].sum())}/{len(g)}"
         if "balanced" in g:
-            row["balanced"] = f"{int(g['balanced'].astype(str).str.lower().eq('true').sum())}/{len(g)}"
+            bal = g["balanced"].astype(str).str.lower().eq("true")
+            sp = g["separated"]
+            # of the separated runs (a run without a slab is trivially "balanced")
+            row["balanced"] = f"{int((bal & sp).sum())}/{int(sp.sum())}" if sp.any() else f"{int(bal.sum())}/{len(g)}"
             row["P_xx_dense_minus_gas"] = float(np.nanmean(g["pressure_balance"]))
             row["P_xx_gas"] = float(np.nanmean(g["pressure_normal_gas"]))
             row["P_xx_dense"] = float(np.nanmean(g["pressure_normal_dense"]))
