@@ -68,6 +68,7 @@ PHASE_COLUMNS = ("phi_gas", "phi_dense", "temperature_dense")
 def latest(raw: pd.DataFrame) -> pd.DataFrame:
     """Per (s_crit, temperature, n, seed) only the run with the longest equilibration allowed
     (a rerun with a larger equilibrate_max supersedes the earlier one)."""
+    raw = raw.drop_duplicates("key", keep="last") if "key" in raw else raw.copy()   # a point run twice
     raw = raw.copy()
     raw["_te"] = pd.to_numeric(raw["equilibrate_max"], errors="coerce").fillna(0.0)
     keep = raw.groupby(["s_crit", "temperature", "n", "seed"])["_te"].transform("max") == raw["_te"]

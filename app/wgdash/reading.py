@@ -9,12 +9,11 @@ import wetgran as wg
 DEFAULT_CONVENTION = "literal"   # the reading the constant-force validation supports (docs/validation.md)
 assert DEFAULT_CONVENTION in wg.CONVENTIONS
 
-#: one line per reading: what direct simulation (docs/validation.md) says about it.  To be
-#: rewritten from the redone constant-force validation when its verdict is in.
+#: one line per reading: what direct simulation (docs/validation.md, constant-force bridges) says about it.
 SIMULATION_VERDICT = {
     "literal": ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
                 "but its P is too high where the MD's turns negative, and it has no loop at s_crit = 0.07 "
-                "where the MD coexists (docs/validation.md)."),
+                "where the MD coexists up to T_x ≈ 0.25-0.26 (docs/validation.md)."),
     "per-dof": ("simulation (constant-force bridges): excluded: P 2-54 × the dry pressure where the MD's is at most "
                 "0.37 of it; the MD's coexistence lies at twice this reading's T_c (docs/validation.md)."),
 }
