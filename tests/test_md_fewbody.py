@@ -185,12 +185,14 @@ def test_indexed_heap_keeps_minimum_on_top():
     heap = np.zeros(n, dtype=np.int64)
     hpos = np.zeros(n, dtype=np.int64)
     K.heap_build(heap, hpos, etime)
+    hkey = etime[heap].copy()            # the event loop's inline keys
     for _ in range(300):
         i = int(rng.integers(n))
         etime[i] = rng.uniform(0, 1)
-        K.heap_update(i, heap, hpos, etime, n)
+        K.heap_update_key(i, etime[i], heap, hpos, hkey, n)
         assert heap[0] == int(np.argmin(etime))
         assert np.array_equal(heap[hpos], np.arange(n))
+        assert np.array_equal(hkey, etime[heap])
 
 
 @pytest.mark.parametrize("n_steps, u", [(1, 1.0), (2, 1.8), (4, 1.9)])

@@ -192,9 +192,10 @@ class LivePanel:
         self.frame = 0
         self._t_start = None
         if self.recorder is not None:
-            self.recorder.clear()
             if self.sim is not None:
-                self.recorder.record(self.sim)
+                self.recorder.record(self.sim)     # a new simulation starts a new buffer
+            else:
+                self.recorder.clear()
             self.gsd_w.disabled = self.sim is None
         self.traces.data = {"t": [], "T": [], "P": [], "K": []}
         self.trace_x.update(start=0.0, end=1.0)
@@ -279,13 +280,6 @@ class LivePanel:
         if self.recorder is None or not len(self.recorder):
             return io.BytesIO(b"")
         return io.BytesIO(self.recorder.to_bytes())
-
-    def gsd_text(self):
-        """What the download holds, in words."""
-        r = self.recorder
-        if r is None or not len(r):
-            return "no frames yet"
-        return f"{len(r)} frames, the last {r.time_span:.1f} MD time units"
 
     def _on_ack(self, attr, old, new):
         try:

@@ -142,45 +142,12 @@ def rng_normal2(st):
 
 
 # ============================================================================ heap
-@jit
-def heap_update(idx, heap, hpos, etime, n):
-    """Restore the heap property after ``etime[idx]`` changed (sift up or down)."""
-    p = hpos[idx]
-    key = etime[idx]
-    while p > 0:
-        q = (p - 1) >> 1
-        hq = heap[q]
-        if etime[hq] > key:
-            heap[p] = hq
-            hpos[hq] = p
-            p = q
-        else:
-            break
-    while True:
-        c = 2 * p + 1
-        if c >= n:
-            break
-        hc = heap[c]
-        if c + 1 < n:
-            hc1 = heap[c + 1]
-            if etime[hc1] < etime[hc]:
-                c += 1
-                hc = hc1
-        if etime[hc] < key:
-            heap[p] = hc
-            hpos[hc] = p
-            p = c
-        else:
-            break
-    heap[p] = idx
-    hpos[idx] = p
-
-
 @jit_inline
 def heap_update_key(idx, key, heap, hpos, hkey, n):
-    """:func:`heap_update` on a heap that stores its keys inline (``hkey[p] = etime[heap[p]]``):
-    the sift compares contiguous keys instead of gathering ``etime`` at random particles (the
-    same comparisons, so the same heap, bitwise; it matters once the state outgrows the cache)."""
+    """Restore the heap property after slot ``idx``'s time changed to ``key`` (sift up or down).
+    The heap stores its keys inline (``hkey[p] = etime[heap[p]]``): the sift compares contiguous
+    keys instead of gathering ``etime`` at random particles (it matters once the state outgrows
+    the cache)."""
     p = hpos[idx]
     while p > 0:
         q = (p - 1) >> 1
@@ -1116,4 +1083,8 @@ def thermostat_reschedule(heap, hpos, etime, rng, fpar, ipar):
         etime[n] = -math.log(rng_uniform(rng)) / fpar[F_RATE]
     else:
         etime[n] = INF
-    heap_update(n, heap, hpos, etime, n + 1)
+    nh = n + 1
+    hkey = np.empty(nh)       # the run kernel's inline keys, rebuilt for this one update
+    for p in range(nh):
+        hkey[p] = etime[heap[p]]
+    heap_update_key(n, etime[n], heap, hpos, hkey, nh)

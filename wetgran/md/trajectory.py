@@ -27,6 +27,7 @@ and later light frames are told apart by ``has_state`` = 0.
 """
 from __future__ import annotations
 
+import collections
 import os
 
 import numpy as np
@@ -120,14 +121,14 @@ class TrajectoryRecorder:
         if int(max_frames) < 1:
             raise ValueError(f"max_frames must be >= 1, got {max_frames}")
         self.max_frames = int(max_frames)
-        self._frames = []
+        self._frames = collections.deque(maxlen=self.max_frames)
         self._sim = None
 
     def __len__(self):
         return len(self._frames)
 
     def clear(self):
-        self._frames = []
+        self._frames.clear()
         self._sim = None
 
     def record(self, sim) -> int:
@@ -141,8 +142,6 @@ class TrajectoryRecorder:
         pos = st.pos - st.vel * st.tloc[:, None]    # at the common time (tloc = 0 after advance)
         self._frames.append((int(st.cnt[K.C_TOTAL]), float(sim.time), pos, st.vel.copy(),
                              sim.bond_pairs(), sim.bond_steps()))
-        if len(self._frames) > self.max_frames:
-            del self._frames[0]
         return len(self._frames)
 
     @property
