@@ -14,6 +14,8 @@ import pandas as pd  # noqa: E402
 
 import wetgran as wg  # noqa: E402
 
+from .critical_md import target_to_gas  # noqa: E402
+
 
 def staircase(t: pd.DataFrame, out):
     """K, P, T and the largest-cluster fraction against n_steps, and the cost."""
@@ -61,7 +63,6 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
         if (~sep).any() and sep.sum() >= 2:
             # one phase: no gas of its own, so drawn at the gas T_x a slab has at that thermostat target
             # (the separated runs' target -> T_x line, extrapolated), at the box's mean phi
-            from .critical_md import target_to_gas
             ty = [target_to_gas(t, g[sep]) for t in g["T_target"][~sep]]
             ax.plot(np.full(len(ty), PHI_MEAN), ty, "x", color="0.4",
                     label=f"MD one phase (no two plateaus) at mean phi; T_x of a slab at its thermostat target, N = {n}")

@@ -68,8 +68,7 @@ PHASE_COLUMNS = ("phi_gas", "phi_dense", "temperature_dense")
 def latest(raw: pd.DataFrame) -> pd.DataFrame:
     """Per (s_crit, temperature, n, seed) only the run with the longest equilibration allowed
     (a rerun with a larger equilibrate_max supersedes the earlier one)."""
-    raw = raw.drop_duplicates("key", keep="last") if "key" in raw else raw.copy()   # a point run twice
-    raw = raw.copy()
+    raw = (raw.drop_duplicates("key", keep="last") if "key" in raw else raw).copy()   # a point run twice
     raw["_te"] = pd.to_numeric(raw["equilibrate_max"], errors="coerce").fillna(0.0)
     keep = raw.groupby(["s_crit", "temperature", "n", "seed"])["_te"].transform("max") == raw["_te"]
     return raw[keep].drop(columns="_te")
@@ -102,11 +101,10 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
             if out in ("T_x", "phi_gas", "phi_dense", "T_dense", "pressure_normal", "pressure_tangential"):
                 row[out + "_err"] = se
         row["T_x_kind"] = "gas" if g["separated"].any() else "box (one phase)"
-        gt = g[g["separated"]] if g["separated"].any() else g     # the gas's T_sum, from separated runs
-        row["T_sum"] = (float(np.nanmean(gt["temperature_gas_sum"])) if g["separated"].any() and
-                        gt["temperature_gas_sum"].notna().any() else 2.0 * row["T_x"])
+        gs = g[g["separated"]]     # the phases' own properties come from the separated runs
+        row["T_sum"] = (float(np.nanmean(gs["temperature_gas_sum"])) if gs["temperature_gas_sum"].notna().any()
+                        else 2.0 * row["T_x"])
         row["T_dense_sum"] = float(np.nanmean(g["temperature_dense_sum"])) if g["temperature_dense_sum"].notna().any() else np.nan
-        gs = g[g["separated"]]
         row["psi6_dense"] = float(np.nanmean(gs["psi6_dense"])) if gs["psi6_dense"].notna().any() else np.nan
         row["dense_phase"] = "/".join(sorted({classify_dense(float(p), float(d), bool(sp)) for p, d, sp in
                                               zip(g["psi6_dense"], g["dense_diffusion"], g["separated"])}))
