@@ -293,7 +293,7 @@ def _cell_exit(x, v, c, w, d0):
     return (tc if tc > 0.0 else 0.0), d
 
 
-@jit
+@jit_inline
 def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
             etime, etype, epart, estamp, fpar, ipar):
     """Earliest event of particle ``i`` from time ``t``; stores it in the event arrays."""
@@ -326,7 +326,7 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
 
     # --- bridged pairs (staircase)
     nst = ipar[I_NSTEPS]
-    sc = fpar[F_SCRIT]
+    ds = fpar[F_SCRIT] / nst   # step width: step k's inner edge is at s = k ds
     for m in range(nb[i]):
         j = bpart[i, m]
         k = bstep[i, m]
@@ -342,7 +342,7 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
         tau = INF
         typ = EV_NONE
         if b < 0.0:
-            a = sig + (k * sc) / nst
+            a = sig + k * ds
             disc = b * b - v2 * (r2 - a * a)
             if disc > 0.0:
                 tau = (r2 - a * a) / (-b + math.sqrt(disc))
@@ -350,7 +350,7 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
                     tau = 0.0
                 typ = EV_CORE if k == 0 else EV_IN
         if typ == EV_NONE and v2 > 0.0:
-            cc = sig + ((k + 1) * sc) / nst
+            cc = sig + (k + 1) * ds
             disc = b * b - v2 * (r2 - cc * cc)
             if disc < 0.0:
                 disc = 0.0
@@ -369,13 +369,23 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
     # --- hard-core contacts with neighbours (3x3 cells; all cells if fewer than 3)
     lam = fpar[F_LAM] + fpar[F_GROW] * t
     gam = fpar[F_GROW]
+    # the stencil's cells walked with a wrap test instead of a modulo per cell (integer
+    # division was a third of the prediction's time)
     sx, nxr = _neighbour_span(cx, ncx)
     sy, nyr = _neighbour_span(cy, ncy)
+    if sx < 0:
+        sx += ncx
+    if sy < 0:
+        sy += ncy
+    ccy = sy
     for oy in range(nyr):
-        ccy = (sy + oy) % ncy
+        row = ccy * ncx
+        ccx = sx
         for ox in range(nxr):
-            ccx = (sx + ox) % ncx
-            j = head[ccy * ncx + ccx]
+            j = head[row + ccx]
+            ccx += 1
+            if ccx == ncx:
+                ccx = 0
             while j >= 0:
                 if j != i:
                     dtj = t - tloc[j]
@@ -391,7 +401,9 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
                     if B < 0.0 or A < 0.0:
                         C = dx * dx + dy * dy - sig * sig
                         D = B * B - A * C
-                        if D >= 0.0:
+                        # tau = C / (-B + sqrt(D)) >= C / (-2 B) when A, C > 0 and B < 0: a pair
+                        # that cannot touch before the best event so far needs no root
+                        if D >= 0.0 and not (A > 0.0 and C > 0.0 and C >= -2.0 * B * best):
                             den = -B + math.sqrt(D)
                             if den > 0.0:
                                 tau = C / den
@@ -402,6 +414,9 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
                                     btype = EV_CORE
                                     bpartner = j
                 j = nxt[j]
+        ccy += 1
+        if ccy == ncy:
+            ccy = 0
 
     etime[i] = t + best
     etype[i] = btype
