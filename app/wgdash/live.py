@@ -23,7 +23,11 @@ from . import capacity
 from ._compat import LABEL, TextHTML, label
 from .measurepanel import MeasurePanel
 
-PERIOD_MS = 25
+#: period of the live callback [ms].  Tornado skips the periods a callback overran, so the
+#: period must stay well below a frame's server time (27 ms at N = 2000): with 25 ms a
+#: 27 ms tick ran every 50 ms.  Between frames a tick that finds the browser behind
+#: (backpressure) returns at once.
+PERIOD_MS = 10
 #: frames sent but not yet drawn by the browser before ticks pause (backpressure: a slow
 #: client never makes the server queue frames, so memory stays bounded)
 MAX_IN_FLIGHT = 2
@@ -56,6 +60,18 @@ def md_temperature(T, convention):
     return T / 2.0 if convention == "per-dof" else T
 
 
+def bridge_polyline(a, b):
+    """Segments from ``a[i]`` to ``b[i]`` (arrays (M, 2)) as one float32 polyline with NaN
+    breaks: ``{"x": [a0x, b0x, nan, a1x, b1x, nan, ...], "y": ...}``."""
+    m = len(a)
+    out = {}
+    for k, col in (("x", 0), ("y", 1)):
+        v = np.empty(3 * m, dtype=np.float32)
+        v[0::3], v[1::3], v[2::3] = a[:, col], b[:, col], np.nan
+        out[k] = v
+    return out
+
+
 class LivePanel:
     def __init__(self, dash):
         self.dash = dash
@@ -86,7 +102,9 @@ class LivePanel:
                                            step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
         self.status = TextHTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=64)
         self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
-        self.bridges = ColumnDataSource({"x0": [], "y0": [], "x1": [], "y1": []}, name="sim_bridges")
+        # the bridges as one polyline with NaN breaks (x0, x1, NaN, ...): two columns per frame and
+        # one canvas stroke, where a segment glyph strokes each of ~4,300 bridges (N = 2000) alone
+        self.bridges = ColumnDataSource({"x": [], "y": []}, name="sim_bridges")
         self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")
         # the browser acknowledges each drawn frame (after the next animation frame)
         self.ack = ColumnDataSource({"n": [0]}, name="sim_ack")
@@ -103,7 +121,7 @@ class LivePanel:
                    x_range=Range1d(0, 1), y_range=Range1d(0, 1), x_axis_label="x [d]", y_axis_label="y [d]")
         f.circle("x", "y", radius="r", source=self.discs, fill_color={"field": "c", "transform": self.mapper},
                  line_color="#333333", line_width=0.5)
-        f.segment("x0", "y0", "x1", "y1", source=self.bridges, line_color="#b00020", line_width=1.6)
+        f.line("x", "y", source=self.bridges, line_color="#b00020", line_width=1.6)
         f.add_tools(HoverTool(tooltips=[("bonds", "@nb")], renderers=[f.renderers[0]]))
         self.fig = f
         self.spans = {}
@@ -271,8 +289,7 @@ class LivePanel:
                 if not (np.array_equal(c32, self.discs.data["c"]) and np.array_equal(nb32, self.discs.data["nb"])):
                     cols.update(c=c32, nb=nb32)
                 self.discs.data.update(cols)
-            self.bridges.data = {"x0": a[:, 0].astype(f32), "y0": a[:, 1].astype(f32),
-                                 "x1": b[:, 0].astype(f32), "y1": b[:, 1].astype(f32)}
+            self.bridges.data = bridge_polyline(a, b)
 
     def _gsd_bytes(self):
         """The recorded frames as a GSD file (HOOMD-blue schema; bridges as bonds)."""
