@@ -395,10 +395,20 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
                     dvy = vyi - vel[j, 1]
                     sig0 = 0.5 * (diam[i] + diam[j])
                     sig = sig0 * lam
-                    sdot = sig0 * gam
-                    B = dx * dvx + dy * dvy - sig * sdot
-                    A = dvx * dvx + dvy * dvy - sdot * sdot
-                    if B < 0.0 or A < 0.0:
+                    if gam == 0.0:
+                        # fixed diameters (production): only an approaching pair can touch
+                        B = dx * dvx + dy * dvy
+                        A = 1.0
+                        go = B < 0.0
+                        if go:
+                            A = dvx * dvx + dvy * dvy
+                    else:
+                        # Lubachevsky-Stillinger growth: contact distance sig0 (lam + gam t)
+                        sdot = sig0 * gam
+                        B = dx * dvx + dy * dvy - sig * sdot
+                        A = dvx * dvx + dvy * dvy - sdot * sdot
+                        go = B < 0.0 or A < 0.0
+                    if go:
                         C = dx * dx + dy * dy - sig * sig
                         D = B * B - A * C
                         # tau = C / (-B + sqrt(D)) >= C / (-2 B) when A, C > 0 and B < 0: a pair
