@@ -119,9 +119,14 @@ class LivePanel:
                    tools="pan,wheel_zoom,reset,save", name="fig_sim", width=560, height=560,
                    sizing_mode="scale_width", max_width=560, min_width=280,
                    x_range=Range1d(0, 1), y_range=Range1d(0, 1), x_axis_label="x [d]", y_axis_label="y [d]")
+        # discs and bridges on the overlay level: a frame repaints that layer only, not the axes and
+        # grid of the primary layer (their tick labels are measured on every repaint)
+        lvl = dict(level="overlay")
         f.circle("x", "y", radius="r", source=self.discs, fill_color={"field": "c", "transform": self.mapper},
-                 line_color="#333333", line_width=0.5)
-        f.line("x", "y", source=self.bridges, line_color="#b00020", line_width=1.6)
+                 line_color="#333333", line_width=0.5, **lvl)
+        # 1 px wide: Skia draws strokes up to one device pixel wide as hairlines, much cheaper to
+        # rasterise without a GPU than the 1.6 px strokes before (~4 ms per frame at N = 2000)
+        f.line("x", "y", source=self.bridges, line_color="#b00020", line_width=1.0, **lvl)
         f.add_tools(HoverTool(tooltips=[("bonds", "@nb")], renderers=[f.renderers[0]]))
         self.fig = f
         self.spans = {}
