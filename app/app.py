@@ -19,10 +19,11 @@ except ImportError:  # running from a checkout without `pip install -e .`
 import panel as pn  # noqa: E402
 
 from wgdash import capacity, create_app  # noqa: E402
-from wgdash import theory  # noqa: E402
+from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
 theory.warm_up()
+prebuild.refill()   # figures for the next sessions, built while the server is idle (wgdash/prebuild.py)
 _slot = capacity.admit_session()
 if _slot is None:   # the server is at its session cap: a light page, no figures, no simulation
     pn.pane.HTML(capacity.busy_page_html(), sizing_mode="stretch_width",

@@ -11,7 +11,7 @@ import wetgran as wg
 
 from panel.theme.fast import Fast
 
-from . import paintshim, responsive
+from . import paintshim, prebuild, responsive
 from . import theory as th
 from .dashboard import Dashboard
 from .live import LivePanel
@@ -173,9 +173,11 @@ def _repro_pane():
 
 
 def _destroyed(live):
-    """Stop the session's periodic callback and drop its simulation."""
-    frames = live.frame
-    live.stop()
+    """Stop the session's periodic callback and drop its simulation (``live`` is None when the
+    session ended before its live panel was built)."""
+    frames = live.frame if live is not None else 0
+    if live is not None:
+        live.stop()
     print(f"wgdash: session destroyed, callback stopped after {frames} frames", file=sys.stderr, flush=True)
 
 
@@ -184,9 +186,22 @@ def create_app():
     dash = Dashboard(_args())
     paintshim.install(pn.state.curdoc)
     responsive.install(pn.state.curdoc)
-    live = LivePanel(dash)
     dash.sync_location()
-    pn.state.on_session_destroyed(lambda ctx: _destroyed(live))
+    # The live panel (its four figures, the measure controls and a first simulation) is built
+    # after the first paint: the first view is the equation-of-state tab, and a document with
+    # fewer models is built faster on the server and in the browser.
+    live_tab = pn.Column(pn.pane.Markdown("starting the live simulation …"), sizing_mode="stretch_width",
+                         css_classes=["wg-live-slot"])
+    holder = {}
+
+    def build_live():
+        if "live" not in holder:
+            holder["live"] = tmpl.live = LivePanel(dash)
+            live_tab.objects = [holder["live"].layout()]
+            holder["live"].show(tabs.active == 1)
+        return holder["live"]
+
+    pn.state.on_session_destroyed(lambda ctx: _destroyed(holder.get("live")))
     P = dash.panes
     grid = responsive.wrap(P["phase"], P["ks_T"], P["ratio"], P["ks_phi"], P["critical_line"],
                            P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout),
@@ -194,12 +209,13 @@ def create_app():
     val = validation_tab()
     about = pn.pane.Markdown("", sizing_mode="stretch_width", css_classes=["wg-about"])
     eos = pn.Column(dash.reading_info, dash.phase_info, dash.iso_view, P["isotherms"], P["closeup"], grid, sizing_mode="stretch_width", name="Equation of state")
-    tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live.layout()),
+    tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live_tab),
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
                    ("Validation", val),
                    ("About", about),
                    sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
-    tabs.param.watch(lambda e: live.show(e.new == 1), "active")
+    tabs.param.watch(lambda e: build_live().show(True) if e.new == 1 else
+                     holder["live"].show(False) if "live" in holder else None, "active")
     tabs.param.watch(lambda e: val.fill() if e.new == 3 else None, "active")
     tabs.param.watch(lambda e: setattr(about, "object", about_markdown()) if e.new == 4 else None, "active")
     sidebar = [
@@ -218,5 +234,13 @@ def create_app():
         tmpl = pn.template.FastListTemplate(title=title, sidebar=sidebar, main=[tabs], sidebar_width=300,
                                             accent="#1f5f8b", raw_css=[CSS], busy_indicator=None,
                                             font="Helvetica, Arial, sans-serif")
-    tmpl.dash, tmpl.live = dash, live
+    tmpl.dash, tmpl.live = dash, None
+    tmpl.build_live = build_live
+    doc = pn.state.curdoc
+    if doc is not None and getattr(doc, "session_context", None):
+        # after the browser has drawn the first view: the live panel, then the next sessions' figures
+        pn.state.onload(build_live)
+        pn.state.onload(lambda: (prebuild.touch(), prebuild.refill()))
+    else:                                 # no server (tests, notebooks): now
+        build_live()
     return tmpl

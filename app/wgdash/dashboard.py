@@ -13,12 +13,11 @@ import panel as pn
 
 import wetgran as wg
 
-from . import reading
+from . import prebuild, reading
 from . import theory as th
 from ._compat import LABEL, TextHTML, label  # noqa: F401
 from .closeup import CloseupPlot
-from .plots import FAMILY_COLORS, EOSPlots
-from .simlayer import SimLayer
+from .plots import FAMILY_COLORS
 
 TABLE_CSS = """
 table { border-collapse: collapse; }
@@ -100,8 +99,7 @@ class Dashboard:
         self.download = pn.widgets.FileDownload(callback=self.csv, filename="wetgran_curves.csv",
                                                 label="Download shown curves (CSV)", button_type="success",
                                                 css_classes=["wg-download"], sizing_mode="stretch_width")
-        self.plots = EOSPlots()
-        self.simlayer = SimLayer(self.plots)
+        self.plots, self.simlayer = prebuild.take()     # figures built ahead (prebuild.py)
         self.sim_w = pn.widgets.Checkbox(**label("show simulation (constant-force MD)"), value=True,
                                          css_classes=["wg-show-sim"])
         self.sim_w.param.watch(lambda e: self.simlayer.set_shown(e.new), "value")
@@ -121,13 +119,10 @@ class Dashboard:
         names = ("isotherms", "phase", "ks_T", "ratio", "ks_phi", "critical_line", "gab")
         self.panes = {k: pn.pane.Bokeh(self.plots.figs[k], sizing_mode="stretch_width",
                                        css_classes=[f"wg-plot-{k}"]) for k in names}
-        # plot 1 is switchable with the close-up of the loop (linear axes)
-        self.closeup = CloseupPlot()
-        # (the figures' own `visible` is switched: setting it on a Bokeh pane raises a TypeError
-        # about 'Bokeh.stylesheets' in Panel 1.9)
-        self.closeup.fig.visible = False
-        self.panes["closeup"] = pn.pane.Bokeh(self.closeup.fig, sizing_mode="stretch_width",
-                                              css_classes=["wg-plot-closeup"])
+        # plot 1 is switchable with the close-up of the loop (linear axes); the close-up figure is
+        # built when it is first shown (fewer models in the first view: a faster first render)
+        self.closeup = None
+        self.panes["closeup"] = pn.Column(sizing_mode="stretch_width", css_classes=["wg-closeup-slot"])
         self.iso_view = pn.widgets.RadioButtonGroup(options=list(ISO_VIEWS), value=ISO_VIEWS[0],
                                                     css_classes=["wg-iso-view"], button_type="primary",
                                                     button_style="outline")
@@ -180,10 +175,24 @@ class Dashboard:
     def closeup_shown(self):
         return self.iso_view.value == ISO_VIEWS[1]
 
+    def _build_closeup(self):
+        """The close-up figure, on first use."""
+        if self.closeup is None:
+            self.closeup = CloseupPlot()
+            # (the figures' own `visible` is switched: setting it on a Bokeh pane raises a TypeError
+            # about 'Bokeh.stylesheets' in Panel 1.9)
+            self.closeup.fig.visible = False
+            self.panes["closeup"].objects = [pn.pane.Bokeh(self.closeup.fig, sizing_mode="stretch_width",
+                                                           css_classes=["wg-plot-closeup"])]
+        return self.closeup
+
     def _on_iso_view(self, event):
         shown = self.closeup_shown
+        if shown:
+            self._build_closeup()
         self.plots.figs["isotherms"].visible = not shown
-        self.closeup.fig.visible = shown
+        if self.closeup is not None:
+            self.closeup.fig.visible = shown
         if shown:
             self.update(coarse=False)
 
@@ -287,6 +296,7 @@ class Dashboard:
         return None
 
     def update(self, coarse=False):
+        prebuild.touch()
         t0 = time.perf_counter()
         try:
             self._update(coarse)

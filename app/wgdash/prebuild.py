@@ -1,0 +1,89 @@
+"""Figures built ahead of the session that will use them.
+
+Building the equation-of-state figures (``EOSPlots``) and the simulation layer on them
+(``SimLayer``: about 100 glyph renderers) is most of a new session's Python time on the
+server.  They are plain Bokeh models that belong to no document yet, so a background
+thread builds the next sessions' sets after a session has drawn its first view, and a new
+session takes a ready set instead of building one.  Every set is used by one session only
+(nothing is shared between sessions); with the pool empty a session builds its own.
+
+The filler builds only while the server is idle (no session started, loaded or updated for
+IDLE_S), so that it never competes for the GIL with a session's start or a slider's
+redraw; the pool is first filled when the server starts.  ``WGDASH_PREBUILD=0`` turns the
+pool off.
+"""
+from __future__ import annotations
+
+import os
+import threading
+import time
+
+from .plots import EOSPlots
+from .simlayer import SimLayer
+
+#: sets kept ready (each about 1.5 MB of Python objects)
+POOL_SIZE = 3
+#: seconds without session activity before the filler builds the next set
+IDLE_S = 1.0
+ENABLED = os.environ.get("WGDASH_PREBUILD", "1") != "0"
+
+_pool: list = []
+_lock = threading.Lock()
+_filling = threading.Event()
+_last_activity = [0.0]
+#: sets taken from the pool and built on demand (for the tests and the log)
+stats = {"taken": 0, "built_inline": 0, "built_ahead": 0}
+
+
+def build():
+    """A fresh (EOSPlots, SimLayer) pair."""
+    plots = EOSPlots()
+    return plots, SimLayer(plots)
+
+
+def touch():
+    """A session did something (started, loaded, updated): the filler waits."""
+    _last_activity[0] = time.monotonic()
+
+
+def take():
+    """A ready (EOSPlots, SimLayer) pair from the pool, else a new one built now."""
+    touch()
+    if ENABLED:
+        with _lock:
+            item = _pool.pop() if _pool else None
+        if item is not None:
+            stats["taken"] += 1
+            return item
+    stats["built_inline"] += 1
+    return build()
+
+
+def _fill():
+    try:
+        while True:
+            with _lock:
+                if len(_pool) >= POOL_SIZE:
+                    return
+            while time.monotonic() - _last_activity[0] < IDLE_S:
+                time.sleep(0.1)
+            item = build()
+            with _lock:
+                _pool.append(item)
+            stats["built_ahead"] += 1
+    finally:
+        _filling.clear()
+
+
+def refill():
+    """Top the pool up in a background thread (returns at once; one filler at a time)."""
+    if not ENABLED or _filling.is_set():
+        return
+    _filling.set()
+    threading.Thread(target=_fill, name="wgdash-prebuild", daemon=True).start()
+
+
+def ready():
+    """Number of sets in the pool."""
+    with _lock:
+        return len(_pool)
