@@ -23,7 +23,7 @@ from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
 theory.warm_up()
-prebuild.refill()   # figures for the next sessions, built while the server is idle (wgdash/prebuild.py)
+prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
 _slot = capacity.admit_session()
 if _slot is None:   # the server is at its session cap: a light page, no figures, no simulation
     pn.pane.HTML(capacity.busy_page_html(), sizing_mode="stretch_width",

@@ -175,16 +175,21 @@ def measure_latency(srv, p, repeats=10):
     b = _browser(p)
     out = {}
     try:
-        first = []
+        first, live = [], []
         for i in range(3):      # first render of fresh sessions (i = 0 is the server's first session)
             ctx = b.new_context(viewport={"width": 1500, "height": 1100})
             ctx.add_init_script(JS_WS_TRACE)
             page = ctx.new_page()
             ready_ms, wall = open_app(page, srv.url)
             first.append(round(ready_ms))
+            # the live panel is built after the first paint (app/wgdash/app.py): when it is there
+            page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
+                                   timeout=120_000, polling="raf")
+            live.append(round(page.evaluate("() => performance.now()")))
             if i < 2:
                 ctx.close()
-        out["first_render_ms"] = first
+        out["first_render_ms"] = first        # all eight sources of the first view hold data
+        out["live_panel_ready_ms"] = live     # the live tab's disc source exists (built after load)
         page.wait_for_timeout(1500)
         page.evaluate(JS_PROBE)
         lat, parts = {}, []

@@ -151,3 +151,107 @@ def test_validation_tables_render_from_shipped_results():
     col = v.validation_tab()
     col.fill()
     assert len(col) > 5
+
+
+def test_bridge_polyline_breaks_every_segment_with_nan():
+    from wgdash.live import bridge_polyline
+
+    a = np.array([[0.0, 1.0], [2.0, 3.0]])
+    b = np.array([[0.5, 1.5], [2.5, 3.5]])
+    d = bridge_polyline(a, b)
+    assert d["x"].dtype == np.float32 and d["y"].dtype == np.float32
+    np.testing.assert_array_equal(d["x"][[0, 1, 3, 4]], [0.0, 0.5, 2.0, 2.5])
+    np.testing.assert_array_equal(d["y"][[0, 1, 3, 4]], [1.0, 1.5, 3.0, 3.5])
+    assert np.isnan(d["x"][2::3]).all() and np.isnan(d["y"][2::3]).all()
+    assert len(bridge_polyline(np.empty((0, 2)), np.empty((0, 2)))["x"]) == 0
+
+
+def test_live_frame_sends_positions_and_one_bridge_polyline(session):
+    """The live figure: discs and bridges on the overlay level (a frame repaints only that layer),
+    bridges one 1 px polyline; every bridge drawn joins two bonded discs (or wraps the box and is
+    left out)."""
+    live = session.live
+    f = live.fig
+    assert [r.level for r in f.renderers[:2]] == ["overlay", "overlay"]
+    assert type(f.renderers[1].glyph).__name__ == "Line" and f.renderers[1].glyph.line_width <= 1.0
+    from wgdash import live as live_mod
+    assert live_mod.PERIOD_MS <= 10      # below a frame's server time (tornado skips overrun periods)
+    live.tick()
+    x, y = np.asarray(live.bridges.data["x"]), np.asarray(live.bridges.data["y"])
+    assert len(x) % 3 == 0 and len(x) > 0 and np.isnan(x[2::3]).all()
+    pos = np.stack([np.asarray(live.discs.data["x"]), np.asarray(live.discs.data["y"])], axis=1)
+    ends = np.stack([x[0::3], y[0::3]], axis=1)
+    # each start point is a disc centre (float32)
+    dmin = np.min(np.abs(ends[:, None, :] - pos[None, :, :]).sum(axis=2), axis=1)
+    assert dmin.max() < 1e-5
+    live.stop()
+
+
+def test_prebuilt_figures_are_used_once_and_refilled(monkeypatch):
+    from wgdash import prebuild
+
+    monkeypatch.setattr(prebuild, "_pool", [])
+    monkeypatch.setattr(prebuild, "IDLE_S", 0.0)
+    monkeypatch.setattr(prebuild, "POOL_SIZE", 2)
+    monkeypatch.setattr(prebuild, "ENABLED", True)
+    prebuild._last_activity[0] = 0.0
+    prebuild.refill()
+    import time
+    t0 = time.time()
+    while prebuild.ready() < 2 and time.time() - t0 < 60:
+        time.sleep(0.05)
+    assert prebuild.ready() == 2
+    a, b = prebuild.take(), prebuild.take()
+    assert prebuild.ready() == 0
+    assert a[0] is not b[0] and a[1] is not b[1]
+    assert not set(map(id, a[0].sources.values())) & set(map(id, b[0].sources.values()))
+    c = prebuild.take()                  # empty pool: built now, never None
+    assert c[0].figs["isotherms"] is not a[0].figs["isotherms"]
+    monkeypatch.setattr(prebuild, "ENABLED", False)
+    prebuild.refill()
+    assert prebuild.ready() == 0 and not prebuild._filling.is_set()
+
+
+def test_prebuild_filler_waits_for_an_idle_server(monkeypatch):
+    from wgdash import prebuild
+    import time
+
+    monkeypatch.setattr(prebuild, "_pool", [])
+    monkeypatch.setattr(prebuild, "IDLE_S", 0.6)
+    monkeypatch.setattr(prebuild, "POOL_SIZE", 1)
+    monkeypatch.setattr(prebuild, "ENABLED", True)
+    prebuild.touch()
+    prebuild.refill()
+    for _ in range(4):                   # a busy session: the filler does not build
+        time.sleep(0.2)
+        prebuild.touch()
+    assert prebuild.ready() == 0
+    t0 = time.time()
+    while prebuild.ready() < 1 and time.time() - t0 < 60:
+        time.sleep(0.05)
+    assert prebuild.ready() == 1 and time.time() - t0 >= 0.5
+
+
+def test_closeup_figure_is_built_when_first_shown(session):
+    dash = session.dash
+    assert dash.closeup is None and len(dash.panes["closeup"]) == 0
+    dash.iso_view.value = dash.iso_view.options[1]
+    assert dash.closeup is not None and dash.closeup.fig.visible
+    assert not dash.plots.figs["isotherms"].visible
+    assert len(dash.closeup.sources["cu_family"].data["xs"]) > 0
+    dash.iso_view.value = dash.iso_view.options[0]
+    assert not dash.closeup.fig.visible and dash.plots.figs["isotherms"].visible
+
+
+def test_prebuild_warm_up_fills_the_pool_once(monkeypatch):
+    from wgdash import prebuild
+
+    monkeypatch.setattr(prebuild, "_pool", [])
+    monkeypatch.setattr(prebuild, "POOL_SIZE", 2)
+    monkeypatch.setattr(prebuild, "ENABLED", True)
+    monkeypatch.setattr(prebuild, "_warmed", [False])
+    prebuild.warm_up()
+    assert prebuild.ready() == 2
+    prebuild.take()
+    prebuild.warm_up()                   # once per process: the idle-time filler tops it up
+    assert prebuild.ready() == 1

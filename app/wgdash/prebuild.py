@@ -7,10 +7,12 @@ thread builds the next sessions' sets after a session has drawn its first view, 
 session takes a ready set instead of building one.  Every set is used by one session only
 (nothing is shared between sessions); with the pool empty a session builds its own.
 
-The filler builds only while the server is idle (no session started, loaded or updated for
-IDLE_S), so that it never competes for the GIL with a session's start or a slider's
-redraw; the pool is first filled when the server starts.  ``WGDASH_PREBUILD=0`` turns the
-pool off.
+The pool is filled once when the server's first session starts (``warm_up``, on the event
+loop: that one request waits about a second longer), and topped up by a background thread
+only while the server is idle (no session started, loaded or updated for IDLE_S), so that
+the filler never competes for the GIL with a session's start or a slider's redraw.  A
+burst of more than POOL_SIZE new sessions builds the rest inline, as without the pool.
+``WGDASH_PREBUILD=0`` turns the pool off.
 """
 from __future__ import annotations
 
@@ -24,13 +26,14 @@ from .simlayer import SimLayer
 #: sets kept ready (each about 1.5 MB of Python objects)
 POOL_SIZE = 3
 #: seconds without session activity before the filler builds the next set
-IDLE_S = 1.0
+IDLE_S = 3.0
 ENABLED = os.environ.get("WGDASH_PREBUILD", "1") != "0"
 
 _pool: list = []
 _lock = threading.Lock()
 _filling = threading.Event()
 _last_activity = [0.0]
+_warmed = [False]
 #: sets taken from the pool and built on demand (for the tests and the log)
 stats = {"taken": 0, "built_inline": 0, "built_ahead": 0}
 
@@ -73,6 +76,18 @@ def _fill():
             stats["built_ahead"] += 1
     finally:
         _filling.clear()
+
+
+def warm_up():
+    """Fill the pool now, once per server process (the first session's request)."""
+    if not ENABLED or _warmed[0]:
+        return
+    _warmed[0] = True
+    while ready() < POOL_SIZE:
+        item = build()
+        with _lock:
+            _pool.append(item)
+        stats["built_ahead"] += 1
 
 
 def refill():
