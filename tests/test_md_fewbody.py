@@ -193,6 +193,9 @@ def test_indexed_heap_keeps_minimum_on_top():
         assert heap[0] == int(np.argmin(etime))
         assert np.array_equal(heap[hpos], np.arange(n))
         assert np.array_equal(hkey, etime[heap])
+        # the binary heap property at every node: no key above its parent's
+        p = np.arange(1, n)
+        assert np.all(hkey[(p - 1) // 2] <= hkey[p])
         # the d-ary heap property at every node: no key above its parent's (d = K.HEAP_ARITY)
         p = np.arange(1, n)
         assert np.all(hkey[(p - 1) // K.HEAP_ARITY] <= hkey[p])
