@@ -196,9 +196,6 @@ def test_indexed_heap_keeps_minimum_on_top():
         # the binary heap property at every node: no key above its parent's
         p = np.arange(1, n)
         assert np.all(hkey[(p - 1) // 2] <= hkey[p])
-        # the d-ary heap property at every node: no key above its parent's (d = K.HEAP_ARITY)
-        p = np.arange(1, n)
-        assert np.all(hkey[(p - 1) // K.HEAP_ARITY] <= hkey[p])
 
 
 @pytest.mark.parametrize("n_steps, u", [(1, 1.0), (2, 1.8), (4, 1.9)])

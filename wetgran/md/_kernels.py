@@ -8,7 +8,7 @@ Scheme
 ------
 * Delayed states: particle ``i``'s position ``pos[i]`` is valid at its local time
   ``tloc[i]``; only the particles taking part in an event are brought forward.
-* One scheduled event per particle (its earliest predicted event) in an *indexed* 4-ary
+* One scheduled event per particle (its earliest predicted event) in an *indexed* binary
   min-heap of ``N + 1`` slots (slot ``N`` is the Andersen thermostat).  A pair event stores
   the partner's event counter at prediction time (``estamp``); when it is popped and the
   partner's counter has moved on, it is stale and the particle is simply re-predicted
@@ -142,20 +142,15 @@ def rng_normal2(st):
 
 
 # ============================================================================ heap
-HEAP_ARITY = 4   # children per node of the event heap (the sift below hard-codes it)
-
 @jit_inline
 def heap_update_key(idx, key, heap, hpos, hkey, n):
     """Restore the heap property after slot ``idx``'s time changed to ``key`` (sift up or down).
-
-    A 4-ary min-heap (children of position p at 4p+1 .. 4p+4, parent at (p-1) // 4): half the
-    levels of a binary heap, and a node's four children share a cache line or two.  The heap
-    stores its keys inline (``hkey[p] = etime[heap[p]]``): the sift compares contiguous keys
-    instead of gathering ``etime`` at random particles (it matters once the state outgrows
+    The heap stores its keys inline (``hkey[p] = etime[heap[p]]``): the sift compares contiguous
+    keys instead of gathering ``etime`` at random particles (it matters once the state outgrows
     the cache)."""
     p = hpos[idx]
     while p > 0:
-        q = (p - 1) >> 2
+        q = (p - 1) >> 1
         kq = hkey[q]
         if kq > key:
             hq = heap[q]
@@ -166,18 +161,15 @@ def heap_update_key(idx, key, heap, hpos, hkey, n):
         else:
             break
     while True:
-        c = 4 * p + 1
+        c = 2 * p + 1
         if c >= n:
             break
         kc = hkey[c]
-        e = c + 4
-        if e > n:
-            e = n
-        for c2 in range(c + 1, e):
-            k2 = hkey[c2]
-            if k2 < kc:
-                c = c2
-                kc = k2
+        if c + 1 < n:
+            kc1 = hkey[c + 1]
+            if kc1 < kc:
+                c += 1
+                kc = kc1
         if kc < key:
             hc = heap[c]
             heap[p] = hc
