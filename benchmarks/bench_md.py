@@ -6,6 +6,8 @@
 
 1. Events per second against N for dry and wet (s_crit = 0.07, T = 0.5) systems at
    phi = 0.5, after warming up (JIT compile and equilibration excluded).
+   ``profile``: the time per event split into prediction, queue (heap) and the rest;
+   ``order`` (not in the default set): the rate after set-up and after 100 time units.
 2. Frame cost: ``advance(1/30)`` (+ ``snapshot()``) for N = 500.
 3. Accuracy against cost of the staircase (``n_steps``): the separation histogram of
    bridged pairs in a driven run against the constant-force Boltzmann factor
@@ -68,6 +70,109 @@ def events_per_second(n, model="dry", events=None, seed=1, repeats=3):
         "stale_per_event": o["stale_events"] / o["events"], "events_per_time": o["events_per_time"],
         "K": o["bridges_per_particle"], "T": o["temperature"], "Z": o["compressibility"],
     }
+
+
+_PROFILE_KERNELS = {}
+
+
+def _profile_kernels():
+    """Two benchmark-only loops (not part of the engine, so not cached): many predictions on a
+    frozen state, and many heap updates with given keys."""
+    if not _PROFILE_KERNELS:
+        import numba
+
+        from wetgran._jit import jit_options
+        from wetgran.md import _kernels as K
+
+        @numba.njit(**{k_: v for k_, v in jit_options(cache=False).items() if k_ != "nopython"})
+        def predicts(order, reps, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                     etime, etype, epart, estamp, fpar, ipar):
+            s = 0.0
+            for _ in range(reps):
+                for i in order:
+                    K.predict(i, 0.0, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                              etime, etype, epart, estamp, fpar, ipar)
+                    s += etime[i]
+            return s
+
+        @numba.njit(**{k_: v for k_, v in jit_options(cache=False).items() if k_ != "nopython"})
+        def heap_updates(idx, keys, heap, hpos, etime, nh):
+            hkey = np.empty(nh)
+            for p in range(nh):
+                hkey[p] = etime[heap[p]]
+            for m in range(idx.shape[0]):
+                K.heap_update_key(idx[m], keys[m], heap, hpos, hkey, nh)
+            return hkey[0]
+
+        _PROFILE_KERNELS.update(predicts=predicts, heap_updates=heap_updates)
+    return _PROFILE_KERNELS
+
+
+def profile_split(n, model, samples=2_000_000, seed=1):
+    """Time per event split into prediction, queue (heap) and the rest (processing, event
+    bookkeeping).  Prediction: ``predict`` of every particle in random order on the frozen
+    state; queue: ``heap_update_key`` of random slots to times drawn uniformly below the 90th
+    percentile of the scheduled times; each times the number per event of the event loop
+    (2 per pair event, 1 per kick, cell crossing or stale entry; +1 heap update per kick).
+    CPU time, JIT compile excluded."""
+    from wetgran.md import _kernels as K
+    k = _profile_kernels()
+    kw, phi, T = next((k_, p, t) for name, k_, p, t in WORKLOADS if name == model)
+    sim = Simulation(n=n, phi=phi, temperature=T, s_crit=0.07, seed=seed, **kw)
+    sim.run(events=30 * n)
+    st = sim._st
+    rng = np.random.default_rng(0)
+    order = rng.permutation(n)
+    ev_arrays = (st.etime.copy(), st.etype.copy(), st.epart.copy(), st.estamp.copy())
+    a = (st.pos, st.vel, st.tloc, st.diam, st.cell, st.head, st.nxt, st.bpart, st.bstep, st.nb,
+         st.ecount) + ev_arrays + (st.fpar, st.ipar)
+    k["predicts"](order[:4], 1, *a)
+    reps = max(1, samples // n)
+    c0 = time.process_time()
+    k["predicts"](order, reps, *a)
+    t_pred = (time.process_time() - c0) / (reps * n)
+    idx = rng.integers(0, n, samples)
+    finite = st.etime[np.isfinite(st.etime)]
+    keys = rng.uniform(0.0, np.percentile(finite, 90), samples)
+    k["heap_updates"](idx[:4], keys[:4], st.heap.copy(), st.hpos.copy(), st.etime, n + 1)
+    c0 = time.process_time()
+    k["heap_updates"](idx, keys, st.heap.copy(), st.hpos.copy(), st.etime, n + 1)
+    t_heap = (time.process_time() - c0) / samples
+    sim.reset_measurements()
+    c0 = time.process_time()
+    sim.run(events=samples)
+    t_ev = (time.process_time() - c0) / samples
+    c = st.cnt
+    pair = int(c[K.C_COLL] + c[K.C_IN] + c[K.C_OUT] + c[K.C_REFL] + c[K.C_RUPT])
+    ev = int(c[K.C_EVENTS])
+    n_pred = (2 * pair + c[K.C_THERMO] + c[K.C_CELL] + c[K.C_STALE]) / ev
+    n_heap = n_pred + c[K.C_THERMO] / ev
+    return {"n": n, "model": model, "ns_per_event": 1e9 * t_ev, "predicts_per_event": float(n_pred),
+            "ns_per_predict": 1e9 * t_pred, "heap_updates_per_event": float(n_heap),
+            "ns_per_heap_update": 1e9 * t_heap,
+            "ns_rest": 1e9 * (t_ev - n_pred * t_pred - n_heap * t_heap)}
+
+
+def order_decay(n=65536, t_long=100.0, events=3_000_000, seed=1):
+    """Physical events per CPU second of a dry N = ``n`` state right after set-up (Morton order)
+    and after ``t_long`` time units of diffusion (the order decays; the engine never re-sorts)."""
+    sim = Simulation(n=n, phi=0.5, temperature=0.5, s_crit=0.07, seed=seed, dry=True)
+    sim.run(events=30 * n)
+
+    def rate():
+        best = 0.0
+        for _ in range(3):
+            o0 = sim._st.cnt.copy()
+            c0 = time.process_time()
+            sim.run(events=events)
+            d = sim._st.cnt - o0
+            best = max(best, (d[0] - d[8]) / (time.process_time() - c0))
+        return best
+
+    fresh = rate()
+    t0 = sim.time
+    sim.run(time=t_long)
+    return {"n": n, "fresh": fresh, "after": rate(), "t_long": sim.time - t0}
 
 
 def frame_cost(n=500, phi=0.5, frames=300, dt=1 / 30):
@@ -150,8 +255,10 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--plot", action="store_true")
     ap.add_argument("--json", default=None, help="write all results to this JSON file")
-    ap.add_argument("--sections", default="events,frame,staircase",
-                    help="comma-separated subset of events,frame,staircase")
+    ap.add_argument("--sections", default="events,profile,frame,staircase",
+                    help="comma-separated subset of events,profile,order,frame,staircase")
+    ap.add_argument("--before", default=None,
+                    help="JSON of an earlier run: drawn dashed in the events chart")
     ap.add_argument("--merge", default=None, help="start from the results in this JSON file")
     a = ap.parse_args(argv)
     sections = set(a.sections.split(","))
@@ -164,6 +271,14 @@ def main(argv=None):
     if "events" in sections:
         res["events"] = []
         _events(res, sizes)
+    if "profile" in sections:
+        res["profile"] = []
+        _profile(res, sizes)
+    if "order" in sections:
+        r = order_decay()
+        res["order"] = r
+        print(f"\n## Order decay, dry N = {r['n']}: {r['fresh']:.3g} physical events/CPU-s after set-up, "
+              f"{r['after']:.3g} after {r['t_long']:.0f} time units", flush=True)
     if "frame" in sections:
         _frame(res)
     if "staircase" in sections:
@@ -173,7 +288,11 @@ def main(argv=None):
         with open(a.json, "w") as fh:
             json.dump(res, fh, indent=1)
     if a.plot:
-        plot(res)
+        before = None
+        if a.before:
+            with open(a.before) as fh:
+                before = json.load(fh)
+        plot(res, before=before)
     return res
 
 
@@ -191,6 +310,20 @@ def _events(res, sizes):
             print(f"| {n} | {model} | {r['n_steps'] if model != 'dry' else '-'} | {r['physical_per_cpu_s']:.3g} | "
                   f"{r['events_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | {r['stale_per_event']:.2f} | "
                   f"{r['events_per_time']:.3g} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
+
+
+def _profile(res, sizes):
+    print("\n## Time per event: prediction, queue, the rest (CPU ns; see profile_split)\n")
+    print("| N | model | ns/event | predictions/event x ns | heap updates/event x ns | rest ns |")
+    print("|---:|---|---:|---:|---:|---:|")
+    for n in sorted({sizes[min(1, len(sizes) - 1)], sizes[-1]}):
+        for model in ("dry", "constant force"):
+            r = profile_split(n, model)
+            res["profile"].append(r)
+            print(f"| {n} | {model} | {r['ns_per_event']:.0f} | {r['predicts_per_event']:.2f} x "
+                  f"{r['ns_per_predict']:.0f} = {r['predicts_per_event'] * r['ns_per_predict']:.0f} | "
+                  f"{r['heap_updates_per_event']:.2f} x {r['ns_per_heap_update']:.0f} = "
+                  f"{r['heap_updates_per_event'] * r['ns_per_heap_update']:.0f} | {r['ns_rest']:.0f} |", flush=True)
 
 
 def _frame(res):
@@ -221,17 +354,20 @@ def _staircase(res, quick):
               f"{r['samples']} |", flush=True)
 
 
-def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img")):
+def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img"), before=None):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     os.makedirs(outdir, exist_ok=True)
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for model, *_ in WORKLOADS:
-        rows = [r for r in res["events"] if r.get("model", "dry" if r["dry"] else "wet") == model]
-        if rows:
-            ax.semilogx([r["n"] for r in rows], [r.get("physical_per_cpu_s", r["events_per_s"]) / 1e6 for r in rows],
-                        "o-", label=model)
+    for k, (model, *_) in enumerate(WORKLOADS):
+        for data, style, tag in ((res, "o-", ""), (before, "s--", " (before)")):
+            rows = [r for r in (data or {}).get("events", [])
+                    if r.get("model", "dry" if r["dry"] else "wet") == model]
+            if rows:
+                ax.semilogx([r["n"] for r in rows],
+                            [r.get("physical_per_cpu_s", r["events_per_s"]) / 1e6 for r in rows],
+                            style, color=f"C{k}", alpha=1.0 if not tag else 0.5, label=model + tag)
     ax.axhline(0.174, color="gray", ls=":", label="DynamO dry N = 4096 (1.74e5)")
     ax.set_xlabel("N")
     ax.set_ylabel("physical events per CPU second  [1e6]")
