@@ -457,24 +457,27 @@ def test_simulation_switch_adds_and_removes_md_glyphs(page, app_url, errors):
 
 def test_first_view_defers_the_live_panel_and_the_closeup(page, app_url, errors):
     """The first view has neither the live panel's figures nor the close-up figure (a faster first
-    render). The live panel is built right after the first paint, without opening its tab, and
-    still follows the sidebar; the close-up is built when first shown and follows the T slider."""
+    render). Both are built right after the first paint, without opening their views (the close-up
+    stays hidden until chosen); the live panel still follows the sidebar and the close-up the T
+    slider. (That create_app leaves them out: test_ui_logic.test_closeup_figure_is_built_when_first_shown.)"""
     open_app(page, app_url)
-    assert model_prop(page, "fig_closeup", "name") is None
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null", timeout=30_000)
     page.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
                            " const v = d instanceof Map ? d.get('x') : d['x']; return v.length === 500; }",
                            timeout=30_000)
-    T0 = readout(page)["temperature"]
+    ro = readout(page)
     press_slider(page, "wg-slider-T", "PageUp", times=1)
-    T1 = float(wait_changed(page, lambda: readout(page)["temperature"], T0))
+    T1 = float(wait_changed(page, lambda: readout(page)["temperature"], ro["temperature"]))
+    # the MD target (the dashed m<v_x^2> line) of the restarted simulation: T/2 under per-dof
+    target = T1 / 2 if ro["convention"] == "per-dof" else T1
     _tab(page, "Live simulation")
-    wait_changed(page, lambda: f"theory T = {T1:.3f}" in (text_of(page, ".wg-sim-note") or ""), False)
+    wait_changed(page, lambda: abs(cds(page, "sim_ref_T")["v"][0] - target) < 1e-9, False)
     page.locator(".wg-play button").first.click()
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 5, False, timeout=30)
     page.locator(".wg-play button").first.click()
     _tab(page, "Equation of state")
-    assert model_prop(page, "fig_closeup", "name") is None
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('fig_closeup') !== null", timeout=30_000)
+    assert model_prop(page, "fig_closeup", "visible") is False
     page.locator(".wg-iso-view button", has_text="close-up").click()
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_selected'); if (!m) return false;"
                            " const d = m.data; const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
@@ -490,8 +493,9 @@ def test_first_view_defers_the_live_panel_and_the_closeup(page, app_url, errors)
 def test_closeup_shows_the_spinodal_points(page, app_url, errors):
     open_app(page, app_url, "?convention=per-dof&s_crit=0.07")
     page.locator(".wg-iso-view button", has_text="close-up").click()
-    page.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('cu_points').data;"
-                           " const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
+    # (the close-up figure is built when it is first shown)
+    page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_points'); if (!m) return false;"
+                           " const d = m.data; const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
                            timeout=30_000)
     pts = cds(page, "cu_points")
     x0, x1 = model_prop(page, "fig_closeup", "x_range") and page.evaluate(

@@ -233,6 +233,8 @@ def test_prebuild_filler_waits_for_an_idle_server(monkeypatch):
 
 
 def test_closeup_figure_is_built_when_first_shown(session):
+    """create_app leaves the close-up out of the first view (on a server it is built after the
+    first paint, pn.state.onload); shown, it is built at once and filled."""
     dash = session.dash
     assert dash.closeup is None and len(dash.panes["closeup"]) == 0
     dash.iso_view.value = dash.iso_view.options[1]

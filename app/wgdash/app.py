@@ -240,6 +240,7 @@ def create_app():
     if doc is not None and getattr(doc, "session_context", None):
         # after the browser has drawn the first view: the live panel, then the next sessions' figures
         pn.state.onload(build_live)
+        pn.state.onload(dash._build_closeup)   # hidden until "close-up" is chosen
         pn.state.onload(lambda: (prebuild.touch(), prebuild.refill()))
     else:                                 # no server (tests, notebooks): now
         build_live()

@@ -188,8 +188,13 @@ class Dashboard:
 
     def _on_iso_view(self, event):
         shown = self.closeup_shown
-        if shown:
+        if shown and self.closeup is None:
             self._build_closeup()
+            if self.doc is not None and getattr(self.doc, "session_context", None):
+                # the browser must know the new figure before its first change: the switch
+                # itself goes in the next tick (else BokehJS: "reference ... isn't known")
+                self.doc.add_next_tick_callback(lambda: self._on_iso_view(None))
+                return
         self.plots.figs["isotherms"].visible = not shown
         if self.closeup is not None:
             self.closeup.fig.visible = shown
