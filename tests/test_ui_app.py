@@ -343,6 +343,9 @@ def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
     property (Panel's HTML pane re-sends its stylesheets, for one) re-lays-out the whole
     page, 25-45 ms per step (docs/performance-app.md)."""
     open_app(page, app_url)
+    # the parts built after the first paint (live panel, close-up) first: their arrival lays out
+    page.wait_for_function("() => ['sim_discs', 'fig_closeup'].every("
+                           "(n) => Bokeh.documents[0].get_model_by_name(n) !== null)", timeout=30_000)
     page.wait_for_timeout(1000)
     page.evaluate("() => { window.__wgev = []; Bokeh.documents[0].on_change((e) => {"
                   " if (e.model && e.attr) window.__wgev.push([e.model.type, e.attr]); }); }")
