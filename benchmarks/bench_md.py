@@ -153,26 +153,29 @@ def profile_split(n, model, samples=2_000_000, seed=1):
             "ns_rest": 1e9 * (t_ev - n_pred * t_pred - n_heap * t_heap)}
 
 
-def order_decay(n=65536, t_long=100.0, events=3_000_000, seed=1):
+def order_decay(n=65536, t_long=130.0, events=2_000_000, windows=6, seed=1):
     """Physical events per CPU second of a dry N = ``n`` state right after set-up (Morton order)
-    and after ``t_long`` time units of diffusion (the order decays; the engine never re-sorts)."""
+    and of a copy aged by ``t_long`` time units of diffusion (the order decays; the engine never
+    re-sorts).  The two are run in alternating windows in one process, so that the machine's
+    load affects both alike; medians of ``windows`` windows each."""
     sim = Simulation(n=n, phi=0.5, temperature=0.5, s_crit=0.07, seed=seed, dry=True)
     sim.run(events=30 * n)
+    fresh = Simulation.from_state(sim.state())
+    aged = Simulation.from_state(sim.state())
+    aged.run(time=t_long)
 
-    def rate():
-        best = 0.0
-        for _ in range(3):
-            o0 = sim._st.cnt.copy()
-            c0 = time.process_time()
-            sim.run(events=events)
-            d = sim._st.cnt - o0
-            best = max(best, (d[0] - d[8]) / (time.process_time() - c0))
-        return best
+    def window(s):
+        c = s._st.cnt.copy()
+        c0 = time.process_time()
+        s.run(events=events)
+        d = s._st.cnt - c
+        return (d[0] - d[8]) / (time.process_time() - c0)
 
-    fresh = rate()
-    t0 = sim.time
-    sim.run(time=t_long)
-    return {"n": n, "fresh": fresh, "after": rate(), "t_long": sim.time - t0}
+    rf, ra = [], []
+    for _ in range(windows):
+        rf.append(window(fresh))
+        ra.append(window(aged))
+    return {"n": n, "fresh": float(np.median(rf)), "after": float(np.median(ra)), "t_long": t_long}
 
 
 def frame_cost(n=500, phi=0.5, frames=300, dt=1 / 30):
@@ -372,7 +375,7 @@ def plot(res, outdir=os.path.join(os.path.dirname(__file__), "..", "docs", "img"
     ax.set_xlabel("N")
     ax.set_ylabel("physical events per CPU second  [1e6]")
     ax.set_ylim(0, None)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="lower left", ncol=2)
     ax.set_title("wetgran.md, one core (numba)\ndry, square well: phi 0.5, T 0.5; constant force: phi 0.75, T 0.2",
                  fontsize=7)
     fig.tight_layout()
