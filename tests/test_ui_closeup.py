@@ -68,11 +68,15 @@ def test_dashboard_switches_between_the_views():
     app = create_app()
     d = app.dash
     d.conv_w.value = "per-dof"   # the reading with a loop at s_crit = 0.07 (the default is literal)
-    assert d.plots.figs["isotherms"].visible and not d.closeup.fig.visible
+    # the close-up figure is built when first shown (first render), so at the start there is none
+    assert d.plots.figs["isotherms"].visible and d.closeup is None
     d.iso_view.value = d.iso_view.options[1]
-    assert d.closeup.fig.visible and not d.plots.figs["isotherms"].visible
+    assert d.closeup is not None and d.closeup.fig.visible and not d.plots.figs["isotherms"].visible
     assert len(d.closeup.sources["cu_family"].data["xs"]) == len(cu.FACTORS)
     n0 = len(d.closeup.sources["cu_selected"].data["phi"])
     d.T_w.value = 0.25
     assert len(d.closeup.sources["cu_selected"].data["phi"]) == n0 > 0
-    app.live.stop()
+    d.iso_view.value = d.iso_view.options[0]
+    assert not d.closeup.fig.visible and d.plots.figs["isotherms"].visible
+    if app.live is not None:   # the live panel is built after the first paint (not here)
+        app.live.stop()
