@@ -772,7 +772,9 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             reached_end = True
             break
         t = te
-        if idx == n:
+        p1 = -1
+        thermo = idx == n
+        if thermo:
             # ---------------------------------------------------- Andersen thermostat
             u = rng_uniform(rng)
             i = int((1.0 - u) * n)
@@ -799,168 +801,168 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             acc[A_CYY] += m * (nvy * nvy - oy * oy)
             acc[A_CXY] += m * (nvx * nvy - ox * oy)
             ecount[i] += 1
-            predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
-                    etime, etype, epart, estamp, fpar, ipar)
-            heap_update_key(i, etime[i], heap, hpos, hkey, nh)
-            etime[n] = t - math.log(rng_uniform(rng)) / rate
-            heap_update_key(n, etime[n], heap, hpos, hkey, nh)
             cnt[C_THERMO] += 1
             nev += 1
-            continue
-
-        i = idx
-        typ = etype[i]
-        if typ == EV_CELL:
-            # --------------------------------------------------------- cell crossing
-            dti = t - tloc[i]
-            pos[i, 0] += vel[i, 0] * dti
-            pos[i, 1] += vel[i, 1] * dti
-            tloc[i] = t
-            if hon:
-                _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
-            c = cell[i]
-            cx = c % ncx
-            cy = c // ncx
-            d = epart[i]
-            if d == 0:
-                cx += 1
-                if cx == ncx:
-                    cx = 0
-                    pos[i, 0] -= Lx
-            elif d == 1:
-                cx -= 1
-                if cx < 0:
-                    cx = ncx - 1
-                    pos[i, 0] += Lx
-            elif d == 2:
-                cy += 1
-                if cy == ncy:
-                    cy = 0
-                    pos[i, 1] -= Ly
+            p0 = i
+        else:
+            i = idx
+            typ = etype[i]
+            p0 = i
+            if typ == EV_CELL:
+                # --------------------------------------------------------- cell crossing
+                dti = t - tloc[i]
+                pos[i, 0] += vel[i, 0] * dti
+                pos[i, 1] += vel[i, 1] * dti
+                tloc[i] = t
+                if hon:
+                    _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
+                c = cell[i]
+                cx = c % ncx
+                cy = c // ncx
+                d = epart[i]
+                if d == 0:
+                    cx += 1
+                    if cx == ncx:
+                        cx = 0
+                        pos[i, 0] -= Lx
+                elif d == 1:
+                    cx -= 1
+                    if cx < 0:
+                        cx = ncx - 1
+                        pos[i, 0] += Lx
+                elif d == 2:
+                    cy += 1
+                    if cy == ncy:
+                        cy = 0
+                        pos[i, 1] -= Ly
+                else:
+                    cy -= 1
+                    if cy < 0:
+                        cy = ncy - 1
+                        pos[i, 1] += Ly
+                cell_remove(i, cell, head, nxt, prv)
+                cell_insert(i, cy * ncx + cx, cell, head, nxt, prv)
+                cnt[C_CELL] += 1
+                nev += 1
             else:
-                cy -= 1
-                if cy < 0:
-                    cy = ncy - 1
-                    pos[i, 1] += Ly
-            cell_remove(i, cell, head, nxt, prv)
-            cell_insert(i, cy * ncx + cx, cell, head, nxt, prv)
-            predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
-                    etime, etype, epart, estamp, fpar, ipar)
-            heap_update_key(i, etime[i], heap, hpos, hkey, nh)
-            cnt[C_CELL] += 1
-            nev += 1
-            continue
-
-        j = epart[i]
-        if typ == EV_NONE or estamp[i] != ecount[j]:
-            # ------------------------------------------------------ stale: re-predict
-            predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
-                    etime, etype, epart, estamp, fpar, ipar)
-            heap_update_key(i, etime[i], heap, hpos, hkey, nh)
-            cnt[C_STALE] += 1
-            continue
-
-        # ------------------------------------------------------------------ pair event
-        dti = t - tloc[i]
-        pos[i, 0] += vel[i, 0] * dti
-        pos[i, 1] += vel[i, 1] * dti
-        tloc[i] = t
-        dtj = t - tloc[j]
-        pos[j, 0] += vel[j, 0] * dtj
-        pos[j, 1] += vel[j, 1] * dtj
-        tloc[j] = t
-        if hon:
-            _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
-            _ph_particle(j, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar, ph)
-        _kin_update(acc, cnt, t)
-        dx = min_image(pos[i, 0] - pos[j, 0], Lx)
-        dy = min_image(pos[i, 1] - pos[j, 1], Ly)
-        r = math.sqrt(dx * dx + dy * dy)
-        nx = dx / r
-        ny = dy / r
-        ovxi = vel[i, 0]
-        ovyi = vel[i, 1]
-        ovxj = vel[j, 0]
-        ovyj = vel[j, 1]
-        vr = (ovxi - ovxj) * nx + (ovyi - ovyj) * ny
-        mi = mass[i]
-        mj = mass[j]
-        mu = mi * mj / (mi + mj)
-        dvr = 0.0
-        mb = find_bond(i, j, bpart, nb)
-        if typ == EV_CORE:
-            sdot = 0.5 * (diam[i] + diam[j]) * gam
-            if vr < sdot:
-                dvr = 2.0 * (sdot - vr)
-            cnt[C_COLL] += 1
-            if wet and mb < 0:
-                if nb[i] < maxb and nb[j] < maxb:
-                    bpart[i, nb[i]] = j
-                    bstep[i, nb[i]] = 0
-                    nb[i] += 1
-                    bpart[j, nb[j]] = i
-                    bstep[j, nb[j]] = 0
-                    nb[j] += 1
-                    cnt[C_NBONDS] += 1
-                    cnt[C_FORM] += 1
+                j = epart[i]
+                if typ == EV_NONE or estamp[i] != ecount[j]:
+                    # ------------------------------------------------------ stale: re-predict
+                    cnt[C_STALE] += 1
                 else:
-                    cnt[C_OVERFLOW] += 1
-        elif typ == EV_IN:
-            if vr < 0.0 and mb >= 0:
-                vrn = -math.sqrt(vr * vr + 2.0 * dE / mu)
-                dvr = vrn - vr
-                mj2 = find_bond(j, i, bpart, nb)
-                bstep[i, mb] -= 1
-                bstep[j, mj2] -= 1
-                cnt[C_IN] += 1
-        else:  # EV_OUT
-            if vr > 0.0 and mb >= 0:
-                if 0.5 * mu * vr * vr > dE:
-                    vrn = math.sqrt(vr * vr - 2.0 * dE / mu)
-                    dvr = vrn - vr
-                    mj2 = find_bond(j, i, bpart, nb)
-                    k = bstep[i, mb] + 1
-                    if k >= nst:
-                        bond_remove_slot(i, mb, bpart, bstep, nb)
-                        bond_remove_slot(j, mj2, bpart, bstep, nb)
-                        cnt[C_NBONDS] -= 1
-                        cnt[C_RUPT] += 1
-                        acc[A_DISS] += ecb
-                    else:
-                        bstep[i, mb] = k
-                        bstep[j, mj2] = k
-                        cnt[C_OUT] += 1
-                else:
-                    dvr = -2.0 * vr
-                    cnt[C_REFL] += 1
-        if dvr != 0.0:
-            dpx = mu * dvr * nx
-            dpy = mu * dvr * ny
-            nvxi = ovxi + dpx / mi
-            nvyi = ovyi + dpy / mi
-            nvxj = ovxj - dpx / mj
-            nvyj = ovyj - dpy / mj
-            vel[i, 0] = nvxi
-            vel[i, 1] = nvyi
-            vel[j, 0] = nvxj
-            vel[j, 1] = nvyj
-            acc[A_VXX] += dx * dpx
-            acc[A_VYY] += dy * dpy
-            acc[A_VXY] += dx * dpy
-            if acc.shape[0] > NACC:
-                _virial_profile(acc, pos[j, 0] + 0.5 * dx, dx * dpx, dy * dpy, Lx)
-            acc[A_CXX] += mi * (nvxi * nvxi - ovxi * ovxi) + mj * (nvxj * nvxj - ovxj * ovxj)
-            acc[A_CYY] += mi * (nvyi * nvyi - ovyi * ovyi) + mj * (nvyj * nvyj - ovyj * ovyj)
-            acc[A_CXY] += mi * (nvxi * nvyi - ovxi * ovyi) + mj * (nvxj * nvyj - ovxj * ovyj)
-        ecount[i] += 1
-        ecount[j] += 1
-        predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
-                etime, etype, epart, estamp, fpar, ipar)
-        heap_update_key(i, etime[i], heap, hpos, hkey, nh)
-        predict(j, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
-                etime, etype, epart, estamp, fpar, ipar)
-        heap_update_key(j, etime[j], heap, hpos, hkey, nh)
-        nev += 1
+                    # ------------------------------------------------------------------ pair event
+                    dti = t - tloc[i]
+                    pos[i, 0] += vel[i, 0] * dti
+                    pos[i, 1] += vel[i, 1] * dti
+                    tloc[i] = t
+                    dtj = t - tloc[j]
+                    pos[j, 0] += vel[j, 0] * dtj
+                    pos[j, 1] += vel[j, 1] * dtj
+                    tloc[j] = t
+                    if hon:
+                        _ph_particle(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt,
+                                     fpar, ipar, ph)
+                        _ph_particle(j, t, tseg, pos, vel, tloc, diam, cell, head, nxt,
+                                     fpar, ipar, ph)
+                    _kin_update(acc, cnt, t)
+                    dx = min_image(pos[i, 0] - pos[j, 0], Lx)
+                    dy = min_image(pos[i, 1] - pos[j, 1], Ly)
+                    r = math.sqrt(dx * dx + dy * dy)
+                    nx = dx / r
+                    ny = dy / r
+                    ovxi = vel[i, 0]
+                    ovyi = vel[i, 1]
+                    ovxj = vel[j, 0]
+                    ovyj = vel[j, 1]
+                    vr = (ovxi - ovxj) * nx + (ovyi - ovyj) * ny
+                    mi = mass[i]
+                    mj = mass[j]
+                    mu = mi * mj / (mi + mj)
+                    dvr = 0.0
+                    mb = find_bond(i, j, bpart, nb)
+                    if typ == EV_CORE:
+                        sdot = 0.5 * (diam[i] + diam[j]) * gam
+                        if vr < sdot:
+                            dvr = 2.0 * (sdot - vr)
+                        cnt[C_COLL] += 1
+                        if wet and mb < 0:
+                            if nb[i] < maxb and nb[j] < maxb:
+                                bpart[i, nb[i]] = j
+                                bstep[i, nb[i]] = 0
+                                nb[i] += 1
+                                bpart[j, nb[j]] = i
+                                bstep[j, nb[j]] = 0
+                                nb[j] += 1
+                                cnt[C_NBONDS] += 1
+                                cnt[C_FORM] += 1
+                            else:
+                                cnt[C_OVERFLOW] += 1
+                    elif typ == EV_IN:
+                        if vr < 0.0 and mb >= 0:
+                            vrn = -math.sqrt(vr * vr + 2.0 * dE / mu)
+                            dvr = vrn - vr
+                            mj2 = find_bond(j, i, bpart, nb)
+                            bstep[i, mb] -= 1
+                            bstep[j, mj2] -= 1
+                            cnt[C_IN] += 1
+                    else:  # EV_OUT
+                        if vr > 0.0 and mb >= 0:
+                            if 0.5 * mu * vr * vr > dE:
+                                vrn = math.sqrt(vr * vr - 2.0 * dE / mu)
+                                dvr = vrn - vr
+                                mj2 = find_bond(j, i, bpart, nb)
+                                k = bstep[i, mb] + 1
+                                if k >= nst:
+                                    bond_remove_slot(i, mb, bpart, bstep, nb)
+                                    bond_remove_slot(j, mj2, bpart, bstep, nb)
+                                    cnt[C_NBONDS] -= 1
+                                    cnt[C_RUPT] += 1
+                                    acc[A_DISS] += ecb
+                                else:
+                                    bstep[i, mb] = k
+                                    bstep[j, mj2] = k
+                                    cnt[C_OUT] += 1
+                            else:
+                                dvr = -2.0 * vr
+                                cnt[C_REFL] += 1
+                    if dvr != 0.0:
+                        dpx = mu * dvr * nx
+                        dpy = mu * dvr * ny
+                        nvxi = ovxi + dpx / mi
+                        nvyi = ovyi + dpy / mi
+                        nvxj = ovxj - dpx / mj
+                        nvyj = ovyj - dpy / mj
+                        vel[i, 0] = nvxi
+                        vel[i, 1] = nvyi
+                        vel[j, 0] = nvxj
+                        vel[j, 1] = nvyj
+                        acc[A_VXX] += dx * dpx
+                        acc[A_VYY] += dy * dpy
+                        acc[A_VXY] += dx * dpy
+                        if acc.shape[0] > NACC:
+                            _virial_profile(acc, pos[j, 0] + 0.5 * dx, dx * dpx, dy * dpy, Lx)
+                        acc[A_CXX] += (mi * (nvxi * nvxi - ovxi * ovxi)
+                                       + mj * (nvxj * nvxj - ovxj * ovxj))
+                        acc[A_CYY] += (mi * (nvyi * nvyi - ovyi * ovyi)
+                                       + mj * (nvyj * nvyj - ovyj * ovyj))
+                        acc[A_CXY] += (mi * (nvxi * nvyi - ovxi * ovyi)
+                                       + mj * (nvxj * nvyj - ovxj * ovyj))
+                    ecount[i] += 1
+                    ecount[j] += 1
+                    nev += 1
+                    p1 = j
+        # one prediction site for every kind of event: the particle(s) whose trajectory or
+        # schedule changed get their next event (the inlined prediction appears once in the loop)
+        for q in range(2):
+            ip = p0 if q == 0 else p1
+            if ip < 0:
+                break
+            predict(ip, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecount,
+                    etime, etype, epart, estamp, fpar, ipar)
+            heap_update_key(ip, etime[ip], heap, hpos, hkey, nh)
+        if thermo:
+            etime[n] = t - math.log(rng_uniform(rng)) / rate
+            heap_update_key(n, etime[n], heap, hpos, hkey, nh)
 
     tf = t
     if reached_end and t_end < INF:
