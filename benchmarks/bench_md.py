@@ -253,6 +253,31 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
             "samples": int(hist.sum()), "s": sc.tolist(), "density": dens.tolist(), "ref": ref.tolist()}
 
 
+def machine():
+    """The CPU the numbers were taken on (rates differ by 2-3x between the machines of this project)."""
+    info = {"cores": os.cpu_count()}
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    info["cpu"] = line.split(":", 1)[1].strip()
+                elif line.startswith("cache size"):
+                    info["cache"] = line.split(":", 1)[1].strip()
+                if "cpu" in info and "cache" in info:
+                    break
+        for idx in range(4):
+            base = f"/sys/devices/system/cpu/cpu0/cache/index{idx}"
+            with open(base + "/level") as fh:
+                level = fh.read().strip()
+            with open(base + "/type") as fh:
+                kind = {"Data": "d", "Instruction": "i"}.get(fh.read().strip(), "")
+            with open(base + "/size") as fh:
+                info[f"L{level}{kind}"] = fh.read().strip()
+    except OSError:
+        pass
+    return info
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -271,6 +296,8 @@ def main(argv=None):
     if a.merge:
         with open(a.merge) as fh:
             res.update(json.load(fh))
+    res["machine"] = machine()
+    print("machine: " + ", ".join(f"{k} {v}" for k, v in res["machine"].items()) + "\n", flush=True)
     if "events" in sections:
         res["events"] = []
         _events(res, sizes)
