@@ -26,8 +26,14 @@ theory.warm_up()
 prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
 _slot = capacity.admit_session()
 if _slot is None:   # the server is at its session cap: a light page, no figures, no simulation
-    pn.pane.HTML(capacity.busy_page_html(), sizing_mode="stretch_width",
-                 css_classes=["wg-busy-page"]).servable(title="wetgran dashboard (busy)")
+    # a plain Bokeh Div, not a Panel pane: the first Panel pane of a kind in a server process gets
+    # its design stylesheets (loading.css, theme/default.css, native.css) with Panel's CDN URLs, so
+    # an offline busy page asked the CDN (tests/test_ui_serve.py); a Div needs no stylesheet
+    from bokeh.models import Div
+
+    pn.state.curdoc.add_root(Div(text=capacity.busy_page_html(), sizing_mode="stretch_width",
+                                 css_classes=["wg-busy-page"]))
+    pn.state.curdoc.title = "wetgran dashboard (busy)"
 else:
     try:
         _app = create_app()

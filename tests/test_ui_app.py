@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from test_ui_support import (ARTIFACTS, cds, free_port, model_prop, open_app, press_slider, readout, start_server,
-                             stop_server, text_of, wait_changed, write_synthetic_results)
+from test_ui_support import (ARTIFACTS, CDN_FAILURES, cds, console_watch, free_port, model_prop, open_app,
+                             press_slider, readout, start_server, stop_server, text_of, wait_changed,
+                             write_synthetic_results)
 
 pytestmark = pytest.mark.ui
 
@@ -36,39 +37,15 @@ def app_url(browser):
     stop_server(proc)
 
 
-CDN_FAILURES = []
-
-
-def _console_watch(page, types):
-    """Console messages of ``types`` and page errors, except the failed loads of Panel's CDN
-    stylesheets (a race in Panel, see ``test_no_stylesheet_from_the_cdn``), which are recorded
-    in CDN_FAILURES instead."""
-    out, cdn = [], []
-    page.on("requestfailed", lambda r: cdn.append(r.url) if "cdn.holoviz.org" in r.url else None)
-
-    def on_console(m):
-        if m.type not in types:
-            return
-        if "Failed to load resource" in m.text and "ERR_NAME_NOT_RESOLVED" in m.text:
-            page.wait_for_timeout(50)   # the requestfailed event of the same load
-            if cdn:
-                CDN_FAILURES.append(cdn[-1])
-                return
-        out.append(f"console {m.type}: {m.text}")
-    page.on("console", on_console)
-    page.on("pageerror", lambda e: out.append(f"pageerror: {e}"))
-    return out
-
-
 @pytest.fixture
 def errors(page):
-    return _console_watch(page, ("error",))
+    return console_watch(page, ("error",))
 
 
 @pytest.fixture
 def warnings(page):
     """Console warnings and errors from page load on (BokehJS warns e.g. 'could not set initial ranges')."""
-    return _console_watch(page, ("warning", "error"))
+    return console_watch(page, ("warning", "error"))
 
 
 @pytest.fixture(scope="session")

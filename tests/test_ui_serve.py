@@ -100,7 +100,7 @@ def _open_when_admitted(page, url, timeout=45.0):
 
 @pytest.mark.ui
 def test_busy_page_beyond_the_session_cap(browser):
-    from test_ui_support import ARTIFACTS, free_port, open_app, start_server, stop_server
+    from test_ui_support import ARTIFACTS, console_watch, free_port, open_app, start_server, stop_server
 
     ARTIFACTS.mkdir(exist_ok=True)
     port = free_port()
@@ -108,9 +108,12 @@ def test_busy_page_beyond_the_session_cap(browser):
     try:
         ctx_a, ctx_b = browser.new_context(), browser.new_context()
         a, b = ctx_a.new_page(), ctx_b.new_page()
-        errs = []
-        b.on("console", lambda m: errs.append(m.text) if m.type in ("error", "warning") else None)
-        b.on("pageerror", lambda e: errs.append(str(e)))
+        # the busy page is a plain Bokeh Div: no request of it may fail (as a Panel pane it asked
+        # Panel's CDN for three stylesheets when it was the server's first busy page), and no
+        # warning or error in the console
+        errs = console_watch(b, ("error", "warning"))
+        failed = []
+        b.on("requestfailed", lambda r: failed.append(r.url))
         # (the server's start-up probe was a session too: wait until it is destroyed)
         assert _open_when_admitted(a, url)
         b.goto(url)
@@ -118,6 +121,8 @@ def test_busy_page_beyond_the_session_cap(browser):
         assert "busy" in b.locator(".wg-busy").first.inner_text().lower()
         assert b.evaluate("() => Bokeh.documents[0].get_model_by_name('iso_selected')") is None
         b.screenshot(path=str(ARTIFACTS / "app-busy.png"))
+        b.wait_for_timeout(1000)            # the page's stylesheet loads have ended
+        assert not failed, failed
         assert not errs, errs
         ctx_a.close()                       # the admitted session ends: its slot is freed
         assert _open_when_admitted(b, url), "the freed session slot was not given to the next session"

@@ -34,6 +34,30 @@ JS_READY = """() => {
 }"""
 
 
+CDN_FAILURES = []
+
+
+def console_watch(page, types):
+    """Console messages of ``types`` and page errors, except the failed loads of Panel's CDN
+    stylesheets (a race in Panel, see ``test_no_stylesheet_from_the_cdn``), which are recorded
+    in CDN_FAILURES instead."""
+    out, cdn = [], []
+    page.on("requestfailed", lambda r: cdn.append(r.url) if "cdn.holoviz.org" in r.url else None)
+
+    def on_console(m):
+        if m.type not in types:
+            return
+        if "Failed to load resource" in m.text and "ERR_NAME_NOT_RESOLVED" in m.text:
+            page.wait_for_timeout(50)   # the requestfailed event of the same load
+            if cdn:
+                CDN_FAILURES.append(cdn[-1])
+                return
+        out.append(f"console {m.type}: {m.text}")
+    page.on("console", on_console)
+    page.on("pageerror", lambda e: out.append(f"pageerror: {e}"))
+    return out
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
