@@ -18,8 +18,8 @@ with no thermostat (NVE), and run the same number of collisions. DynamO counts n
 transitions (its ``Events`` are the collisions), so wetgran's cell crossings are left out too:
 the rate is collisions per CPU second of the engine's process (DynamO: ``getrusage`` of the
 child, including reading its XML; wetgran: ``process_time`` around ``run``, JIT compile
-excluded). The runs alternate, ``--repeats`` each; the table gives the medians and the
-run-to-run range. The simulated times per requested collisions agree to a fraction of a
+excluded). The runs alternate, ``--repeats`` each; the table gives the medians, the
+run-to-run range, and the median of the ratios of each wetgran run to the DynamO run before it. The simulated times per requested collisions agree to a fraction of a
 per cent (the script prints both), which checks that the two ran the same physics.
 """
 from __future__ import annotations
@@ -128,8 +128,8 @@ def main(argv=None):
     warm = initial_state(64, a.phi, 0)
     Simulation.from_state(warm.state()).run(events=1000)     # JIT compile outside the timing
     print(f"(load average before: {os.getloadavg()[0]:.1f}; medians of {a.repeats} alternating runs, NVE, phi = {a.phi})\n")
-    print("| N | collisions per run | DynamO collisions/CPU-s | wetgran collisions/CPU-s | ratio | simulated time DynamO / wetgran | wetgran cell crossings |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
+    print("| N | collisions per run | DynamO collisions/CPU-s | wetgran collisions/CPU-s | ratio of medians | median ratio in pairs | simulated time DynamO / wetgran | wetgran cell crossings |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|")
     for n in [int(x) for x in a.n.split(",")]:
         sim = initial_state(n, a.phi, a.seed)
         state = sim.state()
@@ -140,10 +140,14 @@ def main(argv=None):
             for _ in range(a.repeats):
                 dyn.append(run_dynamo(dynarun, cfg, coll, folder))
                 wg.append(run_wetgran(state, coll))
+        # each wetgran run against the DynamO run just before it: a drift of the machine's speed
+        # (seen here: 30 % within minutes) cancels in the pair
+        pair = statistics.median(w["rate"] / d["rate"] for w, d in zip(wg, dyn))
         rd = statistics.median(r["rate"] for r in dyn)
         rw = statistics.median(r["rate"] for r in wg)
         print(f"| {n} | {coll:.2e} | {rd:.3e} ({min(r['rate'] for r in dyn):.2e}-{max(r['rate'] for r in dyn):.2e}) "
               f"| {rw:.3e} ({min(r['rate'] for r in wg):.2e}-{max(r['rate'] for r in wg):.2e}) | {rw / rd:.2f} "
+              f"| {pair:.2f} "
               f"| {dyn[0]['time'] * coll / dyn[0]['collisions']:.3f} / {wg[0]['time'] * coll / wg[0]['collisions']:.3f} "
               f"| {wg[0]['cell_fraction']:.0%} |", flush=True)
 
