@@ -19,8 +19,9 @@ transitions (its ``Events`` are the collisions), so wetgran's cell crossings are
 the rate is collisions per CPU second of the engine's process (DynamO: ``getrusage`` of the
 child, including reading its XML; wetgran: ``process_time`` around ``run``, JIT compile
 excluded). The runs alternate, ``--repeats`` each; the table gives the medians, the
-run-to-run range, and the median of the ratios of each wetgran run to the DynamO run before it. The simulated times per requested collisions agree to a fraction of a
-per cent (the script prints both), which checks that the two ran the same physics.
+run-to-run range, and the median of the ratios of each wetgran run to the DynamO run before
+it. The simulated times per requested collisions agree to a fraction of a per cent (the script
+prints both), which checks that the two ran the same physics.
 """
 from __future__ import annotations
 
@@ -114,6 +115,12 @@ def run_wetgran(state, collisions):
             "rate": o["collisions"] / cpu, "cell_fraction": o["cell_crossings"] / o["events"]}
 
 
+def _span(runs):
+    """The run-to-run range of the rates, as '(lo-hi)'."""
+    rates = [r["rate"] for r in runs]
+    return f"({min(rates):.2e}-{max(rates):.2e})"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dynamo", required=True, help="the DynamO build folder (dynamod, dynarun)")
@@ -145,8 +152,7 @@ def main(argv=None):
         pair = statistics.median(w["rate"] / d["rate"] for w, d in zip(wg, dyn))
         rd = statistics.median(r["rate"] for r in dyn)
         rw = statistics.median(r["rate"] for r in wg)
-        print(f"| {n} | {coll:.2e} | {rd:.3e} ({min(r['rate'] for r in dyn):.2e}-{max(r['rate'] for r in dyn):.2e}) "
-              f"| {rw:.3e} ({min(r['rate'] for r in wg):.2e}-{max(r['rate'] for r in wg):.2e}) | {rw / rd:.2f} "
+        print(f"| {n} | {coll:.2e} | {rd:.3e} {_span(dyn)} | {rw:.3e} {_span(wg)} | {rw / rd:.2f} "
               f"| {pair:.2f} "
               f"| {dyn[0]['time'] * coll / dyn[0]['collisions']:.3f} / {wg[0]['time'] * coll / wg[0]['collisions']:.3f} "
               f"| {wg[0]['cell_fraction']:.0%} |", flush=True)
