@@ -3,6 +3,7 @@
 Screenshots of the main views are written to test-artifacts/ (git-ignored)."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from test_ui_support import (ARTIFACTS, CDN_FAILURES, cds, console_watch, free_port, model_prop, open_app,
@@ -353,6 +354,9 @@ def test_legend_entry_hides_its_curve_and_paint_shim_is_applied(page, app_url, e
     assert not errors, errors
 
 
+AA_PIXELS = 400     # pixels whose anti-aliasing may differ between two loads of one page
+
+
 def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
     """Same pixels with and without the BokehJS shim (a second server without it)."""
     pil = pytest.importorskip("PIL.Image")
@@ -384,8 +388,13 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
             ctx.close()
         for a, b in zip(*shots):
             assert a.size == b.size
-            diff = sum(abs(x - y) for pa, pb in zip(a.getdata(), b.getdata()) for x, y in zip(pa, pb))
-            assert diff == 0, f"pixel difference {diff}"
+            d = np.abs(np.asarray(a, dtype=int) - np.asarray(b, dtype=int)).max(axis=2)
+            n_diff = int((d > 0).sum())
+            # Two loads can differ in the anti-aliasing of a few curve and text pixels (one CI
+            # run in about three: 68 pixels of 1.65e6, by at most 68 of 255 in a channel, none of
+            # them visible, along the curves near jamming and in the K plot); a shim that changed what is
+            # drawn (a colour, a width, a font) moves thousands.
+            assert n_diff <= AA_PIXELS, f"{n_diff} pixels differ (max {d.max()}), allowed {AA_PIXELS}"
     finally:
         stop_server(proc)
 
