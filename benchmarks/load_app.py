@@ -21,6 +21,11 @@ import time
 import urllib.request
 from pathlib import Path
 
+try:
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+except ImportError:        # pragma: no cover - the benchmark needs playwright anyway
+    PlaywrightTimeout = TimeoutError
+
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = os.environ.get("WETGRAN_CHROMIUM", "/usr/bin/chromium")
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-background-networking",
@@ -317,20 +322,31 @@ def measure_load(srv, p, sessions=50, seconds=30.0, render=False, deadline=None)
                                        and len(busy_pages) == sessions - len(pages))
         out["rss_all_open_mb"] = round(srv.rss_mb(), 1)
         out["own_state"] = sum(1 for _, pg, T in pages if float(_readout_T(pg)) == float(T))
-        playing, refused = [], 0
-        for ctx, page, T in pages:
+        playing, refused, no_reply, reply_s = [], 0, [], []
+        for k, (ctx, page, T) in enumerate(pages):
             page.locator(".bk-tab", has_text="Live simulation").first.click()
             page.wait_for_selector(".wg-frame", timeout=120_000)
+            t_press = time.time()
             page.locator(".wg-play button").first.click()
             # either the panel says busy or the simulation runs (the reply may take a while under load)
-            page.locator(".wg-sim-busy, .wg-sim-state:text('running')").first.wait_for(timeout=60_000)
-            if page.locator(".wg-sim-busy").count():
-                refused += 1
+            try:
+                page.locator(".wg-sim-busy, .wg-sim-state:text('running')").first.wait_for(timeout=60_000)
+            except PlaywrightTimeout:
+                no_reply.append(k + 1)
+                print(f"play {k + 1}: no reply within 60 s", file=sys.stderr, flush=True)
             else:
-                playing.append(page)
+                reply_s.append(round(time.time() - t_press, 2))
+                if page.locator(".wg-sim-busy").count():
+                    refused += 1
+                else:
+                    playing.append(page)
+                print(f"play {k + 1}: {'busy' if page.locator('.wg-sim-busy').count() else 'running'} "
+                      f"after {reply_s[-1]} s", file=sys.stderr, flush=True)
             if not render:
                 page.locator(".bk-tab", has_text="Equation of state").first.click()
         out["simulations_started"], out["simulations_refused_busy"] = len(playing), refused
+        out["play_presses_without_reply_in_60s"] = no_reply
+        out["play_reply_s"] = reply_s
         out["simulation_cap_held"] = len(playing) == min(len(pages), srv.max_simulations)
 
         def frames():       # frames each playing page received and acknowledged
