@@ -1,0 +1,68 @@
+"""Where a live frame's server time goes at N = 2000 (not a test; prints one line).
+
+    .venv/bin/python benchmarks/frame_split.py
+
+The live panel's frame without a browser: ``advance(0.1)`` (the panel's default MD time per
+frame; constant-force bridges with the live n_steps, Andersen rate 1, seed 0, phi 0.8, T 0.3,
+s_crit 0.07, polydispersity 0.06), ``snapshot()``, setting the disc and bridge sources under
+the panel does (its ``hold`` only combines the events; here they reach the document's
+``on_change`` at once), and building the PATCH-DOC message from those events.  Means over 30 frames after 10 warm-up frames.
+"""
+import os
+import sys
+import time
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "app"))
+import numpy as np  # noqa: E402
+from bokeh.document import Document  # noqa: E402
+from bokeh.models import ColumnDataSource  # noqa: E402
+from bokeh.plotting import figure  # noqa: E402
+from bokeh.protocol import Protocol  # noqa: E402
+
+from wetgran.md import Simulation  # noqa: E402
+from wetgran.tolerances import LIVE_N_STEPS  # noqa: E402
+from wgdash.live import bridge_polyline  # noqa: E402
+
+
+def main(n=2000, dt=0.1, frames=30, warm=10):
+    sim = Simulation(n=n, phi=0.8, temperature=0.3, s_crit=0.07, bridge="constant-force",
+                     n_steps=LIVE_N_STEPS, dry=False, delta=0.06, thermostat_rate=1.0, seed=0)
+    sim.advance(1.0)
+    doc, fig = Document(), figure()
+    discs = ColumnDataSource({"x": np.zeros(n, np.float32), "y": np.zeros(n, np.float32)})
+    bridges = ColumnDataSource({"x": np.zeros(3, np.float32), "y": np.zeros(3, np.float32)})
+    fig.scatter("x", "y", source=discs)
+    fig.line("x", "y", source=bridges)
+    doc.add_root(fig)
+    events = []
+    doc.on_change(lambda ev: events.append(ev))
+    proto = Protocol()
+    tt = dict.fromkeys(("advance", "snapshot", "set sources", "PATCH-DOC"), 0.0)
+    for k in range(warm + frames):
+        t0 = time.perf_counter()
+        sim.advance(dt)
+        t1 = time.perf_counter()
+        snap = sim.snapshot()
+        t2 = time.perf_counter()
+        pos, pairs, (Lx, Ly) = snap["positions"], snap["bridges"], snap["box"]
+        a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
+        keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
+        events.clear()
+        discs.data.update({"x": pos[:, 0].astype(np.float32), "y": pos[:, 1].astype(np.float32)})
+        bridges.data = bridge_polyline(a[keep], b[keep])
+        t3 = time.perf_counter()
+        msg = proto.create("PATCH-DOC", events)
+        t4 = time.perf_counter()
+        if k >= warm:
+            for key, dt_ in zip(tt, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+                tt[key] += dt_
+    parts = ", ".join(f"{key} {1e3 * v / frames:.2f}" for key, v in tt.items())
+    nbytes = sum(len(b_.to_bytes()) for b_ in msg.buffers)
+    print(f"N = {n}, MD time {dt} per frame: {parts} ms per frame; {len(pairs)} bridges, "
+          f"{len(events)} events, {nbytes} B of buffers in the last message")
+
+
+if __name__ == "__main__":
+    main()
