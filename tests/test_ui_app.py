@@ -390,10 +390,10 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
             assert a.size == b.size
             d = np.abs(np.asarray(a, dtype=int) - np.asarray(b, dtype=int)).max(axis=2)
             n_diff = int((d > 0).sum())
-            # Two loads can differ in the anti-aliasing of a few curve and text pixels (one CI
-            # run in about three: 68 pixels of 1.65e6, by at most 68 of 255 in a channel, none of
-            # them visible, along the curves near jamming and in the K plot); a shim that changed what is
-            # drawn (a colour, a width, a font) moves thousands.
+            # Two loads can differ in the anti-aliasing of a few curve and text pixels (CI once,
+            # one local run in three: 68 pixels of 1.65e6, by at most 68 of 255 in a channel, none
+            # visible, along the curves near jamming and in the K plot); a shim that changed what
+            # is drawn moves far more (one that reddens every colour: 683,378 pixels).
             assert n_diff <= AA_PIXELS, f"{n_diff} pixels differ (max {d.max()}), allowed {AA_PIXELS}"
     finally:
         stop_server(proc)
