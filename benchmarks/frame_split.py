@@ -4,9 +4,10 @@
 
 The live panel's frame without a browser: ``advance(0.1)`` (the panel's default MD time per
 frame; constant-force bridges with the live n_steps, Andersen rate 1, seed 0, phi 0.8, T 0.3,
-s_crit 0.07, polydispersity 0.06), ``snapshot()``, setting the disc and bridge sources under
-the panel does (its ``hold`` only combines the events; here they reach the document's
-``on_change`` at once), and building the PATCH-DOC message from those events.  Means over 30 frames after 10 warm-up frames.
+s_crit 0.07, polydispersity 0.06), ``snapshot()``, setting the disc and bridge sources as the
+panel does (its ``hold`` only combines the events; here they reach the document's
+``on_change`` at once), and building the PATCH-DOC message from those events.  Means over 30
+frames after 10 warm-up frames.
 """
 import os
 import sys
@@ -23,7 +24,7 @@ from bokeh.protocol import Protocol  # noqa: E402
 
 from wetgran.md import Simulation  # noqa: E402
 from wetgran.tolerances import LIVE_N_STEPS  # noqa: E402
-from wgdash.live import bridge_polyline  # noqa: E402
+from wgdash.live import bridge_ends, bridge_polyline  # noqa: E402
 
 
 def main(n=2000, dt=0.1, frames=30, warm=10):
@@ -46,12 +47,10 @@ def main(n=2000, dt=0.1, frames=30, warm=10):
         t1 = time.perf_counter()
         snap = sim.snapshot()
         t2 = time.perf_counter()
-        pos, pairs, (Lx, Ly) = snap["positions"], snap["bridges"], snap["box"]
-        a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
-        keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
+        pos, pairs = snap["positions"], snap["bridges"]
         events.clear()
         discs.data.update({"x": pos[:, 0].astype(np.float32), "y": pos[:, 1].astype(np.float32)})
-        bridges.data = bridge_polyline(a[keep], b[keep])
+        bridges.data = bridge_polyline(*bridge_ends(pos, pairs, snap["box"]))
         t3 = time.perf_counter()
         msg = proto.create("PATCH-DOC", events)
         t4 = time.perf_counter()

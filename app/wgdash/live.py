@@ -72,6 +72,16 @@ def bridge_polyline(a, b):
     return out
 
 
+def bridge_ends(pos, pairs, box):
+    """End points ``a``, ``b`` (arrays (M, 2)) of the bridges ``pairs`` of discs at ``pos`` in a
+    periodic ``box`` (Lx, Ly), without the bridges that cross a box edge (drawn in the box, they
+    would span it)."""
+    Lx, Ly = box
+    a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
+    keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
+    return a[keep], b[keep]
+
+
 class LivePanel:
     def __init__(self, dash):
         self.dash = dash
@@ -276,11 +286,7 @@ class LivePanel:
             c = np.where(sizes[lab] > 1, lab % 20, -1)
         else:
             c = nb
-        pairs = snap["bridges"]
-        Lx, Ly = snap["box"]
-        a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
-        keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
-        a, b = a[keep], b[keep]
+        a, b = bridge_ends(pos, snap["bridges"], snap["box"])
         f32 = np.float32
         c32, nb32 = c.astype(f32), nb.astype(np.int32)
         with pn.io.hold(self.doc):
