@@ -37,39 +37,51 @@ def load_base(path, folder="/tmp/wg-ab"):
     return _kernels_base
 
 
+def warm_state(n, model):
+    """A state of workload ``model`` ("dry": phi 0.5, T 0.5; "cf": constant force, default
+    n_steps, phi 0.75, T 0.2; s_crit 0.07, seed 1) after 30 events per disc (and WARM_TIME)."""
+    kw = dict(dry=True) if model == "dry" else dict(bridge="constant-force")
+    phi, T = (0.5, 0.5) if model == "dry" else (0.75, 0.2)
+    sim = Simulation(n=n, phi=phi, temperature=T, s_crit=0.07, seed=1, **kw)
+    sim.run(events=30 * n)
+    if float(os.environ.get("WARM_TIME", "0")) > 0:   # equilibrate further (bridges form)
+        sim.run(time=float(os.environ["WARM_TIME"]))
+    return sim._st
+
+
+def alternate(runs, reps, events):
+    """``runs``: name -> (kernel module, state).  Runs each for ``events`` events in
+    alternating order, ``reps`` times; returns name -> physical events per CPU second."""
+    names = list(runs)
+    res = {name: [] for name in names}
+    for rep in range(reps):
+        for name in (names if rep % 2 == 0 else names[::-1]):
+            K, s = runs[name]
+            c0 = s.cnt.copy()
+            t0 = time.process_time()
+            K.run_kernel(*s.args(), events, np.inf)
+            dt = time.process_time() - t0
+            d = s.cnt - c0
+            res[name].append((d[KN.C_EVENTS] - d[KN.C_CELL]) / dt)
+    return res
+
+
 def main(argv):
     KB = load_base(argv[0])
     reps = int(os.environ.get("REPS", "8"))
     for arg in argv[1:]:
         n, model = int(arg.split(":")[0]), arg.split(":")[1]
-        kw = dict(dry=True) if model == "dry" else dict(bridge="constant-force")
-        phi, T = (0.5, 0.5) if model == "dry" else (0.75, 0.2)
-        sim = Simulation(n=n, phi=phi, temperature=T, s_crit=0.07, seed=1, **kw)
-        sim.run(events=30 * n)
-        if float(os.environ.get("WARM_TIME", "0")) > 0:   # equilibrate further (bridges form)
-            sim.run(time=float(os.environ["WARM_TIME"]))
-        st = sim._st
-        ev = max(1_000_000, 20 * n)
-        kernels = {"base": KB, "new": KN}
-        states = {}
-        for name, K in kernels.items():
+        st = warm_state(n, model)
+        runs = {}
+        for name, K in (("base", KB), ("new", KN)):
             s = st.copy()
             K.heap_build(s.heap, s.hpos, s.etime)
-            states[name] = s
+            runs[name] = (K, s)
             w = st.copy()
             K.heap_build(w.heap, w.hpos, w.etime)
             K.run_kernel(*w.args(), 1000, np.inf)   # compile outside the timing
-        res = {"base": [], "new": []}
         K_bridges = 2 * st.cnt[KN.C_NBONDS] / n
-        for rep in range(reps):
-            for name in (("base", "new") if rep % 2 == 0 else ("new", "base")):
-                s = states[name]
-                c0 = s.cnt.copy()
-                t0 = time.process_time()
-                kernels[name].run_kernel(*s.args(), ev, np.inf)
-                dt = time.process_time() - t0
-                d = s.cnt - c0
-                res[name].append((d[KN.C_EVENTS] - d[KN.C_CELL]) / dt)
+        res = alternate(runs, reps, max(1_000_000, 20 * n))
         mb, mn = np.median(res["base"]), np.median(res["new"])
         print(f"{n} {model}: base {max(res['base']):.4g} new {max(res['new']):.4g} physical events/CPU-s (best); "
               f"medians {mb:.4g} / {mn:.4g}, ratio {mn / mb:.3f}; K {K_bridges:.2f} at the start; "

@@ -11,14 +11,16 @@ max(1e6, 20 N) events: physical events per CPU second.  Workloads as in ab_kerne
 """
 import os
 import sys
-import time
 from dataclasses import fields
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+sys.path.insert(0, HERE)
 
-from wetgran.md import Simulation  # noqa: E402
+from ab_kernels import alternate, warm_state  # noqa: E402
+
 from wetgran.md import _kernels as K  # noqa: E402
 
 
@@ -49,27 +51,14 @@ def arena_copy(st):
 
 
 def main(n, model, reps):
-    kw = dict(dry=True) if model == "dry" else dict(bridge="constant-force")
-    phi, T = (0.5, 0.5) if model == "dry" else (0.75, 0.2)
-    sim = Simulation(n=n, phi=phi, temperature=T, s_crit=0.07, seed=1, **kw)
-    sim.run(events=30 * n)
+    st = warm_state(n, model)
     h0 = anon_huge_kb()
-    states = {"plain": sim._st.copy()}
-    states["arena"], _keep = arena_copy(sim._st)
+    arena, _keep = arena_copy(st)
+    runs = {"plain": (K, st.copy()), "arena": (K, arena)}
     print(f"AnonHugePages {h0} -> {anon_huge_kb()} kB after the arena copy", flush=True)
-    ev = max(1_000_000, 20 * n)
-    res = {"plain": [], "arena": []}
-    for rep in range(reps):
-        for name in (("plain", "arena") if rep % 2 == 0 else ("arena", "plain")):
-            s = states[name]
-            c0 = s.cnt.copy()
-            t0 = time.process_time()
-            K.run_kernel(*s.args(), ev, np.inf)
-            dt = time.process_time() - t0
-            d = s.cnt - c0
-            res[name].append((d[K.C_EVENTS] - d[K.C_CELL]) / dt)
+    res = alternate(runs, reps, max(1_000_000, 20 * n))
     mp, ma = np.median(res["plain"]), np.median(res["arena"])
-    same = np.array_equal(states["plain"].pos, states["arena"].pos)
+    same = np.array_equal(runs["plain"][1].pos, runs["arena"][1].pos)
     print(f"{n} {model}: plain {mp:.4g} arena {ma:.4g} physical events/CPU-s (medians of {reps}), "
           f"ratio {ma / mp:.3f}; same trajectory: {same}; load {os.getloadavg()[0]:.1f}", flush=True)
 
