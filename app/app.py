@@ -19,6 +19,7 @@ except ImportError:  # running from a checkout without `pip install -e .`
 import panel as pn  # noqa: E402
 
 from wgdash import capacity, create_app  # noqa: E402
+from wgdash._compat import local_stylesheets  # noqa: E402
 from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
@@ -49,3 +50,6 @@ else:
     else:
         with _freeze():
             _app.servable(title="wetgran dashboard")
+    # the server's own stylesheet URLs also for a session created when the websocket
+    # connected (its page's session already discarded as unused): wgdash/_compat.py
+    local_stylesheets(_doc)

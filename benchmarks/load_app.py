@@ -3,7 +3,13 @@
     python benchmarks/load_app.py latency   # slider-to-redraw latency and first render
     python benchmarks/load_app.py fps       # live simulation frames per second, N = 100, 500, 2000
     python benchmarks/load_app.py load      # 50 concurrent sessions against the caps; memory, busy page
+    python benchmarks/load_app.py first     # first render of --repeats fresh sessions, and how many the server built
     python benchmarks/load_app.py all
+
+``--session-lifetime-ms`` is the server's ``--unused-session-lifetime`` (default Bokeh's
+15000, what ``make serve`` runs with).  A session whose page took longer than that to
+connect its websocket is discarded and built a second time when it connects (``first``
+reports ``sessions_built``); sessions 1-7 ran these benchmarks with 2000 ms.
 
 Every run is bounded in count and time (see the options) and prints one JSON document
 (also written to --out).  Uses Debian's /usr/bin/chromium (WETGRAN_CHROMIUM overrides).
@@ -100,7 +106,7 @@ def free_port():
 class Server:
     """``panel serve`` on 127.0.0.1 only (never another interface), with the given caps."""
 
-    def __init__(self, max_sessions=None, max_simulations=None):
+    def __init__(self, max_sessions=None, max_simulations=None, lifetime_ms=15000):
         self.port = free_port()
         env = dict(os.environ)
         env.setdefault("PYTHONPATH", str(ROOT))
@@ -111,7 +117,8 @@ class Server:
             env["WGDASH_MAX_SIMULATIONS"] = str(max_simulations)
         cmd = [sys.executable, "-m", "panel", "serve", str(ROOT / "app" / "app.py"), "--port", str(self.port),
                "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{self.port}", "--num-procs", "1",
-               "--check-unused-sessions", "2000", "--unused-session-lifetime", "2000"]
+               "--check-unused-sessions", "2000", "--unused-session-lifetime", str(int(lifetime_ms))]
+        self.lifetime_ms = int(lifetime_ms)
         self.log_path = Path("/tmp") / f"wetgran-load-{self.port}.log"
         self.log = open(self.log_path, "w")
         self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
@@ -174,6 +181,43 @@ def press_and_wait(page, handle, key):
                            " performance.now() - window.__wg.last_change > 400", timeout=30_000, polling=50)
     w = page.evaluate("() => window.__wg")
     return w["last_paint"] - w["t0"]
+
+
+def sessions_built(srv):
+    """Sessions the server has built and destroyed so far (its log's destroy lines)."""
+    return srv.log_path.read_text().count("wgdash: session destroyed")
+
+
+def measure_first(srv, p, repeats=6):
+    """First render of ``repeats`` fresh sessions one after the other (the first is the
+    server's first after its start-up probe), then how many sessions the server built for
+    them: one each, unless a page connected after its session had been discarded."""
+    b = _browser(p)
+    out = {"session_lifetime_ms": srv.lifetime_ms}
+    try:
+        first, live = [], []
+        for i in range(repeats):
+            ctx = b.new_context(viewport={"width": 1500, "height": 1100})
+            page = ctx.new_page()
+            ready_ms, wall = open_app(page, srv.url)
+            first.append(round(ready_ms))
+            page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
+                                   timeout=120_000, polling="raf")
+            live.append(round(page.evaluate("() => performance.now()")))
+            ctx.close()
+        out["first_render_ms"] = first
+        out["first_render_median_ms"] = round(statistics.median(first))
+        out["live_panel_ready_ms"] = live
+        # every closed session is destroyed within lifetime + check interval (+ the probe's)
+        deadline = time.time() + srv.lifetime_ms / 1000.0 + 30
+        while sessions_built(srv) < repeats + 1 and time.time() < deadline:
+            time.sleep(1.0)
+        time.sleep(3.0)
+        out["sessions_opened"] = repeats
+        out["sessions_built"] = sessions_built(srv) - 1      # less the start-up probe's
+    finally:
+        b.close()
+    return out
 
 
 def measure_latency(srv, p, repeats=10):
@@ -392,7 +436,7 @@ def measure_load(srv, p, sessions=50, seconds=30.0, render=False, deadline=None)
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mode", choices=["latency", "fps", "load", "all"])
+    ap.add_argument("mode", choices=["latency", "fps", "load", "first", "all"])
     ap.add_argument("--repeats", type=int, default=10, help="key presses per slider (latency)")
     ap.add_argument("--seconds", type=float, default=None, help="measurement window (fps: 10, load: 60)")
     ap.add_argument("--sessions", type=int, default=50, help="concurrent sessions (load), at most 60")
@@ -400,6 +444,8 @@ def main(argv=None):
     ap.add_argument("--max-simulations", type=int, default=8, help="load: the server's simulation cap")
     ap.add_argument("--max-minutes", type=float, default=15.0, help="load: stop the whole run after this")
     ap.add_argument("--render", action="store_true", help="load: keep every page drawing the simulation")
+    ap.add_argument("--session-lifetime-ms", type=int, default=15000,
+                    help="the server's --unused-session-lifetime (Bokeh's default 15000)")
     ap.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     a = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
@@ -408,11 +454,13 @@ def main(argv=None):
               "loadavg_start": [round(x, 2) for x in os.getloadavg()]}
     t_start = time.time()
     if a.mode in ("load", "all"):
-        srv = Server(min(a.max_sessions, 60), min(a.max_simulations, 60))
+        srv = Server(min(a.max_sessions, 60), min(a.max_simulations, 60), lifetime_ms=a.session_lifetime_ms)
     else:
-        srv = Server()
+        srv = Server(lifetime_ms=a.session_lifetime_ms)
     try:
         with sync_playwright() as p:
+            if a.mode == "first":
+                result["first"] = measure_first(srv, p, a.repeats)
             if a.mode in ("latency", "all"):
                 result["latency"] = measure_latency(srv, p, a.repeats)
             if a.mode in ("fps", "all"):

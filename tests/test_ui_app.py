@@ -3,11 +3,15 @@
 Screenshots of the main views are written to test-artifacts/ (git-ignored)."""
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from test_ui_support import (ARTIFACTS, CDN_FAILURES, cds, console_watch, free_port, model_prop, open_app,
-                             press_slider, readout, start_server, stop_server, text_of, wait_changed,
+                             press_slider, readout, start_server, stop_server, text_of, wait_changed, wait_true,
                              write_synthetic_results)
 
 pytestmark = pytest.mark.ui
@@ -28,9 +32,8 @@ def app_url(browser):
     results = write_synthetic_results(ARTIFACTS / "synthetic-results")
     proc, url = start_server(port, {"WGDASH_RESULTS": str(results)})
     SERVER["log"] = ARTIFACTS / f"panel-serve-{port}.log"
-    # A first browser session on a fresh server sometimes gets Panel stylesheets from its CDN
-    # (a race in Panel, also in the code before issue 11; docs/app.md "Known limitations"):
-    # open one before the tests, so that they see the server as its users do after start-up.
+    # Open one browser session before the tests (it fills the figure pool and the theory
+    # caches), so that they see the server as its users do after start-up.
     ctx = browser.new_context()
     open_app(ctx.new_page(), url)
     ctx.close()
@@ -110,10 +113,10 @@ def test_each_slider_changes_plots_and_readout(page, app_url, errors, slider, ke
     press_slider(page, slider, key, times=3)
     for n in sources:
         wait_changed(page, lambda n=n: cds(page, n), before[n])
-    ro1 = wait_changed(page, lambda: readout(page), ro0)
-    assert ro1[readout_key] != ro0[readout_key]
-    assert ro1["pressure"] != ro0["pressure"]
-    assert f"{readout_key if readout_key != 'temperature' else 'T'}=" in page.url
+    wait_true(page, lambda: readout(page)[readout_key] != ro0[readout_key], what=readout_key)
+    wait_true(page, lambda: readout(page)["pressure"] != ro0["pressure"], what="pressure")
+    url_key = readout_key if readout_key != "temperature" else "T"
+    wait_true(page, lambda: f"{url_key}=" in page.url, what="URL")
     assert not errors, errors
 
 
@@ -126,10 +129,11 @@ def test_convention_changes_phase_diagram(page, app_url, errors):
     page.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('pd_spinodal').data;"
                            " const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length === 0; }",
                            timeout=20_000)
-    assert len(cds(page, "pd_critical")["phi"]) == 0
-    assert "No wet critical point" in model_prop(page, "pd_note", "text")
-    assert "No wet critical point" in text_of(page, ".wg-cp")
-    assert "convention=literal" in page.url
+    # (each of these may come in a later patch than the spinodal's)
+    wait_true(page, lambda: len(cds(page, "pd_critical")["phi"]) == 0, what="no critical point")
+    wait_true(page, lambda: "No wet critical point" in model_prop(page, "pd_note", "text"), what="pd_note")
+    wait_true(page, lambda: "No wet critical point" in (text_of(page, ".wg-cp") or ""), what=".wg-cp")
+    wait_true(page, lambda: "convention=literal" in page.url, what="URL")
     page.screenshot(path=str(ARTIFACTS / "app-phase-literal.png"), full_page=True)
     assert not errors, errors
 
@@ -142,9 +146,9 @@ def test_self_consistent_toggle(page, app_url, errors):
     # the self-consistent spinodal and critical line are computed in a worker thread
     new = wait_changed(page, lambda: text_of(page, ".wg-cp"), info0, timeout=60)
     assert "self-consistent" in new and "T_c" in new
-    assert readout(page)["self_consistent"] == "yes"
+    wait_true(page, lambda: readout(page)["self_consistent"] == "yes", what="readout self_consistent")
     wait_changed(page, lambda: cds(page, "cl_line"), cl0, timeout=90)
-    assert "self_consistent=true" in page.url
+    wait_true(page, lambda: "self_consistent=true" in page.url, what="URL")
     assert not errors, errors
 
 
@@ -167,12 +171,9 @@ def test_url_round_trip_and_clamping(page, app_url, errors):
 def test_phi_bound_follows_s_crit(page, app_url, errors):
     open_app(page, app_url, "?s_crit=0.01&phi=0.06")
     press_slider(page, "wg-slider-s", "End")
-    ro = wait_changed(page, lambda: readout(page)["s_crit"], "0.01")
-    page.wait_for_timeout(500)
-    ro = readout(page)
-    assert float(ro["s_crit"]) == pytest.approx(0.15)
-    assert float(ro["phi"]) >= 0.1266          # phi_min(0.15) = 0.1267
-    assert "φ raised" in (text_of(page, ".wg-clamp") or "")
+    wait_true(page, lambda: float(readout(page)["s_crit"]) == pytest.approx(0.15), what="s_crit at its end")
+    wait_true(page, lambda: float(readout(page)["phi"]) >= 0.1266, what="phi raised")  # phi_min(0.15) = 0.1267
+    wait_true(page, lambda: "φ raised" in (text_of(page, ".wg-clamp") or ""), what="the clamp note")
     assert not errors, errors
 
 
@@ -207,13 +208,13 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     page.screenshot(path=str(ARTIFACTS / "app-live.png"), full_page=True)
     assert len(cds(page, "sim_traces")["t"]) > 0
     page.locator(".wg-play button").first.click()
-    page.wait_for_timeout(500)
+    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
+    page.wait_for_timeout(500)     # a frame already on its way when the pause arrived
     f1 = _frame(page)
     x1 = cds(page, "sim_discs")["x"]
     page.wait_for_timeout(1500)
     assert _frame(page) == f1
     assert cds(page, "sim_discs")["x"] == x1
-    assert "paused" in text_of(page, ".wg-sim-state")
     assert not errors, errors
 
 
@@ -372,7 +373,7 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
             pg = ctx.new_page()
             cdn = []
             pg.on("requestfailed", lambda r: cdn.append(r.url) if "cdn.holoviz.org" in r.url else None)
-            for _ in range(4):   # a page that got Panel's CDN stylesheets (the race above) is drawn differently
+            for _ in range(4):   # a page that got Panel's CDN stylesheets (fixed in session 8) is drawn differently
                 cdn.clear()
                 open_app(pg, url)
                 pg.wait_for_timeout(500)
@@ -384,7 +385,9 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
             want = "applied" if url == app_url else None
             assert pg.evaluate("() => window.__wg_paintshim ?? null") == want
             pg.mouse.move(0, 0)
-            shots.append([pil.open(io.BytesIO(pg.screenshot())).convert("RGB")])   # the whole EOS tab view
+            tag = "shim" if url == app_url else "noshim"
+            png = pg.screenshot(path=str(ARTIFACTS / f"app-paintshim-{tag}.png"))   # the whole EOS tab view
+            shots.append([pil.open(io.BytesIO(png)).convert("RGB")])
             ctx.close()
         for a, b in zip(*shots):
             assert a.size == b.size
@@ -438,7 +441,7 @@ def test_simulation_switch_adds_and_removes_md_glyphs(page, app_url, errors):
     page.locator(".wg-show-sim input").first.click()
     wait_changed(page, lambda: any(page.evaluate(JS_VISIBLE, "md_iso")), True)
     for name in ("md_iso", "md_binodal", "md_cp", "md_ks", "md_ratio"):
-        assert not any(page.evaluate(JS_VISIBLE, name)), name
+        wait_true(page, lambda: not any(page.evaluate(JS_VISIBLE, name)), what=name)
     page.locator(".wg-show-sim input").first.click()
     wait_changed(page, lambda: all(page.evaluate(JS_VISIBLE, "md_iso")), False)
     assert not errors, errors
@@ -471,8 +474,9 @@ def test_first_view_defers_the_live_panel_and_the_closeup(page, app_url, errors)
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_selected'); if (!m) return false;"
                            " const d = m.data; const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
                            timeout=30_000)
-    assert model_prop(page, "fig_closeup", "visible") is True
-    assert model_prop(page, "fig_isotherms", "visible") is False
+    # (cu_selected already had its data, built hidden: the views switch in their own patch; CI once)
+    wait_true(page, lambda: model_prop(page, "fig_closeup", "visible") is True, what="close-up shown")
+    wait_true(page, lambda: model_prop(page, "fig_isotherms", "visible") is False, what="log-P view hidden")
     p0 = cds(page, "cu_selected")["P"]
     press_slider(page, "wg-slider-T", "PageDown", times=1)
     assert wait_changed(page, lambda: cds(page, "cu_selected")["P"], p0) != p0
@@ -495,7 +499,7 @@ def test_closeup_shows_the_spinodal_points(page, app_url, errors):
     page.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('cu_points').data;"
                            " const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length === 0; }",
                            timeout=30_000)
-    assert "No wet critical point" in model_prop(page, "cu_note", "text")
+    wait_true(page, lambda: "No wet critical point" in model_prop(page, "cu_note", "text"), what="cu_note")
     assert not errors, errors
 
 
@@ -525,8 +529,10 @@ def test_measure_point_with_error_bars_cancel_and_sessions_apart(browser, app_ur
         took = time.time() - t0
         d = cds(a, "meas_iso")
         assert d["x"] == [0.5] and d["y_lo"][0] < d["y"][0] < d["y_hi"][0]
-        assert len(cds(a, "meas_ks")["x"]) == 1 and len(cds(a, "meas_ratio")["x"]) == 1
-        assert "done" in text_of(a, ".wg-meas-msg") and a.locator(".wg-meas-table tbody tr").count() == 1
+        wait_true(a, lambda: len(cds(a, "meas_ks")["x"]) == 1 and len(cds(a, "meas_ratio")["x"]) == 1,
+                  what="meas_ks, meas_ratio")
+        wait_true(a, lambda: "done" in (text_of(a, ".wg-meas-msg") or ""), what="done message")
+        wait_true(a, lambda: a.locator(".wg-meas-table tbody tr").count() == 1, what="one table row")
         assert took < 10 + 30, took     # the 10 s budget, plus start-up and the browser's round trips
         # the other session has none of it
         assert _meas_count(b) == 0
@@ -546,10 +552,35 @@ def test_measure_point_with_error_bars_cancel_and_sessions_apart(browser, app_ur
         ctx_b.close()
 
 
-@pytest.mark.xfail(reason="Panel 1.9 sometimes builds a session's stylesheets with its CDN URLs "
-                          "(seen also before issue 11; docs/app.md, Known limitations)", strict=False)
+PULL_STYLESHEETS = """
+import json, sys
+import panel  # noqa: F401  (registers the Panel models the document holds)
+from bokeh.client import pull_session
+from bokeh.models import ImportedStyleSheet
+with pull_session(url=sys.argv[1]) as s:
+    print(json.dumps(sorted({str(m.url) for m in s.document.models if isinstance(m, ImportedStyleSheet)})))
+"""
+
+
+def test_a_session_created_by_its_websocket_has_the_servers_stylesheets(app_url):
+    """A session that Bokeh builds when a websocket connects without a page (here a Bokeh
+    client; in a browser: a page whose session was discarded as unused before its JavaScript
+    connected) never goes through Panel's page handler, which is where Panel rewrites its CDN
+    stylesheet URLs to the server's. Before wgdash._compat.local_stylesheets every such
+    session asked cdn.holoviz.org for its stylesheets (offline: the page unstyled)."""
+    r = subprocess.run([sys.executable, "-c", PULL_STYLESHEETS, app_url], capture_output=True, text=True,
+                       timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    urls = json.loads(r.stdout.strip().splitlines()[-1])
+    assert urls, "no stylesheets in the pulled document"
+    assert not [u for u in urls if u.startswith("http")], urls
+    assert all(u.startswith("static/extensions/panel/") for u in urls), urls
+
+
 def test_no_stylesheet_from_the_cdn():
-    """Runs after the browser tests: none of their pages asked Panel's CDN for a stylesheet."""
+    """Runs after the browser tests: none of their pages asked Panel's CDN for a stylesheet.
+    (Sessions 1-7 marked this xfail: a page whose session had been discarded before its
+    websocket connected got a second session with CDN URLs; see the test above.)"""
     assert not CDN_FAILURES, CDN_FAILURES[:3]
 
 

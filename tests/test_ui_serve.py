@@ -87,7 +87,7 @@ def test_session_bounds_are_what_the_widgets_allow():
 
 def _open_when_admitted(page, url, timeout=45.0):
     """Reload until the server admits the page (a closed session's slot is freed once the
-    server destroys it, within ~2 s here); True if admitted."""
+    server destroys it, within ~6 s here); True if admitted."""
     deadline = time.time() + timeout
     while time.time() < deadline:
         page.goto(url)

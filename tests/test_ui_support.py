@@ -68,11 +68,16 @@ def start_server(port, extra_env=None):
     env = dict(os.environ)
     env.setdefault("PYTHONPATH", str(ROOT))
     env.update(extra_env or {})
-    cmd = [sys.executable, "-m", "panel", "serve", str(ROOT / "app" / "app.py"), "--port", str(port),
+    # WG_APP_SCRIPT: serve another script in place of app/app.py (an instrumented copy, when
+    # debugging the server side of a browser test)
+    cmd = [sys.executable, "-m", "panel", "serve", os.environ.get("WG_APP_SCRIPT", str(ROOT / "app" / "app.py")), "--port", str(port),
            "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{port}",
            f"--allow-websocket-origin=127.0.0.1:{port}", "--num-procs", "1",
-           # destroy closed sessions within ~2 s, so that the tests can see their callbacks stop
-           "--check-unused-sessions", "1000", "--unused-session-lifetime", "1000"]
+           # destroy closed sessions within ~6 s, so that the tests can see their callbacks stop;
+           # not less: a session is "unused" also between its page and its websocket, and a page
+           # whose JavaScript took longer than this to connect got its session built twice
+           # (sessions 1-7 used 1000 ms: on 2 busy cores about half the pages; wgdash._compat)
+           "--check-unused-sessions", "1000", "--unused-session-lifetime", "5000"]
     log = open(ARTIFACTS / f"panel-serve-{port}.log", "w")
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     url = f"http://localhost:{port}/app"
@@ -154,6 +159,18 @@ def wait_changed(page, fn, before, timeout=20.0, poll=0.1):
         page.wait_for_timeout(int(poll * 1000))
         now = fn()
     assert now != before, "value did not change"
+    return now
+
+
+def wait_true(page, fn, timeout=20.0, poll=0.1, what=None):
+    """Wait until fn() is truthy (a value the server sends in its own patch may arrive after the
+    one a test waited for); returns it, or raises AssertionError naming ``what``."""
+    deadline = time.time() + timeout
+    now = fn()
+    while not now and time.time() < deadline:
+        page.wait_for_timeout(int(poll * 1000))
+        now = fn()
+    assert now, f"not true within {timeout} s: {what or fn}"
     return now
 
 

@@ -20,3 +20,24 @@ class TextHTML(pn.pane.HTML):
 
     def _update(self, ref, model):
         model.update(text=self._get_properties(model.document)["text"])
+
+
+def local_stylesheets(doc):
+    """Point the session's Panel stylesheets at this server, as Panel's page handler does.
+
+    Panel (1.9) builds its components' stylesheets with its CDN's URLs and rewrites them to
+    the server's own (``static/extensions/panel/...``) only when it renders the session's
+    HTML page (``server_html_page_for_session``).  A session that Bokeh creates when the
+    browser's websocket connects, because the page's own session had already been
+    discarded as unused (``--unused-session-lifetime``: a browser that took longer than
+    that to load the page's JavaScript), never gets that page: all its stylesheets then
+    ask the CDN, and offline the page is drawn without Panel's styles.  Calling this at the
+    end of the app script does the same rewrite for every session, however it was created;
+    for a page-rendered session it changes nothing (the handler then sets the same URLs).
+    With ``--resources cdn`` (Panel's dist path is the CDN) it leaves the URLs alone."""
+    from panel.io.resources import get_dist_path, patch_model_css
+
+    dist_url = doc._template_variables.setdefault("dist_url", get_dist_path())
+    for root in doc.roots:
+        patch_model_css(root, dist_url=dist_url)
+    return dist_url
