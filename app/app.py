@@ -52,4 +52,7 @@ else:
             _app.servable(title="wetgran dashboard")
     # the server's own stylesheet URLs also for a session created when the websocket
     # connected (its page's session already discarded as unused): wgdash/_compat.py
-    local_stylesheets(_doc)
+    try:
+        local_stylesheets(_doc)
+    except Exception as exc:   # pragma: no cover - Panel internals changed: a page may ask its CDN
+        print(f"wgdash: could not point the stylesheets at this server: {exc!r}", file=sys.stderr, flush=True)

@@ -97,6 +97,14 @@ JS_BREAKDOWN = """() => {
 }"""
 
 
+JS_FIRST_SPLIT = """() => {
+  const n = performance.getEntriesByType('navigation')[0], T = window.__wgws || {sends: [], recvs: []};
+  const r = (v) => v == null ? null : Math.round(v);
+  return {html: r(n.responseEnd), scripts_run: r(n.domContentLoadedEventEnd), ws_send: r(T.sends[0]),
+          ws_recv1: r(T.recvs[0]), ws_recv2: r(T.recvs[1]), ready: r(performance.now())};
+}"""
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -195,12 +203,14 @@ def measure_first(srv, p, repeats=6):
     b = _browser(p)
     out = {"session_lifetime_ms": srv.lifetime_ms}
     try:
-        first, live = [], []
+        first, live, split = [], [], []
         for i in range(repeats):
             ctx = b.new_context(viewport={"width": 1500, "height": 1100})
+            ctx.add_init_script(JS_WS_TRACE)
             page = ctx.new_page()
             ready_ms, wall = open_app(page, srv.url)
             first.append(round(ready_ms))
+            split.append(page.evaluate(JS_FIRST_SPLIT))
             page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
                                    timeout=120_000, polling="raf")
             live.append(round(page.evaluate("() => performance.now()")))
@@ -208,6 +218,12 @@ def measure_first(srv, p, repeats=6):
         out["first_render_ms"] = first
         out["first_render_median_ms"] = round(statistics.median(first))
         out["live_panel_ready_ms"] = live
+        # per session [ms from navigation start]: the page's HTML in (the server has built the
+        # session's document), its scripts run (DOMContentLoaded), the websocket's first
+        # message out (the document asked for) and its first two messages in (the document)
+        out["split_ms"] = split
+        out["split_median_ms"] = {k: round(statistics.median(d[k] for d in split if d[k] is not None))
+                                  for k in split[0] if any(d[k] is not None for d in split)}
         # every closed session is destroyed within lifetime + check interval (+ the probe's)
         deadline = time.time() + srv.lifetime_ms / 1000.0 + 30
         while sessions_built(srv) < repeats + 1 and time.time() < deadline:
@@ -347,7 +363,9 @@ def measure_load(srv, p, sessions=50, seconds=30.0, render=False, deadline=None)
            "max_simulations": srv.max_simulations, "url": srv.url, "completed": False}
     pages, busy_pages = [], []
     try:
-        time.sleep(4.0)    # the server's start-up probe was a session: let it be destroyed
+        # the server's start-up probe was a session: let it be destroyed (unused for the
+        # session lifetime, checked every 2 s)
+        time.sleep(srv.lifetime_ms / 1000.0 + 3.0)
         out["rss_idle_mb"] = round(srv.rss_mb(), 1)
         t_open = time.time()
         for i in range(sessions):          # open every session, keep them all open

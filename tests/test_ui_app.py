@@ -201,7 +201,6 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     x0 = cds(page, "sim_discs")["x"]
     assert len(x0) == 500
     page.locator(".wg-play button").first.click()
-    page.wait_for_function("() => true")
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
     assert cds(page, "sim_discs")["x"] != x0
     page.wait_for_timeout(1500)
@@ -280,31 +279,19 @@ def test_closing_a_session_stops_its_simulation(browser, app_url):
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame")
     page.locator(".wg-play button").first.click()
-    wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
-    before = SERVER["log"].read_text().count("wgdash: session destroyed")
+    # more frames than the sessions of the earlier tests played, whose destroy lines may come now
+    wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 60, False, timeout=90)
+    f = _frame(page)
+    pattern = r"wgdash: session destroyed, callback stopped after (\d+) frames"
+    before = len(re.findall(pattern, SERVER["log"].read_text()))
     ctx.close()
     deadline = time.time() + 45
-    while time.time() < deadline:
-        text = SERVER["log"].read_text()
-        if text.count("wgdash: session destroyed") > before:
-            break
+    new = []
+    while time.time() < deadline and not any(n >= f for n in new):
         time.sleep(0.5)
-    stopped = re.findall(r"wgdash: session destroyed, callback stopped after (\d+) frames", text)
-    assert len(stopped) > before, "the closed session was not destroyed"
-    assert max(int(n) for n in stopped) >= 10
-
-
-def test_server_log_has_no_application_errors(app_url):
-    """Runs last: no callback of any earlier session raised on the server."""
-    text = SERVER["log"].read_text()
-    # (a message that reaches a session the server has already destroyed fails in Bokeh with
-    # "assert self._session is not None": that is the browser's late patch, not an app error)
-    blocks = text.split("\n20")
-    bad = [b.splitlines()[0] for b in blocks
-           if "Exception in callback" in b or "Error running application handler" in b
-           or "error handling message" in b and "WebSocketClosedError" not in b
-           and "assert self._session is not None" not in b]
-    assert not bad, "\n".join(bad[:5])
+        new = [int(n) for n in re.findall(pattern, SERVER["log"].read_text())[before:]]
+    assert new, "the closed session was not destroyed"
+    assert any(n >= f for n in new), (f, new)     # its callback ran up to the close, then stopped
 
 
 JS_CL_READY = ("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line'); const d = m.data;"
@@ -376,11 +363,14 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
             for _ in range(4):   # a page that got Panel's CDN stylesheets (fixed in session 8) is drawn differently
                 cdn.clear()
                 open_app(pg, url)
-                pg.wait_for_timeout(500)
+                pg.wait_for_function(JS_CL_READY, timeout=90_000)      # the critical line is computed
+                # the parts built after the first paint (live panel, hidden close-up) are there
+                pg.wait_for_function("() => ['sim_discs', 'fig_closeup'].every("
+                                     "(n) => Bokeh.documents[0].get_model_by_name(n) !== null)", timeout=60_000)
+                pg.wait_for_load_state("networkidle")
                 if not cdn:
                     break
                 CDN_FAILURES.extend(cdn)
-            pg.wait_for_function(JS_CL_READY, timeout=90_000)      # the critical line is computed
             pg.wait_for_timeout(2000)
             want = "applied" if url == app_url else None
             assert pg.evaluate("() => window.__wg_paintshim ?? null") == want
@@ -474,7 +464,8 @@ def test_first_view_defers_the_live_panel_and_the_closeup(page, app_url, errors)
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_selected'); if (!m) return false;"
                            " const d = m.data; const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
                            timeout=30_000)
-    # (cu_selected already had its data, built hidden: the views switch in their own patch; CI once)
+    # (the close-up's data and the views' visibility can come in separate patches: CI once saw
+    # the data before the switch)
     wait_true(page, lambda: model_prop(page, "fig_closeup", "visible") is True, what="close-up shown")
     wait_true(page, lambda: model_prop(page, "fig_isotherms", "visible") is False, what="log-P view hidden")
     p0 = cds(page, "cu_selected")["P"]
@@ -618,3 +609,16 @@ def test_every_plot_whole_at_window_width(browser, app_url, width):
             assert page.evaluate("() => document.documentElement.scrollWidth") <= width + 1, tab
     finally:
         ctx.close()
+
+
+def test_server_log_has_no_application_errors(app_url):
+    """Runs last (the end of this file): no callback of any earlier session raised on the server."""
+    text = SERVER["log"].read_text()
+    # (a message that reaches a session the server has already destroyed fails in Bokeh with
+    # "assert self._session is not None": that is the browser's late patch, not an app error)
+    blocks = text.split("\n20")
+    bad = [b.splitlines()[0] for b in blocks
+           if "Exception in callback" in b or "Error running application handler" in b
+           or "error handling message" in b and "WebSocketClosedError" not in b
+           and "assert self._session is not None" not in b]
+    assert not bad, "\n".join(bad[:5])

@@ -190,6 +190,7 @@ def test_live_frame_sends_positions_and_one_bridge_polyline(session):
 def test_prebuilt_figures_are_used_once_and_refilled(monkeypatch):
     from wgdash import prebuild
 
+    assert prebuild.join(60)             # no filler of an earlier test still running
     monkeypatch.setattr(prebuild, "_pool", [])
     monkeypatch.setattr(prebuild, "IDLE_S", 0.0)
     monkeypatch.setattr(prebuild, "POOL_SIZE", 2)
@@ -200,6 +201,7 @@ def test_prebuilt_figures_are_used_once_and_refilled(monkeypatch):
     t0 = time.time()
     while prebuild.ready() < 2 and time.time() - t0 < 60:
         time.sleep(0.05)
+    assert prebuild.join(60)             # the filler has seen the full pool and ended
     assert prebuild.ready() == 2
     a, b = prebuild.take(), prebuild.take()
     assert prebuild.ready() == 0
@@ -220,6 +222,7 @@ def test_prebuild_filler_waits_for_an_idle_server(monkeypatch):
     monkeypatch.setattr(prebuild, "IDLE_S", 0.6)
     monkeypatch.setattr(prebuild, "POOL_SIZE", 1)
     monkeypatch.setattr(prebuild, "ENABLED", True)
+    assert prebuild.join(60)             # no filler of an earlier test still running
     prebuild.touch()
     prebuild.refill()
     for _ in range(4):                   # a busy session: the filler does not build
@@ -230,6 +233,7 @@ def test_prebuild_filler_waits_for_an_idle_server(monkeypatch):
     while prebuild.ready() < 1 and time.time() - t0 < 60:
         time.sleep(0.05)
     assert prebuild.ready() == 1 and time.time() - t0 >= 0.5
+    assert prebuild.join(60)             # no filler left for the tests after this one
 
 
 def test_closeup_figure_is_built_when_first_shown(session):

@@ -121,7 +121,7 @@ def test_busy_page_beyond_the_session_cap(browser):
         assert "busy" in b.locator(".wg-busy").first.inner_text().lower()
         assert b.evaluate("() => Bokeh.documents[0].get_model_by_name('iso_selected')") is None
         b.screenshot(path=str(ARTIFACTS / "app-busy.png"))
-        b.wait_for_timeout(1000)            # the page's stylesheet loads have ended
+        b.wait_for_load_state("networkidle")   # the page's stylesheet loads have ended
         assert not failed, failed
         assert not errs, errs
         ctx_a.close()                       # the admitted session ends: its slot is freed

@@ -165,11 +165,17 @@ def wait_changed(page, fn, before, timeout=20.0, poll=0.1):
 def wait_true(page, fn, timeout=20.0, poll=0.1, what=None):
     """Wait until fn() is truthy (a value the server sends in its own patch may arrive after the
     one a test waited for); returns it, or raises AssertionError naming ``what``."""
+    def probe():   # a model or readout row not there yet reads as "not yet"
+        try:
+            return fn()
+        except (KeyError, TypeError, ValueError, IndexError):
+            return None
+
     deadline = time.time() + timeout
-    now = fn()
+    now = probe()
     while not now and time.time() < deadline:
         page.wait_for_timeout(int(poll * 1000))
-        now = fn()
+        now = probe()
     assert now, f"not true within {timeout} s: {what or fn}"
     return now
 

@@ -19,7 +19,7 @@ from bokeh.plotting import figure
 import wetgran as wg
 from wetgran.tolerances import LIVE_N_STEPS
 
-from . import capacity
+from . import capacity, prebuild
 from ._compat import LABEL, TextHTML, label
 from .measurepanel import MeasurePanel
 
@@ -325,6 +325,7 @@ class LivePanel:
             self.waiting += 1   # the browser has not drawn the last frames yet
             return
         self._busy = True
+        prebuild.touch()        # a playing simulation: the figure pool's filler waits
         try:
             now = time.perf_counter()
             if self._t_start is None:

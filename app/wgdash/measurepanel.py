@@ -8,7 +8,7 @@ import time
 
 import panel as pn
 
-from . import capacity
+from . import capacity, prebuild
 from ._compat import TextHTML, label
 from .measure import Measurement, csv_text, table_html
 
@@ -113,6 +113,7 @@ class MeasurePanel:
             self._refresh(m)
 
     def _refresh(self, m):
+        prebuild.touch()        # a running measurement: the figure pool's filler waits
         if m is not self.current:
             return
         self.progress.value = int(round(100 * m.progress))

@@ -9,8 +9,10 @@ session takes a ready set instead of building one.  Every set is used by one ses
 
 The pool is filled once when the server's first session starts (``warm_up``, on the event
 loop: that one request waits about a second longer), and topped up by a background thread
-only while the server is idle (no session started, loaded or updated for IDLE_S), so that
-the filler never competes for the GIL with a session's start or a slider's redraw.  A
+only while the server is idle (no session started, loaded or updated, no live frame and no
+measurement update for IDLE_S), so that the filler does not compete for the GIL with a
+session's start, a slider's redraw or a playing simulation (a build already under way runs
+to its end, 0.5-1 s).  A
 burst of more than POOL_SIZE new sessions builds the rest inline, as without the pool.
 ``WGDASH_PREBUILD=0`` turns the pool off.
 """
@@ -32,6 +34,7 @@ ENABLED = os.environ.get("WGDASH_PREBUILD", "1") != "0"
 _pool: list = []
 _lock = threading.Lock()
 _filling = threading.Event()
+_thread = [None]
 _last_activity = [0.0]
 _warmed = [False]
 #: sets taken from the pool and built on demand (for the tests and the log)
@@ -45,7 +48,8 @@ def build():
 
 
 def touch():
-    """A session did something (started, loaded, updated): the filler waits."""
+    """A session did something (started, loaded, updated, drew a live frame, got a
+    measurement update): the filler waits."""
     _last_activity[0] = time.monotonic()
 
 
@@ -95,7 +99,16 @@ def refill():
     if not ENABLED or _filling.is_set():
         return
     _filling.set()
-    threading.Thread(target=_fill, name="wgdash-prebuild", daemon=True).start()
+    _thread[0] = threading.Thread(target=_fill, name="wgdash-prebuild", daemon=True)
+    _thread[0].start()
+
+
+def join(timeout=None):
+    """Wait for the filler thread to end (tests); True if none is running."""
+    t = _thread[0]
+    if t is not None:
+        t.join(timeout)
+    return t is None or not t.is_alive()
 
 
 def ready():
