@@ -106,6 +106,26 @@ def test_tick_guard_and_stop(session):
     assert live.frame == 2
 
 
+def test_a_live_frame_keeps_the_figure_pool_filler_waiting(session, monkeypatch):
+    """A frame the live panel draws counts as session activity (prebuild.touch), so the pool's
+    filler does not build figure sets on the GIL while a simulation plays; a tick that only
+    waits for the browser (backpressure) is no frame and leaves the idle clock alone."""
+    from wgdash import prebuild
+
+    live = session.live
+    if live.sim is None:
+        pytest.skip("MD engine unavailable")
+    monkeypatch.setattr(prebuild, "_last_activity", [0.0])
+    f0 = live.frame
+    live.backpressure, live.sent, live.acked = True, 10, 0
+    live.tick()
+    assert live.frame == f0 and prebuild._last_activity[0] == 0.0
+    live.acked = 10
+    live.tick()
+    assert live.frame == f0 + 1 and prebuild._last_activity[0] > 0.0
+    live.stop()
+
+
 def test_sessions_do_not_share_state():
     from wgdash import create_app
 
