@@ -50,8 +50,9 @@ else:
     else:
         with _freeze():
             _app.servable(title="wetgran dashboard")
-    # the server's own stylesheet URLs also for a session created when the websocket
-    # connected (its page's session already discarded as unused): wgdash/_compat.py
+    # the server's own stylesheet URLs also for a session built when its websocket connected
+    # (its page's session already discarded as unused), which no page handler rewrites:
+    # wgdash/_compat.py
     try:
         local_stylesheets(_doc)
     except Exception as exc:   # pragma: no cover - Panel internals changed: a page may ask its CDN

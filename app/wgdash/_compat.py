@@ -32,11 +32,16 @@ def local_stylesheets(doc):
     discarded as unused (``--unused-session-lifetime``: a browser that took longer than
     that to load the page's JavaScript), never gets that page: all its stylesheets then
     ask the CDN, and offline the page is drawn without Panel's styles.  Calling this at the
-    end of the app script does the same rewrite for every session, however it was created;
-    for a page-rendered session it changes nothing (the handler then sets the same URLs).
+    end of the app script does that rewrite for a session built for a websocket (its
+    request is the websocket's, ``.../ws``) and returns the dist URL; a session built for its
+    page request is left to the page handler (None), as the walk over the document's ~1,200
+    models costs 0.2-0.4 s on a 2-core machine, on the path to the first render.
     With ``--resources cdn`` (Panel's dist path is the CDN) it leaves the URLs alone."""
     from panel.io.resources import get_dist_path, patch_model_css
 
+    request = getattr(getattr(doc, "session_context", None), "request", None)
+    if not str(getattr(request, "path", "")).endswith("/ws"):
+        return None
     dist_url = doc._template_variables.setdefault("dist_url", get_dist_path())
     for root in doc.roots:
         patch_model_css(root, dist_url=dist_url)
