@@ -101,7 +101,7 @@ JS_FIRST_SPLIT = """() => {
   const n = performance.getEntriesByType('navigation')[0], T = window.__wgws || {sends: [], recvs: []};
   const r = (v) => v == null ? null : Math.round(v);
   return {html: r(n.responseEnd), scripts_run: r(n.domContentLoadedEventEnd), ws_send: r(T.sends[0]),
-          ws_recv1: r(T.recvs[0]), ws_recv2: r(T.recvs[1]), ready: r(performance.now())};
+          ws_recv1: r(T.recvs[0]), ws_recv2: r(T.recvs[1])};
 }"""
 
 
@@ -191,9 +191,23 @@ def press_and_wait(page, handle, key):
     return w["last_paint"] - w["t0"]
 
 
-def sessions_built(srv):
-    """Sessions the server has built and destroyed so far (its log's destroy lines)."""
-    return srv.log_path.read_text().count("wgdash: session destroyed")
+def sessions_destroyed(srv):
+    """Sessions the server has destroyed so far (its log's destroy lines)."""
+    return srv.log_text().count("wgdash: session destroyed")
+
+
+def open_fresh(b, url):
+    """A new browser context on the app: (context, page, first render [ms], live panel
+    there [ms]), both from navigation start.  The first render is when all eight sources of
+    the first view hold data; the live panel, built after the first paint
+    (app/wgdash/app.py), is there when the live tab's disc source exists."""
+    ctx = b.new_context(viewport={"width": 1500, "height": 1100})
+    ctx.add_init_script(JS_WS_TRACE)
+    page = ctx.new_page()
+    ready_ms, _ = open_app(page, url)
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
+                           timeout=120_000, polling="raf")
+    return ctx, page, round(ready_ms), round(page.evaluate("() => performance.now()"))
 
 
 def measure_first(srv, p, repeats=6):
@@ -205,15 +219,10 @@ def measure_first(srv, p, repeats=6):
     try:
         first, live, split = [], [], []
         for i in range(repeats):
-            ctx = b.new_context(viewport={"width": 1500, "height": 1100})
-            ctx.add_init_script(JS_WS_TRACE)
-            page = ctx.new_page()
-            ready_ms, wall = open_app(page, srv.url)
-            first.append(round(ready_ms))
-            split.append(page.evaluate(JS_FIRST_SPLIT))
-            page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
-                                   timeout=120_000, polling="raf")
-            live.append(round(page.evaluate("() => performance.now()")))
+            ctx, page, ready_ms, live_ms = open_fresh(b, srv.url)
+            first.append(ready_ms)
+            live.append(live_ms)
+            split.append({**page.evaluate(JS_FIRST_SPLIT), "ready": ready_ms})
             ctx.close()
         out["first_render_ms"] = first
         out["first_render_median_ms"] = round(statistics.median(first))
@@ -226,11 +235,11 @@ def measure_first(srv, p, repeats=6):
                                   for k in split[0] if any(d[k] is not None for d in split)}
         # every closed session is destroyed within lifetime + check interval (+ the probe's)
         deadline = time.time() + srv.lifetime_ms / 1000.0 + 30
-        while sessions_built(srv) < repeats + 1 and time.time() < deadline:
+        while sessions_destroyed(srv) < repeats + 1 and time.time() < deadline:
             time.sleep(1.0)
         time.sleep(3.0)
         out["sessions_opened"] = repeats
-        out["sessions_built"] = sessions_built(srv) - 1      # less the start-up probe's
+        out["sessions_built"] = sessions_destroyed(srv) - 1      # less the start-up probe's
     finally:
         b.close()
     return out
@@ -242,15 +251,9 @@ def measure_latency(srv, p, repeats=10):
     try:
         first, live = [], []
         for i in range(3):      # first render of fresh sessions (i = 0 is the server's first session)
-            ctx = b.new_context(viewport={"width": 1500, "height": 1100})
-            ctx.add_init_script(JS_WS_TRACE)
-            page = ctx.new_page()
-            ready_ms, wall = open_app(page, srv.url)
-            first.append(round(ready_ms))
-            # the live panel is built after the first paint (app/wgdash/app.py): when it is there
-            page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
-                                   timeout=120_000, polling="raf")
-            live.append(round(page.evaluate("() => performance.now()")))
+            ctx, page, ready_ms, live_ms = open_fresh(b, srv.url)
+            first.append(ready_ms)
+            live.append(live_ms)
             if i < 2:
                 ctx.close()
         out["first_render_ms"] = first        # all eight sources of the first view hold data
@@ -431,16 +434,16 @@ def measure_load(srv, p, sessions=50, seconds=30.0, render=False, deadline=None)
         out["own_state_after_play"] = sum(1 for _, pg, T in pages if float(_readout_T(pg)) == float(T))
         out["server_alive"] = srv.proc.poll() is None
         out["server_errors_while_running"] = srv.errors()[:10]
-        n_destroyed0 = srv.log_text().count("wgdash: session destroyed")
+        n_destroyed0 = sessions_destroyed(srv)
         for ctx, _, _ in pages + busy_pages:
             ctx.close()
         admitted, pages, busy_pages = len(pages), [], []
         t_close = time.time()
         while time.time() - t_close < 60 and time.time() < deadline:
             time.sleep(1.0)
-            if srv.log_text().count("wgdash: session destroyed") - n_destroyed0 >= admitted:
+            if sessions_destroyed(srv) - n_destroyed0 >= admitted:
                 break
-        out["sessions_destroyed"] = srv.log_text().count("wgdash: session destroyed") - n_destroyed0
+        out["sessions_destroyed"] = sessions_destroyed(srv) - n_destroyed0
         out["destroy_wait_s"] = round(time.time() - t_close, 1)
         time.sleep(2.0)
         out["rss_after_close_mb"] = round(srv.rss_mb(), 1)

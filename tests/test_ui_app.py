@@ -296,6 +296,9 @@ def test_closing_a_session_stops_its_simulation(browser, app_url):
 
 JS_CL_READY = ("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line'); const d = m.data;"
                " const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }")
+# the parts built after the first paint (live panel, hidden close-up) are in the document
+JS_DEFERRED_BUILT = ("() => ['sim_discs', 'fig_closeup'].every("
+                     "(n) => Bokeh.documents[0].get_model_by_name(n) !== null)")
 
 # properties whose change makes BokehJS lay out the page again (LayoutDOMView.connect_signals)
 LAYOUT_PROPS = ["stylesheets", "css_classes", "width", "height", "min_width", "min_height", "max_width",
@@ -310,8 +313,7 @@ def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
     page, 25-45 ms per step (docs/performance-app.md)."""
     open_app(page, app_url)
     # the parts built after the first paint (live panel, close-up) first: their arrival lays out
-    page.wait_for_function("() => ['sim_discs', 'fig_closeup'].every("
-                           "(n) => Bokeh.documents[0].get_model_by_name(n) !== null)", timeout=30_000)
+    page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)
     page.wait_for_timeout(1000)
     page.evaluate("() => { window.__wgev = []; Bokeh.documents[0].on_change((e) => {"
                   " if (e.model && e.attr) window.__wgev.push([e.model.type, e.attr]); }); }")
@@ -364,9 +366,7 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
                 cdn.clear()
                 open_app(pg, url)
                 pg.wait_for_function(JS_CL_READY, timeout=90_000)      # the critical line is computed
-                # the parts built after the first paint (live panel, hidden close-up) are there
-                pg.wait_for_function("() => ['sim_discs', 'fig_closeup'].every("
-                                     "(n) => Bokeh.documents[0].get_model_by_name(n) !== null)", timeout=60_000)
+                pg.wait_for_function(JS_DEFERRED_BUILT, timeout=60_000)
                 pg.wait_for_load_state("networkidle")
                 if not cdn:
                     break
