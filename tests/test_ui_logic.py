@@ -281,3 +281,38 @@ def test_prebuild_warm_up_fills_the_pool_once(monkeypatch):
     prebuild.take()
     prebuild.warm_up()                   # once per process: the idle-time filler tops it up
     assert prebuild.ready() == 1
+
+
+def test_the_app_document_passes_bokehs_validation(session):
+    """The served app skips Bokeh's per-session validation (wgdash._compat.skip_session_validation,
+    0.5 s per session), so its document is validated here: no error, and the only warning is
+    the empty slot of the close-up figure (filled when first shown)."""
+    from bokeh.core.validation.check import check_integrity
+    from bokeh.document import Document
+    from bokeh.models import Column
+    from panel.io.state import set_curdoc
+
+    doc = Document()
+    with set_curdoc(doc):
+        session.server_doc(doc, title="validation")
+    refs = {m for r in doc.roots for m in r.references()}
+    assert len(refs) > 500                     # the whole dashboard, not an empty document
+    issues = check_integrity(refs)
+    assert issues.error == [], [i.text for i in issues.error]
+    empty = [m for m in refs if isinstance(m, Column) and not m.children]
+    assert all(w.code == 1002 for w in issues.warning), [w.text for w in issues.warning]
+    assert len(issues.warning) == len(empty) <= 2
+
+
+def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set():
+    from bokeh.settings import settings
+    from wgdash._compat import skip_session_validation
+
+    try:
+        settings.perform_document_validation.unset_value()
+        assert not skip_session_validation({"BOKEH_VALIDATE_DOC": "true"})
+        assert settings.perform_document_validation() is True      # Bokeh's default left alone
+        assert skip_session_validation({})
+        assert settings.perform_document_validation() is False
+    finally:
+        settings.perform_document_validation.unset_value()

@@ -46,3 +46,23 @@ def local_stylesheets(doc):
     for root in doc.roots:
         patch_model_css(root, dist_url=dist_url)
     return dist_url
+
+
+def skip_session_validation(environ=None):
+    """Turn off Bokeh's integrity check of every new session's document, unless
+    ``BOKEH_VALIDATE_DOC`` is set (then Bokeh's own setting rules).
+
+    Bokeh (3.9) validates each session's document after the app script has run
+    (``Application.initialize_document``): a walk over its ~1,000 models and every check,
+    0.5 s per session on the 2-core machine (docs/performance-app.md, session 9), on the
+    path to the first render, whose findings the served app never shows.  The app's
+    document is validated by the tests instead (``tests/test_ui_logic.py``).  Returns
+    whether validation is now off."""
+    import os
+
+    from bokeh.settings import settings
+
+    if "BOKEH_VALIDATE_DOC" in (os.environ if environ is None else environ):
+        return False
+    settings.perform_document_validation.set_value(False)
+    return True
