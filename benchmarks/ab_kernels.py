@@ -10,7 +10,11 @@ warmed up, each kernel gets its own copy with its own heap layout (``heap_build`
 is valid for any sift), and the two run alternating windows of max(1e6, 20 N) events, so that the
 machine's load hits both alike.  Prints the best and the median physical events per CPU second.
 REPS (environment) sets the number of windows per kernel (default 8); WARM_TIME a further
-warm-up in time units (the wet states form their bridges over a few time units).
+warm-up in time units (the wet states form their bridges over a few time units).  EXTRA (a
+comma-separated list of further kernel files) adds variants to the same rotation.  Besides
+the medians it prints the median and quartiles of the ratios of each window to the base
+window next to it (the machine's speed drifts by 10-30 % over minutes; adjacent windows see
+the same speed).
 """
 from __future__ import annotations
 
@@ -27,14 +31,15 @@ from wetgran.md import Simulation  # noqa: E402
 from wetgran.md import _kernels as KN  # noqa: E402
 
 
-def load_base(path, folder="/tmp/wg-ab"):
+def load_base(path, folder="/tmp/wg-ab", name="_kernels_base"):
     os.makedirs(folder, exist_ok=True)
-    dst = os.path.join(folder, "_kernels_base.py")
+    dst = os.path.join(folder, name + ".py")
     if not os.path.exists(dst) or open(dst).read() != open(path).read():
         shutil.copy(path, dst)
-    sys.path.insert(0, folder)
-    import _kernels_base
-    return _kernels_base
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    import importlib
+    return importlib.import_module(name)
 
 
 def warm_state(n, model):
@@ -55,7 +60,9 @@ def alternate(runs, reps, events):
     names = list(runs)
     res = {name: [] for name in names}
     for rep in range(reps):
-        for name in (names if rep % 2 == 0 else names[::-1]):
+        k = rep % len(names)
+        order = names[k:] + names[:k]          # each kernel in each place of the rotation
+        for name in (order if rep % 2 == 0 else order[::-1]):
             K, s = runs[name]
             c0 = s.cnt.copy()
             t0 = time.process_time()
@@ -68,12 +75,15 @@ def alternate(runs, reps, events):
 
 def main(argv):
     KB = load_base(argv[0])
+    kernels = [("base", KB), ("new", KN)]
+    for x, path in enumerate(p for p in os.environ.get("EXTRA", "").split(",") if p):
+        kernels.append((os.path.basename(path).rsplit(".", 1)[0], load_base(path, name=f"_kernels_x{x}")))
     reps = int(os.environ.get("REPS", "8"))
     for arg in argv[1:]:
         n, model = int(arg.split(":")[0]), arg.split(":")[1]
         st = warm_state(n, model)
         runs = {}
-        for name, K in (("base", KB), ("new", KN)):
+        for name, K in kernels:
             s = st.copy()
             K.heap_build(s.heap, s.hpos, s.etime)
             runs[name] = (K, s)
@@ -86,6 +96,11 @@ def main(argv):
         print(f"{n} {model}: base {max(res['base']):.4g} new {max(res['new']):.4g} physical events/CPU-s (best); "
               f"medians {mb:.4g} / {mn:.4g}, ratio {mn / mb:.3f}; K {K_bridges:.2f} at the start; "
               f"load {os.getloadavg()[0]:.1f}", flush=True)
+        for name in list(res)[1:]:
+            r = np.array(res[name]) / np.array(res["base"])
+            q1, q2, q3 = np.percentile(r, [25, 50, 75])
+            print(f"    {name}: median {np.median(res[name]):.4g}, window/base-window ratio median {q2:.3f} "
+                  f"(quartiles {q1:.3f}-{q3:.3f}, {len(r)} pairs)", flush=True)
 
 
 if __name__ == "__main__":

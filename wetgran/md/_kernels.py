@@ -16,6 +16,9 @@ Scheme
 * Cell lists (doubly linked) with cells at least one maximal hard-core diameter wide:
   unbonded pairs only interact at contact.  Bonded pairs are predicted through the
   per-particle bond lists, independently of cells.
+* The event loop prefetches the data of the disc whose event most likely comes next (the heap
+  root's earlier child): once the state outgrows a core's cache, a prediction otherwise
+  waits for each of them in turn.
 * Time is measured from the start of each ``run_kernel`` call: at its end all particles are
   synchronised to the final time and all times are shifted back to zero (keeps the clock
   small so that round-off stays at the 1e-16 level in long runs).
@@ -30,9 +33,38 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from wetgran._jit import jit, jit_inline
+
+if numba.config.DISABLE_JIT:
+    def prefetch(a, k):
+        """Plain Python: nothing to prefetch."""
+else:
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def prefetch(typingctx, a, k):
+        """Ask the CPU to start loading element ``k`` of the C-contiguous array ``a`` (flat
+        index) into its caches (``llvm.prefetch``: read, high locality); no effect on results,
+        and no fault for any address."""
+        if not isinstance(a, types.Array) or not isinstance(k, types.Integer):
+            return None
+
+        def codegen(context, builder, signature, args):
+            ary = context.make_array(signature.args[0])(context, builder, args[0])
+            idx = context.cast(builder, args[1], signature.args[1], types.intp)
+            i8p = ir.IntType(8).as_pointer()
+            i32 = ir.IntType(32)
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]), "llvm.prefetch.p0")
+            builder.call(fn, [builder.bitcast(builder.gep(ary.data, [idx]), i8p), i32(0), i32(3), i32(1)])
+            return context.get_dummy_value()
+        return types.void(a, k), codegen
 
 # --- event types ---------------------------------------------------------------------
 EV_NONE = 0
@@ -774,6 +806,33 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
         t = te
         p1 = -1
         thermo = idx == n
+        # the next event is most likely the root's earlier child's: start loading that disc's
+        # data, its bond lists and its stencil's three rows of list heads (from column cx - 1;
+        # a row's wrap is not followed: only a hint) while this event is processed.  Only
+        # loads: the trajectory is bitwise the same; 9-14 % more events/s at N = 65536, 1-8 %
+        # at 4096 (docs/performance-md.md, session 9)
+        if nh > 2:
+            q = heap[1] if hkey[1] <= hkey[2] else heap[2]
+            if q < n:
+                prefetch(pos, 2 * q)
+                prefetch(vel, 2 * q)
+                prefetch(tloc, q)
+                prefetch(etype, q)
+                prefetch(epart, q)
+                prefetch(diam, q)
+                if wet:
+                    prefetch(nb, q)
+                    prefetch(bpart, q * maxb)
+                    prefetch(bstep, q * maxb)
+                cq = cell[q]
+                nc = ncx * ncy
+                for rr in range(3):
+                    hc = cq + (rr - 1) * ncx - 1
+                    if hc < 0:
+                        hc += nc
+                    elif hc >= nc:
+                        hc -= nc
+                    prefetch(head, hc)
         if thermo:
             # ---------------------------------------------------- Andersen thermostat
             u = rng_uniform(rng)
