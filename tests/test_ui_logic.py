@@ -304,10 +304,11 @@ def test_the_app_document_passes_bokehs_validation(session):
     assert len(issues.warning) == len(empty) <= 2
 
 
-def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set():
+def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set(monkeypatch):
     from bokeh.settings import settings
     from wgdash._compat import skip_session_validation
 
+    monkeypatch.delenv("BOKEH_VALIDATE_DOC", raising=False)
     try:
         settings.perform_document_validation.unset_value()
         assert not skip_session_validation({"BOKEH_VALIDATE_DOC": "true"})
