@@ -18,17 +18,23 @@ def _nve(n, phi, seed=1, **kw):
     return Simulation(n=n, phi=phi, dry=True, free_cooling=True, seed=seed, **kw)
 
 
-def test_dry_nve_conserves_energy_and_momentum():
-    sim = _nve(500, 0.5)
+@pytest.mark.parametrize("n,events,seed,p_atol,min_collisions", [
+    (500, 300_000, 1, 1e-10, 100_000),
+    # a state beyond a core's L2 cache, where the event loop's prefetch of the next event's
+    # data matters (tests/test_md_prefetch.py); momentum: a sum over 40 times as many discs
+    (20_000, 400_000, 4, 1e-9, 150_000),
+])
+def test_dry_nve_conserves_energy_and_momentum(n, events, seed, p_atol, min_collisions):
+    sim = _nve(n, 0.5, seed=seed)
     e0 = sim.kinetic_energy()
     p0 = sim.observables()["momentum"]
-    nev = sim.run(events=300_000)
+    nev = sim.run(events=events)
     o = sim.observables()
     drift = abs(sim.kinetic_energy() - e0) / e0
     assert drift / nev < 1e-12
-    assert np.allclose(o["momentum"], p0, atol=1e-10)
+    assert np.allclose(o["momentum"], p0, atol=p_atol)
     assert o["max_overlap"] < 1e-9
-    assert o["collisions"] > 100_000
+    assert o["collisions"] > min_collisions
     assert o["temperature"] == pytest.approx(1.0, rel=1e-10)
 
 

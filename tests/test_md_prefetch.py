@@ -1,17 +1,15 @@
 """The event loop's prefetch of the next event's data (wetgran.md._kernels.prefetch) is a hint
 to the CPU: it must never change a result.
 
-References: the identity (a sum computed with and without prefetching is the same number,
-the array untouched) and, for the event loop in a state larger than a core's cache, the dry
-NVE invariants of tests/test_md_nve.py (kinetic energy and momentum exact up to round-off,
-no overlaps)."""
+Reference: the identity (a sum computed with and without prefetching is the same number,
+the array untouched).  The event loop with the prefetch in a state larger than a core's cache
+is checked against the dry NVE invariants in tests/test_md_nve.py (its N = 20,000 case)."""
 from __future__ import annotations
 
 import numba
 import numpy as np
 import pytest
 
-from wetgran.md import Simulation
 from wetgran.md import _kernels as K
 
 
@@ -48,16 +46,3 @@ def test_prefetch_changes_no_result():
     assert _rows(two) == pytest.approx(float(np.sum(two[:, 0] - two[:, 1])), rel=1e-12)
     assert np.array_equal(two, copy)
 
-
-def test_large_state_event_loop_keeps_the_nve_invariants():
-    """N = 20,000 (a state beyond a core's L2 cache, where the prefetch matters): the same
-    conservation laws as the small NVE runs."""
-    sim = Simulation(n=20_000, phi=0.5, dry=True, free_cooling=True, seed=4)
-    e0 = sim.kinetic_energy()
-    p0 = sim.observables()["momentum"]
-    nev = sim.run(events=400_000)
-    o = sim.observables()
-    assert abs(sim.kinetic_energy() - e0) / e0 / nev < 1e-12
-    assert np.allclose(o["momentum"], p0, atol=1e-9)
-    assert o["max_overlap"] < 1e-9
-    assert o["collisions"] > 150_000
