@@ -304,6 +304,86 @@ def test_the_app_document_passes_bokehs_validation(session):
     assert len(issues.warning) == len(empty) <= 2
 
 
+def _doc_json(doc):
+    """The document's JSON with each binary buffer replaced by a hash of its bytes (the
+    buffers' own ids and addresses differ from one serialisation to the next)."""
+    import hashlib
+    import json
+
+    def norm(o):
+        if type(o).__name__ == "Buffer":
+            return hashlib.sha1(bytes(o.data)).hexdigest()
+        if type(o).__name__ == "Serialized":
+            return norm(o.content)
+        if isinstance(o, dict):
+            return {k: norm(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [norm(v) for v in o]
+        return o
+    return json.dumps(norm(doc.to_json()), sort_keys=True, default=repr)
+
+
+def test_memoized_property_defaults_leave_the_app_document_unchanged(session):
+    """wgdash._compat.memoize_stable_defaults (the served app's: Bokeh's stable defaults built
+    once per class) changes no byte of the document Bokeh sends, and no model of its graph.
+    The reference is the same document serialised by Bokeh's own code."""
+    from bokeh.document import Document
+    from panel.io.state import set_curdoc
+    from wgdash import _compat
+
+    doc = Document()
+    with set_curdoc(doc):
+        session.server_doc(doc, title="memo")
+    _compat.forget_stable_defaults()
+    try:
+        plain, plain_refs = _doc_json(doc), {m.id for r in doc.roots for m in r.references()}
+        assert len(plain_refs) > 500 and len(plain) > 100_000     # the whole dashboard
+        _compat.memoize_stable_defaults()
+        memo_refs = {m.id for r in doc.roots for m in r.references()}
+        first = _doc_json(doc)
+        assert len(_compat._STABLE_DEFAULTS) > 100                 # the memo is what answered
+        assert first == plain and _doc_json(doc) == plain and memo_refs == plain_refs
+    finally:
+        _compat.forget_stable_defaults()
+
+
+def test_memoized_property_defaults_follow_classes_themes_and_set_values():
+    """Reference values: Bokeh's own property semantics. A subclass's overridden default, a
+    theme's value for one instance, a set value, and the class default again after the
+    instance's theme is removed."""
+    from bokeh.core.has_props import HasProps, Local
+    from bokeh.core.properties import Int, Override, String
+    from wgdash import _compat
+
+    class A(HasProps, Local):
+        n = Int(1)
+        s = String("a")
+
+    class B(A):
+        n = Override(default=2)
+
+    from bokeh.core.property.descriptors import PropertyDescriptor
+
+    _compat.forget_stable_defaults()
+    bokeh_get_default, bokeh_themed_values = PropertyDescriptor._get_default, HasProps.themed_values
+    _compat.memoize_stable_defaults()
+    try:
+        assert PropertyDescriptor._get_default is not bokeh_get_default      # installed
+        a, b, themed = A(), B(), A()
+        assert (a.n, b.n, a.n, b.n) == (1, 2, 1, 2)        # per class, read twice
+        themed.apply_theme({"n": 7})
+        assert (themed.n, themed.s, A().n) == (7, "a", 1)
+        themed.apply_theme({})
+        assert themed.n == 1
+        a.n = 5
+        assert (a.n, A().n, B().n) == (5, 1, 2)
+        assert _compat.memoize_stable_defaults()           # idempotent
+    finally:
+        _compat.forget_stable_defaults()
+    assert PropertyDescriptor._get_default is bokeh_get_default                # undone
+    assert HasProps.themed_values is bokeh_themed_values
+
+
 def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set(monkeypatch):
     from bokeh.settings import settings
     from wgdash._compat import skip_session_validation

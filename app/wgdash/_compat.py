@@ -66,3 +66,81 @@ def skip_session_validation(environ=None):
         return False
     settings.perform_document_validation.set_value(False)
     return True
+
+
+
+_STABLE_DEFAULTS = {}     # (descriptor id, class) -> the class's default, for defaults that never change
+_UNSTABLE = set()         # (descriptor id, class) whose default is built per instance (lists, models, ...)
+_ORIGINAL = {}            # what memoize_stable_defaults replaced
+
+
+def _themed_values(self):
+    """``HasProps.themed_values`` without the failed attribute lookup: Bokeh asks
+    ``getattr(self, "__themed_values__", None)``, and for the (usual) unthemed model that
+    goes through ``HasProps.__getattr__`` and an AttributeError, ~40,000 times per session.
+    The attribute only ever lives in the instance's ``__dict__`` (``HasProps.apply_theme``)."""
+    return self.__dict__.get("__themed_values__")
+
+
+def memoize_stable_defaults():
+    """Compute each Bokeh property's stable default once per class, not on every read.
+
+    Reading a property that was never set makes Bokeh (3.9) rebuild its default each time:
+    ``PropertyDescriptor._get_default`` -> ``themed_default`` -> ``prepare_value``, with the
+    value's validation, and first ``has_unstable_default`` (bokeh/bokeh#13174 cached only the
+    unstable ones).  The walks over the model graph (``Model.references``: Panel's
+    ``server_doc`` adds ~18 roots, removes and re-adds them, selects in each figure; then
+    ``Document.to_json``) read every reference-holding property of every model, ~1,000
+    models per dashboard session, so much of a session's server time went there
+    (docs/performance-app.md, session 10).
+
+    A default is *stable* when it is no callable or model factory (Bokeh's own test,
+    ``has_unstable_default``); such a default depends on the class alone (its
+    ``__overridden_defaults__``), unless the instance is themed for that property, which is
+    left to Bokeh.  Unstable defaults are left to Bokeh too (it keeps them per instance, and
+    serialises them).  The value returned is the one Bokeh would have built, so documents
+    and their JSON are unchanged (``tests/test_ui_logic.py`` compares them).  Also replaces
+    ``HasProps.themed_values`` by an equivalent without a failed attribute lookup.
+    Idempotent; undone by ``forget_stable_defaults``.  Returns True."""
+    from bokeh.core.has_props import HasProps
+    from bokeh.core.property.descriptors import PropertyDescriptor
+
+    if _ORIGINAL:
+        return True
+    original = PropertyDescriptor._get_default
+
+    def _get_default(self, obj):
+        themed = obj.__dict__.get("__themed_values__")
+        if themed is not None and self.name in themed:
+            return original(self, obj)
+        key = (id(self), obj.__class__)
+        try:
+            return _STABLE_DEFAULTS[key]
+        except KeyError:
+            pass
+        if key in _UNSTABLE:
+            return original(self, obj)
+        if self.has_unstable_default(obj):
+            _UNSTABLE.add(key)
+            return original(self, obj)
+        value = original(self, obj)
+        _STABLE_DEFAULTS[key] = value
+        return value
+
+    _ORIGINAL.update(get_default=original, themed_values=HasProps.themed_values)
+    PropertyDescriptor._get_default = _get_default
+    HasProps.themed_values = _themed_values
+    return True
+
+
+def forget_stable_defaults():
+    """Undo ``memoize_stable_defaults`` (the tests compare documents with and without it)."""
+    from bokeh.core.has_props import HasProps
+    from bokeh.core.property.descriptors import PropertyDescriptor
+
+    if _ORIGINAL:
+        PropertyDescriptor._get_default = _ORIGINAL["get_default"]
+        HasProps.themed_values = _ORIGINAL["themed_values"]
+        _ORIGINAL.clear()
+    _STABLE_DEFAULTS.clear()
+    _UNSTABLE.clear()
