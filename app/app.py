@@ -19,13 +19,16 @@ except ImportError:  # running from a checkout without `pip install -e .`
 import panel as pn  # noqa: E402
 
 from wgdash import capacity, create_app  # noqa: E402
-from wgdash._compat import local_stylesheets, memoize_stable_defaults, skip_session_validation  # noqa: E402
+from wgdash._compat import (lazy_serializer_references, local_stylesheets, memoize_stable_defaults,  # noqa: E402
+                            skip_session_validation)
 from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
 skip_session_validation()  # the tests validate the app's document instead (wgdash/_compat.py)
 if os.environ.get("WGDASH_MEMO_DEFAULTS", "1") != "0":
     memoize_stable_defaults()  # Bokeh's stable property defaults built once per class (wgdash/_compat.py)
+if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":
+    lazy_serializer_references()  # a message's model references made on demand (wgdash/_compat.py)
 theory.warm_up()
 prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
 _slot = capacity.admit_session()

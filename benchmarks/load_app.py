@@ -298,7 +298,29 @@ def measure_latency(srv, p, repeats=10):
     return out
 
 
+def chromium_cpu_s():
+    """CPU seconds (user + system) of every running Chromium process (browser, renderers,
+    GPU and utility processes), from /proc."""
+    total, tck = 0.0, os.sysconf("SC_CLK_TCK")
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            exe = open(f"/proc/{d}/cmdline", "rb").read().split(b"\0", 1)[0]
+            if b"chromium" not in exe:
+                continue
+            f = open(f"/proc/{d}/stat").read().rsplit(")", 1)[1].split()
+            total += (int(f[11]) + int(f[12])) / tck
+        except (OSError, IndexError, ValueError):
+            continue
+    return total
+
+
 def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
+    """Frames/s the page receives and draws, and the CPU time a frame costs: the server's
+    and all of Chromium's processes' (``cpu_ms_per_frame``).  With two cores the frame rate
+    cannot exceed 2 x 1000 / (their sum) (``fps_cpu_bound_2_cores``), however the work is
+    spread."""
     b = _browser(p)
     out = {}
     try:
@@ -319,13 +341,17 @@ def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
             page.locator(".wg-play button").first.click()
             page.wait_for_timeout(2000)     # warm-up
             f0 = page.evaluate("() => window.__wg.frames")
-            t0 = time.time()
+            t0, c_srv0, c_br0 = time.time(), srv.cpu_s(), chromium_cpu_s()
             page.wait_for_timeout(int(seconds * 1000))
             f1 = page.evaluate("() => window.__wg.frames")
-            dt = time.time() - t0
+            dt, c_srv1, c_br1 = time.time() - t0, srv.cpu_s(), chromium_cpu_s()
             tick_ms = float(page.locator(".wg-tick-ms").first.text_content())
             page.locator(".wg-play button").first.click()
-            out[str(n)] = {"fps": round((f1 - f0) / dt, 1), "server_ms_per_frame": tick_ms}
+            frames = max(f1 - f0, 1)
+            srv_ms, br_ms = 1e3 * (c_srv1 - c_srv0) / frames, 1e3 * (c_br1 - c_br0) / frames
+            out[str(n)] = {"fps": round((f1 - f0) / dt, 1), "server_ms_per_frame": tick_ms,
+                           "cpu_ms_per_frame": {"server": round(srv_ms, 1), "chromium": round(br_ms, 1)},
+                           "fps_cpu_bound_2_cores": round(2e3 / (srv_ms + br_ms), 1) if srv_ms + br_ms > 0 else None}
             ctx.close()
     finally:
         b.close()

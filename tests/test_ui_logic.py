@@ -304,23 +304,26 @@ def test_the_app_document_passes_bokehs_validation(session):
     assert len(issues.warning) == len(empty) <= 2
 
 
-def _doc_json(doc):
-    """The document's JSON with each binary buffer replaced by a hash of its bytes (the
-    buffers' own ids and addresses differ from one serialisation to the next)."""
+def _norm(o):
+    """``o`` with each binary buffer replaced by a hash of its bytes (the buffers' own ids and
+    addresses differ from one serialisation to the next)."""
     import hashlib
+
+    if type(o).__name__ == "Buffer":
+        return hashlib.sha1(bytes(o.data)).hexdigest()
+    if type(o).__name__ == "Serialized":
+        return _norm(o.content)
+    if isinstance(o, dict):
+        return {k: _norm(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_norm(v) for v in o]
+    return o
+
+
+def _doc_json(doc):
     import json
 
-    def norm(o):
-        if type(o).__name__ == "Buffer":
-            return hashlib.sha1(bytes(o.data)).hexdigest()
-        if type(o).__name__ == "Serialized":
-            return norm(o.content)
-        if isinstance(o, dict):
-            return {k: norm(v) for k, v in o.items()}
-        if isinstance(o, (list, tuple)):
-            return [norm(v) for v in o]
-        return o
-    return json.dumps(norm(doc.to_json()), sort_keys=True, default=repr)
+    return json.dumps(_norm(doc.to_json()), sort_keys=True, default=repr)
 
 
 def test_memoized_property_defaults_leave_the_app_document_unchanged(session):
@@ -384,6 +387,88 @@ def test_memoized_property_defaults_follow_classes_themes_and_set_values():
     assert HasProps.themed_values is bokeh_themed_values
 
 
+def _messages_text(doc, events):
+    """The PATCH-DOC messages Bokeh makes for ``events`` (content with each model id replaced
+    by its order of first appearance, and buffer hashes), and whether every model of ``doc``
+    is synced afterwards, as one text."""
+    import hashlib
+    import json
+    import re
+
+    from bokeh.protocol import Protocol
+
+    out = []
+    for ev in events:
+        msg = Protocol().create("PATCH-DOC", [ev])
+        out.append([_norm(msg.content), [hashlib.sha1(bytes(b.data)).hexdigest() for b in msg.buffers]])
+    out.append({m.id for m in doc.models.synced_references} == {m.id for m in doc.models})
+    text, seen = json.dumps(out, sort_keys=True, default=repr), {}
+    return re.sub(r'"id": "p\d+"', lambda m: seen.setdefault(m.group(0), f'"id": {len(seen)}'), text)
+
+
+def _events(doc, change):
+    events = []
+    doc.callbacks.on_change(events.append)
+    change()
+    doc.callbacks.remove_on_change(events.append)
+    return events
+
+
+def test_lazy_serializer_references_leave_patch_messages_unchanged(session):
+    """wgdash._compat.lazy_serializer_references (the served app's) makes the same PATCH-DOC
+    messages as Bokeh's own serializer: for a dashboard slider step (data of many sources,
+    spans, text) and for a change that brings a new model, which must then be sent whole and
+    count as synced.  The reference is Bokeh's own serializer on the same events."""
+    import numpy as np
+    from bokeh.core.serialization import Serializer
+    from bokeh.document import Document
+    from bokeh.models import ColumnDataSource, HoverTool, Range1d
+    from bokeh.plotting import figure
+    from panel.io.state import set_curdoc
+    from wgdash import _compat
+
+    def small(lazy):
+        (_compat.lazy_serializer_references if lazy else _compat.eager_serializer_references)()
+        doc = Document()
+        f = figure()
+        src = ColumnDataSource({"x": np.arange(5.0)})
+        r = f.line("x", "x", source=src)
+        doc.add_root(f)
+        doc.models.flush_synced()
+
+        def change():
+            src.data = {"x": 2 * np.arange(6.0)}
+            f.x_range = Range1d(0, 3)              # a new model
+            f.add_tools(HoverTool(renderers=[r]))  # a new model that refers to a synced one
+        return _messages_text(doc, _events(doc, change))
+
+    try:
+        plain, lazy = small(False), small(True)
+        assert plain == lazy and '"Range1d"' in plain and '"HoverTool"' in plain and plain.endswith("true]")
+        doc = Document()
+        with set_curdoc(doc):
+            session.server_doc(doc, title="lazy refs")
+            doc.models.flush_synced()                  # as after the browser's pull
+            P = session.dash.plots
+
+            def step():     # what a slider step changes: curves' data, a span, a note's text
+                for name in ("iso_selected", "iso_dry", "ks_T", "ratio_T", "gab"):
+                    src = P.sources[name]
+                    src.data = {k: 1.01 * np.asarray(v, dtype=float) for k, v in src.data.items()}
+                P.span_T3.location = 0.31
+                P.iso_note.text = "step"
+            events = _events(doc, step)
+        assert len(events) >= 7
+        _compat.eager_serializer_references()
+        plain = _messages_text(doc, events)
+        _compat.lazy_serializer_references()
+        assert _messages_text(doc, events) == plain
+        ser = Serializer(references=doc.models.synced_references)
+        assert isinstance(ser._references, _compat._LazyRefs) and dict.__len__(ser._references) == 0
+    finally:
+        _compat.eager_serializer_references()
+
+
 def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set(monkeypatch):
     from bokeh.settings import settings
     from wgdash._compat import skip_session_validation
@@ -397,3 +482,29 @@ def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set(monkeypa
         assert settings.perform_document_validation() is False
     finally:
         settings.perform_document_validation.unset_value()
+
+
+def test_the_live_frame_callback_counts_no_busy_event():
+    """wgdash.live.frame_callback runs the frames as a background callback of Panel's: no busy
+    event is open while a frame runs (Panel's default callback, the control here, opens one
+    per call), and it is still registered with Panel (which stops it with the session)."""
+    import asyncio
+
+    import panel as pn
+    from wgdash.live import frame_callback
+
+    seen = {"frame": [], "control": []}
+
+    async def main():
+        cbs = [frame_callback(lambda: seen["frame"].append(len(pn.state._busy_counter))),
+               pn.state.add_periodic_callback(lambda: seen["control"].append(len(pn.state._busy_counter)),
+                                              period=10)]
+        await asyncio.sleep(0.3)
+        for cb in cbs:
+            cb.stop()
+        return cbs[0]
+
+    cb = asyncio.run(main())
+    assert len(seen["frame"]) >= 3 and set(seen["frame"]) == {0}
+    assert len(seen["control"]) >= 3 and min(seen["control"]) >= 1     # the busy event the frames skip
+    assert cb._background and cb.period == 10

@@ -144,3 +144,70 @@ def forget_stable_defaults():
         _ORIGINAL.clear()
     _STABLE_DEFAULTS.clear()
     _UNSTABLE.clear()
+
+
+class _LazyRefs(dict):
+    """A ``Serializer``'s table of the references the browser already has, filled on demand.
+
+    Bokeh (3.9) builds ``{id(model): model.ref}`` for every synced model of the document
+    for every PATCH-DOC message (``Serializer.__init__``): ~1,200 ``Ref`` dicts per
+    message for the dashboard, 5-6 ms of the server's CPU per live frame on the 2-core
+    machine, though a frame's message refers to a handful of them.  This table keeps the
+    models by ``id`` and makes a model's ``ref`` only when the serializer asks for it; what
+    it answers is what Bokeh's dict would have held."""
+
+    __slots__ = ("_models",)
+
+    def __init__(self, models):
+        super().__init__()
+        self._models = {id(m): m for m in models}
+
+    def __contains__(self, key):
+        return dict.__contains__(self, key) or key in self._models
+
+    def get(self, key, default=None):
+        if dict.__contains__(self, key):
+            return dict.__getitem__(self, key)
+        model = self._models.get(key)
+        if model is None:
+            return default
+        ref = model.ref
+        dict.__setitem__(self, key, ref)
+        return ref
+
+    def __getitem__(self, key):
+        value = self.get(key, _MISSING)
+        if value is _MISSING:
+            raise KeyError(key)
+        return value
+
+
+_MISSING = object()
+_SERIALIZER_INIT = {}
+
+
+def lazy_serializer_references():
+    """Install ``_LazyRefs`` as the reference table of Bokeh's ``Serializer`` (idempotent;
+    undone by ``eager_serializer_references``).  Messages and their JSON are unchanged
+    (``tests/test_ui_logic.py``).  Returns True."""
+    from bokeh.core.serialization import Serializer
+
+    if _SERIALIZER_INIT:
+        return True
+    original = Serializer.__init__
+
+    def __init__(self, *, references=set(), deferred=True, check_circular=False):
+        original(self, references=(), deferred=deferred, check_circular=check_circular)
+        self._references = _LazyRefs(references)
+
+    _SERIALIZER_INIT["init"] = original
+    Serializer.__init__ = __init__
+    return True
+
+
+def eager_serializer_references():
+    """Undo ``lazy_serializer_references``."""
+    from bokeh.core.serialization import Serializer
+
+    if _SERIALIZER_INIT:
+        Serializer.__init__ = _SERIALIZER_INIT.pop("init")

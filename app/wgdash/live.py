@@ -28,6 +28,7 @@ from .measurepanel import MeasurePanel
 #: 27 ms tick ran every 50 ms.  Between frames a tick that finds the browser behind
 #: (backpressure) returns at once.
 PERIOD_MS = 10
+
 #: frames sent but not yet drawn by the browser before ticks pause (backpressure: a slow
 #: client never makes the server queue frames, so memory stays bounded)
 MAX_IN_FLIGHT = 2
@@ -35,6 +36,22 @@ MD_PHI_MAX = 0.89          # wetgran.md accepts phi <= 0.89
 TRACE_LEN = 400
 OBS_EVERY = 8              # frames per measurement window of the traces
 REF_EVERY = 10             # trace windows between moves of the theory reference lines
+
+
+def frame_callback(tick):
+    """The session's periodic frame callback, started: every PERIOD_MS, as a *background*
+    callback of Panel's, i.e. not counted in Panel's busy state.  Panel (1.9) otherwise adds
+    and removes a busy event around every call (a ``param`` update of ``state._busy_counter``
+    and ``state.busy`` with their watchers), 5-9 ms of the server's CPU per frame on the
+    2-core machine (docs/performance-app.md, session 10), for a busy indicator this app does
+    not show (``busy_indicator=None``).  Panel still registers it with the session, which
+    stops it when the session ends."""
+    cb = pn.state.add_periodic_callback(tick, period=PERIOD_MS, start=False)
+    cb._background = True      # PeriodicCallback(background=True), kept in Panel's registry
+    cb.start()
+    return cb
+
+
 CLUSTER_PALETTE = ["#d9d9d9"] + list(Category20_20)
 BOND_PALETTE = list(Viridis8)
 
@@ -388,7 +405,7 @@ class LivePanel:
             self.sent = self.acked
             setattr(self.play, LABEL, "Pause")
             if self.cb is None:
-                self.cb = pn.state.add_periodic_callback(self.tick, period=PERIOD_MS, start=True)
+                self.cb = frame_callback(self.tick)
             else:
                 self.cb.start()
         else:
