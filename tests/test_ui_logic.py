@@ -504,7 +504,13 @@ def test_the_live_frame_callback_counts_no_busy_event():
             cb.stop()
         return cbs[0]
 
-    cb = asyncio.run(main())
+    import threading
+
+    out = {}      # a loop of its own: the browser tests' sync Playwright keeps one running here
+    worker = threading.Thread(target=lambda: out.setdefault("cb", asyncio.run(main())))
+    worker.start()
+    worker.join(30)
+    cb = out["cb"]
     assert len(seen["frame"]) >= 3 and set(seen["frame"]) == {0}
     assert len(seen["control"]) >= 3 and min(seen["control"]) >= 1     # the busy event the frames skip
     assert cb._background and cb.period == 10
