@@ -21,7 +21,6 @@ The script prints a table of medians and one JSON document (also written to ``--
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -136,15 +135,11 @@ def main(argv=None):
             finally:
                 proc.terminate()
                 proc.wait(30)
-    result["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     print(f"{'page':<16} {'fresh [ms]':>11} {'cached [ms]':>12} {'HTML in, fresh / cached [ms]':>30}")
     for name, r in result["pages"].items():
         print(f"{name:<16} {r['fresh_median_ms']:>11} {r['cached_median_ms']:>12} "
               f"{r['html_fresh_median_ms']:>17} / {r['html_cached_median_ms']}")
-    text = json.dumps(result, indent=2)
-    print(text)
-    if a.out:
-        a.out.write_text(text)
+    L.emit(result, a.out)
 
 
 if __name__ == "__main__":

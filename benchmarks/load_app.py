@@ -517,11 +517,16 @@ def main(argv=None):
                                               a.render, t_start + 60.0 * min(a.max_minutes, 30.0))
     finally:
         srv.stop()
+    emit(result, a.out)
+
+
+def emit(result, out=None):
+    """Print ``result`` (with the load average at the end) as JSON, and write it to ``out``."""
     result["loadavg_end"] = [round(x, 2) for x in os.getloadavg()]
     text = json.dumps(result, indent=2)
     print(text)
-    if a.out:
-        a.out.write_text(text)
+    if out:
+        Path(out).write_text(text)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Small Panel-version shims."""
+"""Small shims for Panel and Bokeh: version differences, and work they repeat per session or per message."""
 import panel as pn
 
 #: Panel >= 1.8 calls a widget's caption ``label`` (``name`` is deprecated there).
@@ -66,7 +66,6 @@ def skip_session_validation(environ=None):
         return False
     settings.perform_document_validation.set_value(False)
     return True
-
 
 
 _STABLE_DEFAULTS = {}     # (descriptor id, class) -> the class's default, for defaults that never change
