@@ -27,7 +27,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import urllib.request
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -70,13 +69,8 @@ def serve(script: Path):
                              "--address", "127.0.0.1", f"--allow-websocket-origin=localhost:{port}"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     url = f"http://localhost:{port}/{script.stem}"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        try:
-            with urllib.request.urlopen(url, timeout=60):
-                return proc, url
-        except OSError:
-            time.sleep(0.5)
+    if L.wait_until_served(url):
+        return proc, url
     proc.terminate()
     raise RuntimeError(f"{script.name} did not start")
 

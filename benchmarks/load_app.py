@@ -111,6 +111,25 @@ def free_port():
         return s.getsockname()[1]
 
 
+def wait_until_served(url, seconds=120):
+    """Whether ``url`` answered 200 within ``seconds`` (a server that is starting)."""
+    deadline = time.time() + seconds
+    while time.time() < deadline:
+        try:
+            with urllib.request.urlopen(url, timeout=60) as r:
+                if r.status == 200:
+                    return True
+        except OSError:
+            time.sleep(0.5)
+    return False
+
+
+def proc_cpu_s(pid):
+    """CPU seconds (user + system) of process ``pid`` so far, from /proc."""
+    f = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+
+
 class Server:
     """``panel serve`` on 127.0.0.1 only (never another interface), with the given caps."""
 
@@ -132,15 +151,8 @@ class Server:
         self.proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT)
         self.url = f"http://localhost:{self.port}/app"
         assert "--address" in cmd and cmd[cmd.index("--address") + 1] == "127.0.0.1"   # loopback only
-        deadline = time.time() + 120
-        while time.time() < deadline:
-            try:
-                with urllib.request.urlopen(self.url, timeout=60) as r:
-                    if r.status == 200:
-                        return
-            except OSError:
-                time.sleep(0.5)
-        raise RuntimeError("server did not start")
+        if not wait_until_served(self.url):
+            raise RuntimeError("server did not start")
 
     def rss_mb(self):
         for line in open(f"/proc/{self.proc.pid}/status"):
@@ -149,8 +161,7 @@ class Server:
         return float("nan")
 
     def cpu_s(self):
-        f = open(f"/proc/{self.proc.pid}/stat").read().rsplit(")", 1)[1].split()
-        return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+        return proc_cpu_s(self.proc.pid)
 
     def log_text(self):
         self.log.flush()
@@ -301,16 +312,14 @@ def measure_latency(srv, p, repeats=10):
 def chromium_cpu_s():
     """CPU seconds (user + system) of every running Chromium process (browser, renderers,
     GPU and utility processes), from /proc."""
-    total, tck = 0.0, os.sysconf("SC_CLK_TCK")
+    total = 0.0
     for d in os.listdir("/proc"):
         if not d.isdigit():
             continue
         try:
             exe = open(f"/proc/{d}/cmdline", "rb").read().split(b"\0", 1)[0]
-            if b"chromium" not in exe:
-                continue
-            f = open(f"/proc/{d}/stat").read().rsplit(")", 1)[1].split()
-            total += (int(f[11]) + int(f[12])) / tck
+            if b"chromium" in exe:
+                total += proc_cpu_s(d)
         except (OSError, IndexError, ValueError):
             continue
     return total
