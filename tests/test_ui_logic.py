@@ -487,7 +487,7 @@ def test_session_validation_is_skipped_unless_bokeh_validate_doc_is_set(monkeypa
 def test_the_live_frame_callback_counts_no_busy_event():
     """wgdash.live.frame_callback runs the frames as a background callback of Panel's: no busy
     event is open while a frame runs (Panel's default callback, the control here, opens one
-    per call), and it is still registered with Panel (which stops it with the session)."""
+    per call), at the live panel's period."""
     import asyncio
 
     import panel as pn
