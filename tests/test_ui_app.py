@@ -217,6 +217,53 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     assert not errors, errors
 
 
+JS_MUTATION_WATCH = """() => {
+  const roots = [document];
+  const walk = (r) => { for (const el of r.querySelectorAll('*')) if (el.shadowRoot) { roots.push(el.shadowRoot); walk(el.shadowRoot); } };
+  walk(document);
+  const C = window.__wgmut = {};
+  const obs = new MutationObserver((ms) => { for (const m of ms) {
+    const t = m.target.nodeType == 1 ? m.target : m.target.parentElement;
+    const host = t && t.getRootNode().host;
+    const k = (t ? t.tagName.toLowerCase() : '?') + ' in ' + (host ? String(host.className).split(' ')[0] : 'document');
+    C[k] = (C[k] || 0) + 1; } });
+  for (const r of roots) obs.observe(r, {subtree: true, attributes: true, childList: true, characterData: true});
+  return roots.length;
+}"""
+
+
+def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url, errors):
+    """A live frame changes the canvas only: no glyph renderer rewrites its position
+    stylesheet (the paint shim's third part) and no trace legend rebuilds its DOM (legend
+    proxies), each of which made the browser recalculate the page's styles on every frame.
+    The control, with the shim's position part switched off in the page, sees the rewrites."""
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page.wait_for_timeout(500)
+    assert page.evaluate("() => window.__wg_paintshim") == "applied"
+    play = page.locator(".wg-play button").first
+
+    def frames(n_frames):
+        f0 = _frame(page)
+        page.evaluate(JS_MUTATION_WATCH)
+        play.click()
+        wait_changed(page, lambda: _frame(page) >= f0 + n_frames, False, timeout=60)
+        play.click()
+        wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
+        page.wait_for_timeout(500)
+        return page.evaluate("() => window.__wgmut")
+
+    t0 = len(cds(page, "sim_traces")["t"])
+    seen = frames(30)                           # >= 3 trace windows of 8 frames
+    assert len(cds(page, "sim_traces")["t"]) >= t0 + 3
+    assert not {k: v for k, v in seen.items() if "bk-GlyphRenderer" in k or "bk-Legend" in k}, seen
+    page.evaluate("() => { window.__wg_position_once = false; }")
+    seen = frames(10)
+    assert seen.get("style in bk-GlyphRenderer", 0) >= 10, seen
+    assert not errors, errors
+
+
 def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, errors, tmp_path):
     """Issue 12: "download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
     (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""

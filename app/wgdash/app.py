@@ -96,6 +96,10 @@ CSS = """
 .wg-readout-table td, .wg-readout-table th { padding: 1px 6px; border-bottom: 1px solid #eee; }
 .wg-val-table td, .wg-val-table th { padding: 2px 6px; border-bottom: 1px solid #ddd; }
 .wg-repro-table td, .wg-repro-table th { padding: 3px 6px; border-bottom: 1px solid #ddd; vertical-align: top; }
+/* square corners on the main card: with rounded ones (and the card's paint containment) the
+   compositor draws the whole card through an extra masked pass whenever anything in it
+   repaints, e.g. every live frame (docs/performance-app.md, session 11) */
+fast-card.pn-wrapper { border-radius: 0; }
 """
 
 

@@ -22,6 +22,7 @@ from wetgran.tolerances import LIVE_N_STEPS
 from . import capacity, prebuild
 from ._compat import LABEL, TextHTML, label
 from .measurepanel import MeasurePanel
+from .plots import add
 
 #: period of the live callback [ms].  Tornado skips the periods a callback overran, so the
 #: period must stay well below a frame's server time (27 ms at N = 2000): with 25 ms a
@@ -165,9 +166,12 @@ class LivePanel:
             tf = figure(height=175, sizing_mode="stretch_width", min_width=300, tools="pan,wheel_zoom,reset,save",
                         name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab, x_range=self.trace_x,
                         toolbar_location="right")
-            tf.line("t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
+            # legend entries drawn by proxies (plots.add): a legend whose renderers' sources
+            # change re-renders its DOM, every streamed window otherwise
+            add(tf, "line", "t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
             sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
-            tf.line("t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2, legend_label="theory")
+            add(tf, "line", "t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2,
+                legend_label="theory")
             tf.legend.location = "top_left"
             tf.legend.orientation = "horizontal"
             tf.legend.background_fill_alpha = 0.5

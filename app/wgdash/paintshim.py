@@ -1,7 +1,8 @@
-"""A browser-side shim that takes two avoidable costs out of every BokehJS repaint.
+"""A browser-side shim that takes three avoidable costs out of BokehJS repaints.
 
-BokehJS 3.9 does two things on every paint of every renderer that cost the dashboard
-about 20-30 ms of the browser's main thread per slider step (docs/performance-app.md):
+BokehJS 3.9 does these on every paint of every renderer; the first two cost the dashboard
+about 20-30 ms of the browser's main thread per slider step, the third about 10 % of the
+browser's CPU per live frame (docs/performance-app.md):
 
 1. Each scalar visual property (line colour, fill alpha, text font, ...) is first looked
    up as a CSS variable, ``getComputedStyle(el).getPropertyValue("--bk-...")``, which
@@ -10,12 +11,20 @@ about 20-30 ms of the browser's main thread per slider step (docs/performance-ap
    Panel's templates), so the lookup always returns "" and the model's value is used.
 2. Each renderer rewrites its ``:host`` position stylesheet (``InlineStyleSheet``) even
    when the text is the same, which dirties the styles again for the next lookup.
+3. A glyph renderer's position is its data's bounding box on screen, so the stylesheet
+   of a renderer whose data move (the live panel's discs and bridges, every frame) is new
+   on every paint: a style recalculation, layout and hit test of the page per frame, for
+   an element that is empty (a glyph is drawn on the canvas, not in its element).
 
-The shim answers (1) with "" at once (what the lookup returns on this page anyway) and
-makes (2) skip identical rewrites.  Both leave what is drawn unchanged.  It is applied
+The shim answers (1) with "" at once (what the lookup returns on this page anyway), makes
+(2) skip identical rewrites, and (3) positions an empty glyph-renderer element once, at
+its first paint (an element with content, e.g. a renderer's menu, is still positioned on
+every paint).  All leave what is drawn unchanged.  It is applied
 once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says whether it
 was applied ("applied", or why not), and it does nothing on a BokehJS without these
-internals.  Set ``WGDASH_PAINTSHIM=0`` to serve the app without it.
+internals.  Set ``WGDASH_PAINTSHIM=0`` to serve the app without it; in the page,
+``window.__wg_position_once = false`` turns (3) off (for side-by-side measurements,
+``benchmarks/live_frame_browser.py``).
 """
 from __future__ import annotations
 
@@ -37,6 +46,21 @@ if (window.__wg_paintshim === undefined) {
       SS.prototype._update = function (css) {
         if (this.el.textContent !== css) update.call(this, css);
       };
+      const GRV = req("models/renderers/glyph_renderer").GlyphRendererView;
+      if (GRV && GRV.prototype.update_position) {
+        const position = GRV.prototype.update_position;
+        GRV.prototype.update_position = function () {
+          if (this.__wg_positioned && window.__wg_position_once !== false) {
+            let empty = true;
+            for (const c of this.shadow_el.children) {
+              if (c.tagName !== "STYLE" && c.tagName !== "LINK") { empty = false; break; }
+            }
+            if (empty) return;
+          }
+          this.__wg_positioned = true;
+          position.call(this);
+        };
+      }
       return "applied";
     } catch (e) {
       return "not applied: " + e;
