@@ -168,6 +168,25 @@ def test_url_round_trip_and_clamping(page, app_url, errors):
     assert not errors, errors
 
 
+def test_url_shows_the_slider_values_rounded(page, app_url, errors):
+    """After key presses on the sliders the URL's values are the shown ones, not the browser
+    slider's float sums (0.30500000000000005 for T = 0.3 plus five steps of 0.001)."""
+    from urllib.parse import parse_qs, urlparse
+
+    open_app(page, app_url)
+    for css, key in (("wg-slider-T", "T"), ("wg-slider-phi", "phi"), ("wg-slider-s", "s_crit")):
+        ro0 = readout(page)
+        press_slider(page, css, "PageUp")
+        press_slider(page, css, "ArrowRight", times=3)
+        wait_changed(page, lambda: readout(page), ro0)
+        wait_true(page, lambda: key in parse_qs(urlparse(page.url).query), what=f"{key} in the URL")
+        page.wait_for_timeout(300)
+        text = parse_qs(urlparse(page.url).query)[key][0]
+        assert len(text.split(".")[-1]) <= 3, (key, text)      # the sliders' step is 0.001
+        assert float(text) == pytest.approx(float(readout(page)[{"T": "temperature"}.get(key, key)]), abs=1e-9)
+    assert not errors, errors
+
+
 def test_phi_bound_follows_s_crit(page, app_url, errors):
     open_app(page, app_url, "?s_crit=0.01&phi=0.06")
     press_slider(page, "wg-slider-s", "End")

@@ -65,6 +65,21 @@ def _arr(a):
     return np.ascontiguousarray(np.asarray(a, dtype=float))
 
 
+def _query_rounded(loc, key, value, step):
+    """Write ``value`` into the URL's query as ``key``, rounded to the slider ``step``'s decimals."""
+    try:
+        v = round(float(value), max(0, -math.floor(math.log10(step))))
+    except (TypeError, ValueError):
+        return
+    if loc.query_params.get(key) == v:
+        return
+    loc._syncing = True       # Panel's flag: do not set the synced widgets from this query change
+    try:
+        loc.update_query(**{key: repr(v)})
+    finally:
+        loc._syncing = False
+
+
 class Dashboard:
     """Widgets, figures and callbacks of one session.  No state is shared with other
     sessions except the read-only caches of :mod:`theory`."""
@@ -260,6 +275,12 @@ class Dashboard:
         loc.sync(self.phi_w, {"value": "phi"}, on_error=ignore)
         loc.sync(self.conv_w, {"value": "convention"}, on_error=ignore)
         loc.sync(self.sc_w, {"value": "self_consistent"}, on_error=ignore)
+        # the browser's slider adds its steps in floats (0.3 + 5 x 0.001 = 0.30500000000000005),
+        # and ``sync`` writes that into the URL; write the value to the step's precision instead
+        # (after sync's own watcher; not synced back: the widget holds the value already)
+        for w, key, step in ((self.s_w, "s_crit", th.S_STEP), (self.T_w, "T", th.T_STEP),
+                             (self.phi_w, "phi", th.PHI_STEP)):
+            w.param.watch(lambda e, key=key, step=step: _query_rounded(loc, key, e.new, step), "value")
 
 
     # ------------------------------------------------------------------ data
