@@ -144,9 +144,9 @@ def main(argv=None):
             names = list(VARIANTS)
             for r in range(a.rounds):
                 for v in (names if r % 2 == 0 else names[::-1]):
-                    c0, t0 = la.chromium_cpu_s(), time.time()
+                    c0, t0 = la.chromium_cpu(), time.time()
                     page.evaluate(f"() => window.__wgframes({json.dumps(VARIANTS[v])}, {a.frames})")
-                    res[v].append((1e3 * (la.chromium_cpu_s() - c0) / a.frames, 1e3 * (time.time() - t0) / a.frames))
+                    res[v].append((1e3 * la.chromium_cpu_since(c0) / a.frames, 1e3 * (time.time() - t0) / a.frames))
             b.close()
     finally:
         srv.stop()
@@ -163,7 +163,8 @@ def main(argv=None):
                               "ratio_to_as_served": round(ratio, 3), "wall_ms_per_frame": round(wall, 1)}
         print(f"{v:24s} {statistics.median(cpu):14.1f} ({min(cpu):.1f}-{max(cpu):.1f}) {ratio:12.3f} {wall:14.1f}")
     print("DOM mutations per frame (as served):", json.dumps(mutations))
-    la.emit(out, a.out) if a.out else None
+    if a.out:
+        la.emit(out, a.out)
 
 
 if __name__ == "__main__":

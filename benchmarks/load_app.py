@@ -309,20 +309,27 @@ def measure_latency(srv, p, repeats=10):
     return out
 
 
-def chromium_cpu_s():
-    """CPU seconds (user + system) of every running Chromium process (browser, renderers,
-    GPU and utility processes), from /proc."""
-    total = 0.0
+def chromium_cpu():
+    """CPU seconds (user + system) so far of every running Chromium process (browser,
+    renderers, GPU and utility processes), by pid, from /proc."""
+    out = {}
     for d in os.listdir("/proc"):
         if not d.isdigit():
             continue
         try:
             exe = open(f"/proc/{d}/cmdline", "rb").read().split(b"\0", 1)[0]
             if b"chromium" in exe:
-                total += proc_cpu_s(d)
+                out[int(d)] = proc_cpu_s(d)
         except (OSError, IndexError, ValueError):
             continue
-    return total
+    return out
+
+
+def chromium_cpu_since(before):
+    """Chromium's CPU seconds since ``before`` (a :func:`chromium_cpu` reading): the growth of
+    the processes still running and all of the new ones.  (A total of all processes would
+    drop when one exits in between; the exited one's last seconds are lost instead.)"""
+    return sum(c - before.get(pid, 0.0) for pid, c in chromium_cpu().items())
 
 
 def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
@@ -350,14 +357,14 @@ def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
             page.locator(".wg-play button").first.click()
             page.wait_for_timeout(2000)     # warm-up
             f0 = page.evaluate("() => window.__wg.frames")
-            t0, c_srv0, c_br0 = time.time(), srv.cpu_s(), chromium_cpu_s()
+            t0, c_srv0, c_br0 = time.time(), srv.cpu_s(), chromium_cpu()
             page.wait_for_timeout(int(seconds * 1000))
             f1 = page.evaluate("() => window.__wg.frames")
-            dt, c_srv1, c_br1 = time.time() - t0, srv.cpu_s(), chromium_cpu_s()
+            dt, c_srv1, br_s = time.time() - t0, srv.cpu_s(), chromium_cpu_since(c_br0)
             tick_ms = float(page.locator(".wg-tick-ms").first.text_content())
             page.locator(".wg-play button").first.click()
             frames = max(f1 - f0, 1)
-            srv_ms, br_ms = 1e3 * (c_srv1 - c_srv0) / frames, 1e3 * (c_br1 - c_br0) / frames
+            srv_ms, br_ms = 1e3 * (c_srv1 - c_srv0) / frames, 1e3 * br_s / frames
             out[str(n)] = {"fps": round((f1 - f0) / dt, 1), "server_ms_per_frame": tick_ms,
                            "cpu_ms_per_frame": {"server": round(srv_ms, 1), "chromium": round(br_ms, 1)},
                            "fps_cpu_bound_2_cores": round(2e3 / (srv_ms + br_ms), 1) if srv_ms + br_ms > 0 else None}
