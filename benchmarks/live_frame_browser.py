@@ -20,6 +20,9 @@ Variants, alternated in one page (order reversed every other round):
 * ``rounded card``: the main card's rounded corners back (4 px, Panel's Fast default);
 * ``both``: both of these, the browser's side of a frame before session 11.
 
+With ``--parts``, the variants hide parts of the live figure instead: the discs' outlines
+(``line_alpha`` 0), the bridges, the discs, both.
+
 Prints the median Chromium CPU (all processes, from /proc) per frame and its ratio to
 ``as served`` in the same round, and, for ``as served``, the DOM mutations per frame
 (stylesheet rewrites, legend rebuilds) seen by a MutationObserver on every shadow root.
@@ -38,6 +41,9 @@ import load_app as la  # noqa: E402
 
 OBS_EVERY = 8       # app/wgdash/live.py
 VARIANTS = {"as served": "", "position every paint": "pos", "rounded card": "radius", "both": "pos radius"}
+#: --parts: what the live figure's parts cost (hidden in the page, as served otherwise)
+PARTS = {"as served": "", "disc outlines off": "nooutline", "bridges hidden": "nobridges",
+         "discs hidden": "nodiscs", "discs and bridges hidden": "nodiscs nobridges"}
 
 JS_SETUP = """(obsEvery) => {
   const doc = Bokeh.documents[0];
@@ -64,8 +70,12 @@ JS_SETUP = """(obsEvery) => {
   const style = document.createElement('style'); document.head.appendChild(style);
   const raf2 = () => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
   let t = 0;
+  const fig = get('fig_sim'), circ = fig.renderers[0], line = fig.renderers[1];
   window.__wgframes = async (variant, frames) => {
     window.__wg_position_once = !variant.includes('pos');
+    circ.glyph.line_alpha = variant.includes('nooutline') ? 0 : 1;
+    circ.visible = !variant.includes('nodiscs');
+    line.visible = !variant.includes('nobridges');
     style.textContent = variant.includes('radius') ? 'fast-card.pn-wrapper { border-radius: 4px !important; }' : '';
     await raf2();
     for (let i = 0; i < frames; i++) {
@@ -111,12 +121,14 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=100, help="discs (a multiple of 100, 100-2000)")
     ap.add_argument("--rounds", type=int, default=4)
     ap.add_argument("--frames", type=int, default=120, help="frames per variant and round")
+    ap.add_argument("--parts", action="store_true", help="hide parts of the live figure instead")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
     srv = la.Server()
-    res = {v: [] for v in VARIANTS}
+    variants = PARTS if a.parts else VARIANTS
+    res = {v: [] for v in variants}
     try:
         with sync_playwright() as p:
             b = la._browser(p)
@@ -141,11 +153,11 @@ def main(argv=None):
             assert page.evaluate("() => window.__wg_paintshim") == "applied"
             page.evaluate("() => window.__wgframes('', 30)")           # warm-up
             mutations = page.evaluate(JS_MUTATIONS, 60)
-            names = list(VARIANTS)
+            names = list(variants)
             for r in range(a.rounds):
                 for v in (names if r % 2 == 0 else names[::-1]):
                     c0, t0 = la.chromium_cpu(), time.time()
-                    page.evaluate(f"() => window.__wgframes({json.dumps(VARIANTS[v])}, {a.frames})")
+                    page.evaluate(f"() => window.__wgframes({json.dumps(variants[v])}, {a.frames})")
                     res[v].append((1e3 * la.chromium_cpu_since(c0) / a.frames, 1e3 * (time.time() - t0) / a.frames))
             b.close()
     finally:
