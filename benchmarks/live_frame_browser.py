@@ -17,8 +17,11 @@ Variants, alternated in one page (order reversed every other round):
 * ``position every paint``: the paint shim's third part off (``window.__wg_position_once =
   false``: every glyph renderer rewrites its position stylesheet on every paint, as
   BokehJS does);
+* ``index every change``: the shim's fourth part off (``window.__wg_lazy_index = false``:
+  every glyph builds its spatial index on every data change, as BokehJS does);
 * ``rounded card``: the main card's rounded corners back (4 px, Panel's Fast default);
-* ``both``: both of these, the browser's side of a frame before session 11.
+* ``all three``: the browser's side of a frame before session 11 (but for the trace
+  legends, now drawn by proxies).
 
 With ``--parts``, the variants hide parts of the live figure instead: the discs' outlines
 (``line_alpha`` 0), the bridges, the discs, both.
@@ -40,7 +43,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import load_app as la  # noqa: E402
 
 OBS_EVERY = 8       # app/wgdash/live.py
-VARIANTS = {"as served": "", "position every paint": "pos", "rounded card": "radius", "both": "pos radius"}
+VARIANTS = {"as served": "", "position every paint": "pos", "index every change": "idx", "rounded card": "radius",
+            "all three": "pos idx radius"}
 #: --parts: what the live figure's parts cost (hidden in the page, as served otherwise)
 PARTS = {"as served": "", "disc outlines off": "nooutline", "bridges hidden": "nobridges",
          "discs hidden": "nodiscs", "discs and bridges hidden": "nodiscs nobridges"}
@@ -73,6 +77,7 @@ JS_SETUP = """(obsEvery) => {
   const fig = get('fig_sim'), circ = fig.renderers[0], line = fig.renderers[1];
   window.__wgframes = async (variant, frames) => {
     window.__wg_position_once = !variant.includes('pos');
+    window.__wg_lazy_index = !variant.includes('idx');
     circ.glyph.line_alpha = variant.includes('nooutline') ? 0 : 1;
     circ.visible = !variant.includes('nodiscs');
     line.visible = !variant.includes('nobridges');

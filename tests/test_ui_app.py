@@ -283,6 +283,52 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
     assert not errors, errors
 
 
+JS_SIM_VIEWS = """() => {
+  const views = [];
+  const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
+    for (const c of (v.child_views ?? [])) walk(c);
+    if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
+  for (const v of Object.values(Bokeh.index)) walk(v);
+  const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
+  const out = {};
+  for (const [m, rv] of plot.renderer_views) if (rv.glyph) out[m.glyph.type] = rv.glyph._index != null;
+  return out;
+}"""
+
+
+JS_TOOLTIP_SHOWN = """(label) => { const all = []; const walk = (r) => { for (const el of r.querySelectorAll('*'))
+  { all.push(el); if (el.shadowRoot) walk(el.shadowRoot); } }; walk(document);
+  return all.some(e => e.classList && e.classList.contains('bk-Tooltip') && getComputedStyle(e).display !== 'none'
+                  && (e.shadowRoot ? e.shadowRoot.textContent : e.textContent).includes(label)); }"""
+
+
+def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url, errors):
+    """The paint shim's lazy index: while the simulation plays, the bridges' glyph (read by
+    no tool) builds no spatial index, the discs' glyph (culling, hover) does, and hovering a
+    disc still shows its tooltip."""
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    play = page.locator(".wg-play button").first
+    play.click()
+    wait_changed(page, lambda: _frame(page) >= 10, False, timeout=60)
+    play.click()
+    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
+    page.wait_for_timeout(500)
+    built = page.evaluate(JS_SIM_VIEWS)
+    assert built == {"Circle": True, "Line": False}, built
+    # hover a disc: the middle of the (dense, phi = 0.8) box
+    fig = page.evaluate("""() => { const all = []; const walk = (r) => { for (const el of r.querySelectorAll('*'))
+        { all.push(el); if (el.shadowRoot) walk(el.shadowRoot); } }; walk(document);
+        const c = all.filter(e => e.tagName == 'CANVAS' && e.width >= 250 && e.width == e.height)[0].getBoundingClientRect();
+        return [c.x + c.width / 2, c.y + c.height / 2]; }""")
+    assert not page.evaluate(JS_TOOLTIP_SHOWN, "bonds:")
+    page.mouse.move(fig[0] - 3, fig[1] - 3)
+    page.mouse.move(fig[0], fig[1])
+    wait_true(page, lambda: page.evaluate(JS_TOOLTIP_SHOWN, "bonds:"), what="disc tooltip")
+    assert not errors, errors
+
+
 def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, errors, tmp_path):
     """Issue 12: "download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
     (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""

@@ -1,8 +1,8 @@
-"""A browser-side shim that takes three avoidable costs out of BokehJS repaints.
+"""A browser-side shim that takes four avoidable costs out of BokehJS repaints.
 
-BokehJS 3.9 does these on every paint of every renderer; the first two cost the dashboard
-about 20-30 ms of the browser's main thread per slider step, the third about 10 % of the
-browser's CPU per live frame (docs/performance-app.md):
+BokehJS 3.9 does these on every paint or data change of every renderer; the first two cost
+the dashboard about 20-30 ms of the browser's main thread per slider step, the third and
+fourth about 10 % and 6 % of the browser's CPU per live frame (docs/performance-app.md):
 
 1. Each scalar visual property (line colour, fill alpha, text font, ...) is first looked
    up as a CSS variable, ``getComputedStyle(el).getPropertyValue("--bk-...")``, which
@@ -15,16 +15,22 @@ browser's CPU per live frame (docs/performance-app.md):
    of a renderer whose data move (the live panel's discs and bridges, every frame) is new
    on every paint: a style recalculation, layout and hit test of the page per frame, for
    an element that is empty (a glyph is drawn on the canvas, not in its element).
+4. Each glyph builds a spatial index of its data whenever the data change, also where
+   nothing asks for it: the live panel's 12,000 bridge points every frame, while only
+   hover and selection tools, viewport culling and data ranges read it; and each plot
+   reads all its renderers' bounds (from the index) on every paint after a data change,
+   to update its ``DataRange1d``'s, also when it has none.
 
 The shim answers (1) with "" at once (what the lookup returns on this page anyway), makes
 (2) skip identical rewrites, and (3) positions an empty glyph-renderer element once, at
 its first paint (an element with content, e.g. a renderer's menu, is still positioned on
-every paint).  All leave what is drawn unchanged.  It is applied
+every paint), and (4) builds the index on its first read after a change instead and skips
+the bounds of a plot whose ranges are all ``Range1d``'s.  All leave what is drawn unchanged.  It is applied
 once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says whether it
 was applied ("applied", or why not), and it does nothing on a BokehJS without these
 internals.  Set ``WGDASH_PAINTSHIM=0`` to serve the app without it; in the page,
-``window.__wg_position_once = false`` turns (3) off (for side-by-side measurements,
-``benchmarks/live_frame_browser.py``).
+``window.__wg_position_once = false`` turns (3) off and ``window.__wg_lazy_index = false``
+(4) (for side-by-side measurements, ``benchmarks/live_frame_browser.py``).
 """
 from __future__ import annotations
 
@@ -60,6 +66,42 @@ if (window.__wg_paintshim === undefined) {
           this.__wg_positioned = true;
           position.call(this);
         };
+      }
+      const GV = req("models/glyphs/glyph").GlyphView;
+      const index = GV && Object.getOwnPropertyDescriptor(GV.prototype, "index");
+      if (GV && GV.prototype.index_data && index && index.get) {
+        const build = GV.prototype.index_data;
+        GV.prototype.index_data = function () {
+          if (window.__wg_lazy_index === false) return build.call(this);
+          this._index = null;
+          this.__wg_index_stale = true;
+        };
+        Object.defineProperty(GV.prototype, "index", {
+          configurable: true,
+          get() {
+            if (this.__wg_index_stale) {
+              this.__wg_index_stale = false;
+              build.call(this);
+            }
+            return index.get.call(this);
+          },
+        });
+        // the index's main reader: every paint after a data change, a plot computes all its
+        // renderers' bounds for its DataRange1d's -- also when it has none (Range1d only)
+        const RM = req("models/plots/range_manager").RangeManager;
+        const DR = req("models/ranges/data_range1d").DataRange1d;
+        if (RM && DR && RM.prototype._update_dataranges) {
+          const update = RM.prototype._update_dataranges;
+          RM.prototype._update_dataranges = function (frame) {
+            if (window.__wg_lazy_index !== false) {
+              let auto = false;
+              for (const [, r] of frame.x_ranges) if (r instanceof DR) { auto = true; break; }
+              if (!auto) for (const [, r] of frame.y_ranges) if (r instanceof DR) { auto = true; break; }
+              if (!auto) return;     // nothing to update (the rest is about DataRange1d's follow)
+            }
+            update.call(this, frame);
+          };
+        }
       }
       return "applied";
     } catch (e) {
