@@ -129,6 +129,10 @@ def main(argv=None):
     ap.add_argument("--parts", action="store_true", help="hide parts of the live figure instead")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
+    if a.n % 100 or not 100 <= a.n <= 2000:
+        ap.error(f"--n must be a multiple of 100 from 100 to 2000 (the live panel's N slider), not {a.n}")
+    if a.rounds < 1 or a.frames < 1:
+        ap.error("--rounds and --frames must be at least 1")
     from playwright.sync_api import sync_playwright
 
     srv = la.Server()
