@@ -223,7 +223,6 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
     assert cds(page, "sim_discs")["x"] != x0
     page.wait_for_timeout(1500)
-    page.screenshot(path=str(ARTIFACTS / "app-live.png"), full_page=True)
     assert len(cds(page, "sim_traces")["t"]) > 0
     page.locator(".wg-play button").first.click()
     wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
@@ -233,6 +232,9 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     page.wait_for_timeout(1500)
     assert _frame(page) == f1
     assert cds(page, "sim_discs")["x"] == x1
+    # the full-page screenshot resizes the viewport twice (Playwright), so it is taken once
+    # paused: a pause click right after it went unanswered once in CI (session 11)
+    page.screenshot(path=str(ARTIFACTS / "app-live.png"), full_page=True)
     assert not errors, errors
 
 
