@@ -142,16 +142,7 @@ def main(argv=None):
         with sync_playwright() as p:
             b = la._browser(p)
             page = b.new_context(viewport={"width": 1500, "height": 1100}).new_page()
-            la.open_app(page, srv.url)
-            page.locator(".bk-tab", has_text="Live simulation").first.click()
-            handle = page.locator(".wg-slider-N .noUi-handle").first
-            handle.focus()
-            handle.press("Home")
-            for _ in range((a.n - 100) // 100):
-                handle.press("ArrowRight")
-            page.wait_for_function(f"() => {{ const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
-                                   f" const v = d instanceof Map ? d.get('x') : d['x']; return v.length === {a.n}; }}",
-                                   timeout=30_000)
+            la.open_live(page, srv.url, a.n)
             play = page.locator(".wg-play button").first
             play.click()
             page.wait_for_timeout(3000)

@@ -332,6 +332,20 @@ def chromium_cpu_since(before):
     return sum(c - before.get(pid, 0.0) for pid, c in chromium_cpu().items())
 
 
+def open_live(page, url, n):
+    """Open the app on its live tab with an ``n``-disc simulation (a multiple of 100) built."""
+    open_app(page, url)
+    page.locator(".bk-tab", has_text="Live simulation").first.click()
+    handle = page.locator(".wg-slider-N .noUi-handle").first
+    handle.focus()
+    handle.press("Home")
+    for _ in range((n - 100) // 100):
+        handle.press("ArrowRight")
+    page.wait_for_function(f"() => {{ const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
+                           f" const v = d instanceof Map ? d.get('x') : d['x']; return v.length === {n}; }}",
+                           timeout=30_000)
+
+
 def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
     """Frames/s the page receives and draws, and the CPU time a frame costs: the server's
     and all of Chromium's processes' (``cpu_ms_per_frame``).  With two cores the frame rate
@@ -343,16 +357,7 @@ def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
         for n in ns:
             ctx = b.new_context(viewport={"width": 1500, "height": 1100})
             page = ctx.new_page()
-            open_app(page, srv.url)
-            page.locator(".bk-tab", has_text="Live simulation").first.click()
-            handle = page.locator(".wg-slider-N .noUi-handle").first
-            handle.focus()
-            handle.press("Home")
-            for _ in range((n - 100) // 100):
-                handle.press("ArrowRight")
-            page.wait_for_function(f"() => {{ const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
-                                   f" const v = d instanceof Map ? d.get('x') : d['x']; return v.length === {n}; }}",
-                                   timeout=30_000)
+            open_live(page, srv.url, n)
             page.evaluate(JS_PROBE)
             page.locator(".wg-play button").first.click()
             page.wait_for_timeout(2000)     # warm-up
