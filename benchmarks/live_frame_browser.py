@@ -20,7 +20,9 @@ Variants, alternated in one page (order reversed every other round):
 * ``index every change``: the shim's fourth part off (``window.__wg_lazy_index = false``:
   every glyph builds its spatial index on every data change, as BokehJS does);
 * ``rounded card``: the main card's rounded corners back (4 px, Panel's Fast default);
-* ``all three``: the browser's side of a frame before session 11 (but for the trace
+* ``circles one by one``: the shim's fifth part off (``window.__wg_batch_circles = false``:
+  each disc filled and stroked on its own, as BokehJS does);
+* ``all four``: the browser's side of a frame before session 11 (but for the trace
   legends, now drawn by proxies).
 
 With ``--parts``, the variants hide parts of the live figure instead: the discs' outlines
@@ -40,11 +42,13 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import load_app as la  # noqa: E402
+import pagejs  # noqa: E402  (the JS the browser tests use too)
 
 OBS_EVERY = 8       # app/wgdash/live.py
-VARIANTS = {"as served": "", "position every paint": "pos", "index every change": "idx", "rounded card": "radius",
-            "all three": "pos idx radius"}
+VARIANTS = {"as served": "", "circles one by one": "nobatch", "position every paint": "pos",
+            "index every change": "idx", "rounded card": "radius", "all four": "pos idx radius nobatch"}
 #: --parts: what the live figure's parts cost (hidden in the page, as served otherwise)
 PARTS = {"as served": "", "disc outlines off": "nooutline", "bridges hidden": "nobridges",
          "discs hidden": "nodiscs", "discs and bridges hidden": "nodiscs nobridges"}
@@ -78,6 +82,7 @@ JS_SETUP = """(obsEvery) => {
   window.__wgframes = async (variant, frames) => {
     window.__wg_position_once = !variant.includes('pos');
     window.__wg_lazy_index = !variant.includes('idx');
+    window.__wg_batch_circles = !variant.includes('nobatch');
     circ.glyph.line_alpha = variant.includes('nooutline') ? 0 : 1;
     circ.visible = !variant.includes('nodiscs');
     line.visible = !variant.includes('nobridges');
@@ -103,19 +108,9 @@ JS_SETUP = """(obsEvery) => {
 }"""
 
 JS_MUTATIONS = """async (frames) => {
-  const roots = [document];
-  const walk = (r) => { for (const el of r.querySelectorAll('*')) if (el.shadowRoot) { roots.push(el.shadowRoot); walk(el.shadowRoot); } };
-  walk(document);
-  const C = {};
-  const obs = new MutationObserver((ms) => { for (const m of ms) {
-    const t = m.target.nodeType == 1 ? m.target : m.target.parentElement;
-    const host = t && t.getRootNode().host;
-    const k = m.type + ' ' + (m.attributeName || '') + ' ' + (t ? t.tagName.toLowerCase() : '?') +
-              ' in ' + (host ? String(host.className).split(' ')[0] : 'document');
-    C[k] = (C[k] || 0) + 1; } });
-  for (const r of roots) obs.observe(r, {subtree: true, attributes: true, childList: true, characterData: true});
   await window.__wgframes('', frames);
-  obs.disconnect();
+  window.__wgmutobs.disconnect();
+  const C = window.__wgmut;
   for (const k in C) C[k] = Math.round(1000 * C[k] / frames) / 1000;
   return C;
 }"""
@@ -127,6 +122,7 @@ def main(argv=None):
     ap.add_argument("--rounds", type=int, default=4)
     ap.add_argument("--frames", type=int, default=120, help="frames per variant and round")
     ap.add_argument("--parts", action="store_true", help="hide parts of the live figure instead")
+    ap.add_argument("--only", default=None, help="comma-separated variant names to run (with 'as served')")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     if a.n % 100 or not 100 <= a.n <= 2000:
@@ -137,6 +133,11 @@ def main(argv=None):
 
     srv = la.Server()
     variants = PARTS if a.parts else VARIANTS
+    if a.only:
+        keep = {"as served", *(v.strip() for v in a.only.split(","))}
+        if unknown := keep - set(variants):
+            ap.error(f"--only: unknown variants {sorted(unknown)}; choose from {sorted(variants)}")
+        variants = {k: v for k, v in variants.items() if k in keep}
     res = {v: [] for v in variants}
     try:
         with sync_playwright() as p:
@@ -152,6 +153,7 @@ def main(argv=None):
             setup = page.evaluate(JS_SETUP, OBS_EVERY)
             assert page.evaluate("() => window.__wg_paintshim") == "applied"
             page.evaluate("() => window.__wgframes('', 30)")           # warm-up
+            page.evaluate(pagejs.MUTATION_WATCH)
             mutations = page.evaluate(JS_MUTATIONS, 60)
             names = list(variants)
             for r in range(a.rounds):

@@ -10,6 +10,8 @@ import sys
 import numpy as np
 import pytest
 
+import pagejs
+
 from test_ui_support import (ARTIFACTS, CDN_FAILURES, cds, console_watch, free_port, model_prop, open_app,
                              press_slider, readout, start_server, stop_server, text_of, wait_changed, wait_true,
                              write_synthetic_results)
@@ -170,10 +172,14 @@ def test_url_round_trip_and_clamping(page, app_url, errors):
 
 def test_url_shows_the_slider_values_rounded(page, app_url, errors):
     """After key presses on the sliders the URL's values are the shown ones, not the browser
-    slider's float sums (0.30500000000000005 for T = 0.3 plus five steps of 0.001)."""
+    slider's float sums (0.30500000000000005 for T = 0.3 plus five steps of 0.001), and no
+    URL on the way showed such a sum either (each is a browser history entry: session 11's
+    fix wrote the sum first and then the rounded value)."""
     from urllib.parse import parse_qs, urlparse
 
     open_app(page, app_url)
+    page.evaluate("""() => { window.__wgurls = []; const push = history.pushState;
+      history.pushState = function (s, t, u) { window.__wgurls.push(String(u)); return push.apply(this, arguments); }; }""")
     for css, key in (("wg-slider-T", "T"), ("wg-slider-phi", "phi"), ("wg-slider-s", "s_crit")):
         ro0 = readout(page)
         press_slider(page, css, "PageUp")
@@ -184,6 +190,11 @@ def test_url_shows_the_slider_values_rounded(page, app_url, errors):
         text = parse_qs(urlparse(page.url).query)[key][0]
         assert len(text.split(".")[-1]) <= 3, (key, text)      # the sliders' step is 0.001
         assert float(text) == pytest.approx(float(readout(page)[{"T": "temperature"}.get(key, key)]), abs=1e-9)
+    urls = page.evaluate("() => window.__wgurls")
+    assert len(urls) >= 3, urls
+    for u in urls:
+        q = parse_qs(urlparse(u).query)
+        assert all(len(q[k][0].split(".")[-1]) <= 3 for k in ("T", "phi", "s_crit") if k in q), u
     assert not errors, errors
 
 
@@ -238,21 +249,6 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     assert not errors, errors
 
 
-JS_MUTATION_WATCH = """() => {
-  const roots = [document];
-  const walk = (r) => { for (const el of r.querySelectorAll('*')) if (el.shadowRoot) { roots.push(el.shadowRoot); walk(el.shadowRoot); } };
-  walk(document);
-  const C = window.__wgmut = {};
-  const obs = new MutationObserver((ms) => { for (const m of ms) {
-    const t = m.target.nodeType == 1 ? m.target : m.target.parentElement;
-    const host = t && t.getRootNode().host;
-    const k = (t ? t.tagName.toLowerCase() : '?') + ' in ' + (host ? String(host.className).split(' ')[0] : 'document');
-    C[k] = (C[k] || 0) + 1; } });
-  for (const r of roots) obs.observe(r, {subtree: true, attributes: true, childList: true, characterData: true});
-  return roots.length;
-}"""
-
-
 def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url, errors):
     """A live frame changes the canvas only: no glyph renderer rewrites its position
     stylesheet (the paint shim's third part) and no trace legend rebuilds its DOM (legend
@@ -267,7 +263,7 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
 
     def frames(n_frames):
         f0 = _frame(page)
-        page.evaluate(JS_MUTATION_WATCH)
+        page.evaluate(pagejs.MUTATION_WATCH)
         play.click()
         wait_changed(page, lambda: _frame(page) >= f0 + n_frames, False, timeout=60)
         play.click()
@@ -281,7 +277,7 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
     assert not {k: v for k, v in seen.items() if "bk-GlyphRenderer" in k or "bk-Legend" in k}, seen
     page.evaluate("() => { window.__wg_position_once = false; }")
     seen = frames(10)
-    assert seen.get("style in bk-GlyphRenderer", 0) >= 10, seen
+    assert sum(v for k, v in seen.items() if k.endswith(" style in bk-GlyphRenderer")) >= 10, seen
     assert not errors, errors
 
 
@@ -296,12 +292,6 @@ JS_SIM_VIEWS = """() => {
   for (const [m, rv] of plot.renderer_views) if (rv.glyph) out[m.glyph.type] = rv.glyph._index != null;
   return out;
 }"""
-
-
-JS_TOOLTIP_SHOWN = """(label) => { const all = []; const walk = (r) => { for (const el of r.querySelectorAll('*'))
-  { all.push(el); if (el.shadowRoot) walk(el.shadowRoot); } }; walk(document);
-  return all.some(e => e.classList && e.classList.contains('bk-Tooltip') && getComputedStyle(e).display !== 'none'
-                  && (e.shadowRoot ? e.shadowRoot.textContent : e.textContent).includes(label)); }"""
 
 
 def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url, errors):
@@ -320,14 +310,79 @@ def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url
     built = page.evaluate(JS_SIM_VIEWS)
     assert built == {"Circle": True, "Line": False}, built
     # hover a disc: the middle of the (dense, phi = 0.8) box
-    fig = page.evaluate("""() => { const all = []; const walk = (r) => { for (const el of r.querySelectorAll('*'))
-        { all.push(el); if (el.shadowRoot) walk(el.shadowRoot); } }; walk(document);
-        const c = all.filter(e => e.tagName == 'CANVAS' && e.width >= 250 && e.width == e.height)[0].getBoundingClientRect();
-        return [c.x + c.width / 2, c.y + c.height / 2]; }""")
-    assert not page.evaluate(JS_TOOLTIP_SHOWN, "bonds:")
+    box = page.evaluate(pagejs.SIM_CANVAS_BOX)
+    fig = [box["x"] + box["width"] / 2, box["y"] + box["height"] / 2]
+    assert not page.evaluate(pagejs.TOOLTIP_SHOWN, "bonds:")
     page.mouse.move(fig[0] - 3, fig[1] - 3)
     page.mouse.move(fig[0], fig[1])
-    wait_true(page, lambda: page.evaluate(JS_TOOLTIP_SHOWN, "bonds:"), what="disc tooltip")
+    wait_true(page, lambda: page.evaluate(pagejs.TOOLTIP_SHOWN, "bonds:"), what="disc tooltip")
+    assert not errors, errors
+
+
+JS_REPAINT_DISCS = """async (batch) => {
+  window.__wg_batch_circles = batch;
+  const views = [];
+  const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
+    for (const c of (v.child_views ?? [])) walk(c);
+    if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
+  for (const v of Object.values(Bokeh.index)) walk(v);
+  const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
+  const P = CanvasRenderingContext2D.prototype, fill = P.fill, stroke = P.stroke;
+  const n = {fills: 0, strokes: 0};
+  P.fill = function (...a) { n.fills++; return fill.apply(this, a); };
+  P.stroke = function (...a) { n.strokes++; return stroke.apply(this, a); };
+  try {
+    for (const [m, rv] of plot.renderer_views) if (m.glyph && m.glyph.type === 'Circle') rv.request_paint();
+    await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
+    await new Promise(r => setTimeout(r, 300));
+  } finally { P.fill = fill; P.stroke = stroke; window.__wg_batch_circles = true; }
+  return n;
+}"""
+
+
+def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, errors):
+    """The paint shim's fifth part: the live panel's discs are filled with one path per fill
+    colour and outlined with one path, in place of one fill and one stroke per disc (BokehJS),
+    and look the same as drawn one by one, in both colourings.  The expected counts come from
+    the discs' own colour column; the pixels from the same page drawn both ways."""
+    pil = pytest.importorskip("PIL.Image")
+    import io
+
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    assert page.evaluate("() => window.__wg_paintshim") == "applied"
+    play = page.locator(".wg-play button").first
+    play.click()
+    wait_changed(page, lambda: _frame(page) >= 10, False, timeout=60)
+    play.click()
+    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
+    page.wait_for_timeout(500)
+    page.mouse.move(0, 0)
+    box = page.evaluate(pagejs.SIM_CANVAS_BOX)
+    for colouring in ("cluster", "bonds"):
+        if colouring == "bonds":
+            page.locator(".wg-colour button", has_text="bonds").first.click()
+            wait_true(page, lambda: cds(page, "sim_discs")["c"] == cds(page, "sim_discs")["nb"], what="bond colours")
+            page.wait_for_timeout(500)
+        d = cds(page, "sim_discs")
+        n = len(d["x"])
+        top = 7 if colouring == "bonds" else 19          # the colour mappers' last bins (app/wgdash/live.py)
+        colours = len({min(int(c), top) for c in d["c"]})
+        shots, counts = [], []
+        for batch in (True, False):
+            counts.append(page.evaluate(JS_REPAINT_DISCS, batch))
+            png = page.screenshot(clip=box)
+            shots.append(np.asarray(pil.open(io.BytesIO(png)).convert("RGB"), dtype=int))
+        (b, one) = counts
+        assert one["fills"] - b["fills"] == n - colours, (colouring, n, colours, counts)
+        assert one["strokes"] - b["strokes"] == n - 1, (colouring, n, counts)
+        diff = np.abs(shots[0] - shots[1]).max(axis=2)
+        # Where two discs touch, one path's anti-aliasing differs slightly from drawing the two
+        # one after the other (session 12, N = 500: 0.12 % of the pixels by more than 16 of 255,
+        # none by more than 45); a drawing that lost the outlines or mixed up the colours
+        # differs by far more
+        assert diff.max() <= 96 and (diff > 16).mean() <= 0.01, (colouring, diff.max(), (diff > 16).mean())
     assert not errors, errors
 
 
@@ -689,15 +744,6 @@ def test_no_stylesheet_from_the_cdn():
     assert not CDN_FAILURES, CDN_FAILURES[:3]
 
 
-JS_PLOT_BOXES = """() => { const out = [];
-  const walk = (root) => { for (const el of root.querySelectorAll('*')) {
-      if (el.shadowRoot) walk(el.shadowRoot);
-      if (el.tagName === 'CANVAS' && el.width > 0) {
-        const r = el.getBoundingClientRect();
-        if (r.width > 0 && r.height > 0) out.push([r.left, r.right, r.width]); } } };
-  walk(document); return out; }"""
-
-
 @pytest.mark.parametrize("width", [412, 1280, 1920])
 def test_every_plot_whole_at_window_width(browser, app_url, width):
     """Screenshots at 412, 1280 and 1920 px (test-artifacts/app-width-*.png); no plot canvas
@@ -711,7 +757,7 @@ def test_every_plot_whole_at_window_width(browser, app_url, width):
         for tab in ("Equation of state", "Live simulation"):
             _tab(page, tab)
             page.wait_for_timeout(1000)
-            boxes = page.evaluate(JS_PLOT_BOXES)
+            boxes = page.evaluate(pagejs.PLOT_BOXES)
             assert boxes, tab
             cut = [b for b in boxes if b[1] > width + 1 or b[0] < -1]
             page.set_viewport_size({"width": width, "height": 3000})

@@ -9,6 +9,8 @@ import time
 import urllib.request
 from pathlib import Path
 
+import pagejs
+
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACTS = ROOT / "test-artifacts"
 LOAD_TIMEOUT_MS = 90_000
@@ -120,23 +122,7 @@ def model_prop(page, name, prop):
 
 def readout(page):
     """{key: value text} of the state readout table."""
-    return page.evaluate("""() => {
-      const out = {};
-      const find = (root) => {
-        for (const el of root.querySelectorAll('*')) {
-          if (el.classList && el.classList.contains('wg-readout-table')) return el;
-          if (el.shadowRoot) { const r = find(el.shadowRoot); if (r) return r; }
-        }
-        return null;
-      };
-      const t = find(document);
-      if (!t) return null;
-      for (const tr of t.querySelectorAll('tr[data-key]')) {
-        const v = tr.querySelector('.wg-val');
-        if (v) out[tr.dataset.key] = v.textContent;
-      }
-      return out;
-    }""")
+    return page.evaluate(pagejs.READOUT)
 
 
 def text_of(page, css):

@@ -65,17 +65,27 @@ def _arr(a):
     return np.ascontiguousarray(np.asarray(a, dtype=float))
 
 
-def _query_rounded(loc, key, value, step):
-    """Write ``value`` into the URL's query as ``key``, rounded to the slider ``step``'s decimals."""
+def _rounded(value, step):
+    """``value`` rounded to the slider ``step``'s decimals, or None when it is no number."""
     try:
-        v = round(float(value), max(0, -math.floor(math.log10(step))))
-    except (TypeError, ValueError):
-        return
-    if loc.query_params.get(key) == v:
+        return round(float(value), max(0, -math.floor(math.log10(step))))
+    except (TypeError, ValueError, OverflowError):
+        return None
+
+
+def _query_rounded(loc, values):
+    """Write ``values`` ({key: (value, step)}) into the URL's query at their steps' precision,
+    in one change of the URL, and only where the URL differs."""
+    new = {}
+    for key, (value, step) in values.items():
+        v = _rounded(value, step)
+        if v is not None and loc.query_params.get(key) != v:
+            new[key] = repr(v)
+    if not new:
         return
     loc._syncing = True       # Panel's flag: do not set the synced widgets from this query change
     try:
-        loc.update_query(**{key: repr(v)})
+        loc.update_query(**new)
     finally:
         loc._syncing = False
 
@@ -270,18 +280,16 @@ class Dashboard:
         if loc is None:
             return
         ignore = lambda mapped: None  # noqa: E731  (values were validated before syncing)
-        loc.sync(self.s_w, {"value": "s_crit"}, on_error=ignore)
-        loc.sync(self.T_w, {"value": "T"}, on_error=ignore)
-        loc.sync(self.phi_w, {"value": "phi"}, on_error=ignore)
         loc.sync(self.conv_w, {"value": "convention"}, on_error=ignore)
         loc.sync(self.sc_w, {"value": "self_consistent"}, on_error=ignore)
-        # the browser's slider adds its steps in floats (0.3 + 5 x 0.001 = 0.30500000000000005),
-        # and ``sync`` writes that into the URL; write the value to the step's precision instead
-        # (after sync's own watcher; not synced back: the widget holds the value already)
-        for w, key, step in ((self.s_w, "s_crit", th.S_STEP), (self.T_w, "T", th.T_STEP),
-                             (self.phi_w, "phi", th.PHI_STEP)):
-            w.param.watch(lambda e, key=key, step=step: _query_rounded(loc, key, e.new, step), "value")
-
+        # The sliders are written into the URL at their steps' precision, by these watchers
+        # alone (no ``sync``: it would write the browser's float sums, 0.3 + 5 x 0.001 =
+        # 0.30500000000000005, and each write is a history entry of the browser).  The URL is
+        # read into them once, when the session starts (app._args, clamped by the Dashboard).
+        sliders = {"s_crit": (self.s_w, th.S_STEP), "T": (self.T_w, th.T_STEP), "phi": (self.phi_w, th.PHI_STEP)}
+        _query_rounded(loc, {k: (w.value, step) for k, (w, step) in sliders.items()})
+        for key, (w, step) in sliders.items():
+            w.param.watch(lambda e, key=key, step=step: _query_rounded(loc, {key: (e.new, step)}), "value")
 
     # ------------------------------------------------------------------ data
     def _set(self, name, key, data):

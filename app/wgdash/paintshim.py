@@ -1,4 +1,4 @@
-"""A browser-side shim that takes four avoidable costs out of BokehJS repaints.
+"""A browser-side shim that takes five avoidable costs out of BokehJS repaints.
 
 BokehJS 3.9 does these on every paint or data change of every renderer; the first two cost
 the dashboard about 20-30 ms of the browser's main thread per slider step, the third and
@@ -20,17 +20,25 @@ fourth about 10 % and 6 % of the browser's CPU per live frame (docs/performance-
    hover and selection tools, viewport culling and data ranges read it; and each plot
    reads all its renderers' bounds (from the index) on every paint after a data change,
    to update its ``DataRange1d``'s, also when it has none.
+5. A circle glyph fills and strokes each circle on its own, with its colour string built
+   and parsed each time: 2 x 2000 canvas calls per live frame at N = 2000, where the discs
+   have at most 21 fill colours and one outline style.
 
 The shim answers (1) with "" at once (what the lookup returns on this page anyway), makes
 (2) skip identical rewrites, and (3) positions an empty glyph-renderer element once, at
 its first paint (an element with content, e.g. a renderer's menu, is still positioned on
 every paint), and (4) builds the index on its first read after a change instead and skips
-the bounds of a plot whose ranges are all ``Range1d``'s.  All leave what is drawn unchanged.  It is applied
+the bounds of a plot whose ranges are all ``Range1d``'s, and (5) fills a circle glyph whose
+outline and fill alpha are the same for all circles (and that has no hatch) with one path
+per fill colour and strokes one path of all outlines.  The first four leave what is drawn
+unchanged; the fifth draws the outlines after all fills, which moves the anti-aliasing of a
+few pixels where two discs touch (tests/test_ui_app.py).  It is applied
 once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says whether it
 was applied ("applied", or why not), and it does nothing on a BokehJS without these
 internals.  Set ``WGDASH_PAINTSHIM=0`` to serve the app without it; in the page,
-``window.__wg_position_once = false`` turns (3) off and ``window.__wg_lazy_index = false``
-(4) (for side-by-side measurements, ``benchmarks/live_frame_browser.py``).
+``window.__wg_position_once = false`` turns (3) off, ``window.__wg_lazy_index = false``
+(4) and ``window.__wg_batch_circles = false`` (5) (for side-by-side measurements,
+``benchmarks/live_frame_browser.py``).
 """
 from __future__ import annotations
 
@@ -102,6 +110,46 @@ if (window.__wg_paintshim === undefined) {
             update.call(this, frame);
           };
         }
+      }
+      // (5) circles that share one outline style: one path per fill colour, filled once, and one
+      // outline path, stroked once, in place of a fill and a stroke per circle (2000 of each per
+      // live frame at N = 2000, each with its colour string built and parsed)
+      const CV = req("models/glyphs/circle").CircleView;
+      if (CV && CV.prototype._paint) {
+        const paint = CV.prototype._paint;
+        const scalar = (v, names) => names.every((a) => v[a] != null && v[a].is_Scalar && v[a].is_Scalar());
+        CV.prototype._paint = function (ctx, indices, data) {
+          const {fill, line, hatch} = this.visuals;
+          if (window.__wg_batch_circles === false || hatch.doit || fill.v_doit == null || line.v_doit == null ||
+              !scalar(fill, ["fill_alpha"]) || !scalar(line, line.attrs))
+            return paint.call(this, ctx, indices, data);
+          const {sx, sy, sradius} = {...this, ...data};
+          const groups = new Map();
+          const drawn = [];
+          for (const i of indices) {
+            if (!isFinite(sx[i] + sy[i] + sradius[i])) continue;
+            drawn.push(i);
+            const c = fill.fill_color.get(i);
+            const g = groups.get(c);
+            if (g === undefined) groups.set(c, [i]); else g.push(i);
+          }
+          if (drawn.length == 0) return;
+          const circles = (js) => {
+            ctx.beginPath();
+            for (const i of js) {
+              ctx.moveTo(sx[i] + sradius[i], sy[i]);
+              ctx.arc(sx[i], sy[i], sradius[i], 0, 2 * Math.PI, false);
+            }
+          };
+          for (const g of groups.values()) {
+            circles(g);
+            fill.apply(ctx, g[0]);
+          }
+          if (line.doit) {
+            circles(drawn);
+            line.apply(ctx, drawn[0]);
+          }
+        };
       }
       return "applied";
     } catch (e) {
