@@ -21,7 +21,7 @@ Variants, alternated in one page (order reversed every other round):
   every glyph builds its spatial index on every data change, as BokehJS does);
 * ``rounded card``: the main card's rounded corners back (4 px, Panel's Fast default);
 * ``circles one by one``: the shim's fifth part off (``window.__wg_batch_circles = false``:
-  each disc filled and stroked on its own, as BokehJS does);
+  each disc's fill and outline styles set on its own, as BokehJS does);
 * ``all four``: the browser's side of a frame before session 11 (but for the trace
   legends, now drawn by proxies).
 

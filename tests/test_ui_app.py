@@ -328,23 +328,31 @@ JS_REPAINT_DISCS = """async (batch) => {
   for (const v of Object.values(Bokeh.index)) walk(v);
   const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
   const P = CanvasRenderingContext2D.prototype, fill = P.fill, stroke = P.stroke;
-  const n = {fills: 0, strokes: 0};
+  const fs = Object.getOwnPropertyDescriptor(P, 'fillStyle'), ss = Object.getOwnPropertyDescriptor(P, 'strokeStyle');
+  const n = {fills: 0, strokes: 0, fill_styles: 0, stroke_styles: 0};
   P.fill = function (...a) { n.fills++; return fill.apply(this, a); };
   P.stroke = function (...a) { n.strokes++; return stroke.apply(this, a); };
+  Object.defineProperty(P, 'fillStyle', {...fs, set(v) { n.fill_styles++; fs.set.call(this, v); }});
+  Object.defineProperty(P, 'strokeStyle', {...ss, set(v) { n.stroke_styles++; ss.set.call(this, v); }});
   try {
     for (const [m, rv] of plot.renderer_views) if (m.glyph && m.glyph.type === 'Circle') rv.request_paint();
     await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
     await new Promise(r => setTimeout(r, 300));
-  } finally { P.fill = fill; P.stroke = stroke; window.__wg_batch_circles = true; }
+  } finally {
+    P.fill = fill; P.stroke = stroke;
+    Object.defineProperty(P, 'fillStyle', fs); Object.defineProperty(P, 'strokeStyle', ss);
+    window.__wg_batch_circles = true;
+  }
   return n;
 }"""
 
 
 def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, errors):
-    """The paint shim's fifth part: the live panel's discs are filled with one path per fill
-    colour and outlined with one path, in place of one fill and one stroke per disc (BokehJS),
-    and look the same as drawn one by one, in both colourings.  The expected counts come from
-    the discs' own colour column; the pixels from the same page drawn both ways."""
+    """The paint shim's fifth part: the live panel's discs are drawn colour by colour, with
+    the canvas's fill style set once per colour and the outline style once, in place of both
+    for every disc (BokehJS); every disc is still filled and outlined, and they look the same
+    as drawn one by one, in both colourings.  The expected counts come from the discs' own
+    colour column; the pixels from the same page drawn both ways."""
     pil = pytest.importorskip("PIL.Image")
     import io
 
@@ -375,14 +383,17 @@ def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, er
             png = page.screenshot(clip=box)
             shots.append(np.asarray(pil.open(io.BytesIO(png)).convert("RGB"), dtype=int))
         (b, one) = counts
-        assert one["fills"] - b["fills"] == n - colours, (colouring, n, colours, counts)
-        assert one["strokes"] - b["strokes"] == n - 1, (colouring, n, counts)
+        assert one["fill_styles"] - b["fill_styles"] == n - colours, (colouring, n, colours, counts)
+        assert one["stroke_styles"] - b["stroke_styles"] == n - 1, (colouring, n, counts)
+        assert (one["fills"], one["strokes"]) == (b["fills"], b["strokes"]), counts
         diff = np.abs(shots[0] - shots[1]).max(axis=2)
-        # Where two discs touch, one path's anti-aliasing differs slightly from drawing the two
-        # one after the other (session 12, N = 500: 0.12 % of the pixels by more than 16 of 255,
-        # none by more than 45); a drawing that lost the outlines or mixed up the colours
-        # differs by far more
-        assert diff.max() <= 96 and (diff > 16).mean() <= 0.01, (colouring, diff.max(), (diff > 16).mean())
+        # One colour: the same order, the same pixels.  Where two discs of different colours
+        # touch, the one drawn later covers the other's outline's anti-aliased edge, and the
+        # order changes (session 12, bond colours, N = 500: 0.45 % of the pixels, by at most 16
+        # of 255); a drawing that lost the outlines or mixed up the colours differs by far more
+        if colours == 1:
+            assert diff.max() == 0, (colouring, diff.max(), int((diff > 0).sum()))
+        assert diff.max() <= 64 and (diff > 0).mean() <= 0.02, (colouring, diff.max(), (diff > 0).mean())
     assert not errors, errors
 
 

@@ -20,24 +20,24 @@ fourth about 10 % and 6 % of the browser's CPU per live frame (docs/performance-
    hover and selection tools, viewport culling and data ranges read it; and each plot
    reads all its renderers' bounds (from the index) on every paint after a data change,
    to update its ``DataRange1d``'s, also when it has none.
-5. A circle glyph fills and strokes each circle on its own, with its colour string built
-   and parsed each time: 2 x 2000 canvas calls per live frame at N = 2000, where the discs
-   have at most 21 fill colours and one outline style.
+5. A circle glyph sets the canvas's fill and stroke styles for each circle, from a colour
+   string built for it and parsed by the canvas: 2 x 2000 times per live frame at
+   N = 2000, where the discs have at most 21 fill colours and one outline style.
 
 The shim answers (1) with "" at once (what the lookup returns on this page anyway), makes
-(2) skip identical rewrites, and (3) positions an empty glyph-renderer element once, at
-its first paint (an element with content, e.g. a renderer's menu, is still positioned on
-every paint), and (4) builds the index on its first read after a change instead and skips
-the bounds of a plot whose ranges are all ``Range1d``'s, and (5) fills a circle glyph whose
-outline and fill alpha are the same for all circles (and that has no hatch) with one path
-per fill colour and strokes one path of all outlines.  The first four leave what is drawn
-unchanged; the fifth draws the outlines after all fills, which moves the anti-aliasing of a
-few pixels where two discs touch (tests/test_ui_app.py).  It is applied
-once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says whether it
-was applied ("applied", or why not), and it does nothing on a BokehJS without these
-internals.  Set ``WGDASH_PAINTSHIM=0`` to serve the app without it; in the page,
-``window.__wg_position_once = false`` turns (3) off, ``window.__wg_lazy_index = false``
-(4) and ``window.__wg_batch_circles = false`` (5) (for side-by-side measurements,
+(2) skip identical rewrites, and (3) positions an empty glyph-renderer element once, at its
+first paint (an element with content, e.g. a renderer's menu, is still positioned on every
+paint), and (4) builds the index on its first read after a change instead and skips the
+bounds of a plot whose ranges are all ``Range1d``'s, and (5) draws a circle glyph whose
+outline and fill alpha are the same for all circles (and that has no hatch) colour by
+colour, with the styles set once per colour. The first four leave what is drawn unchanged;
+the fifth draws the circles of one colour after those of another, which moves the
+anti-aliasing of a few pixels where two discs of different colours touch (tests/test_ui_app.py).
+It is applied once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says
+whether it was applied ("applied", or why not), and it does nothing on a BokehJS without
+these internals. Set ``WGDASH_PAINTSHIM=0`` to serve the app without it; in the page,
+``window.__wg_position_once = false`` turns (3) off, ``window.__wg_lazy_index = false`` (4)
+and ``window.__wg_batch_circles = false`` (5) (for side-by-side measurements,
 ``benchmarks/live_frame_browser.py``).
 """
 from __future__ import annotations
@@ -111,9 +111,11 @@ if (window.__wg_paintshim === undefined) {
           };
         }
       }
-      // (5) circles that share one outline style: one path per fill colour, filled once, and one
-      // outline path, stroked once, in place of a fill and a stroke per circle (2000 of each per
-      // live frame at N = 2000, each with its colour string built and parsed)
+      // (5) circles that share one outline style, grouped by fill colour: the canvas's fill and
+      // stroke styles set once per colour and once, in place of per circle (2 x 2000 colour
+      // strings built and parsed per live frame at N = 2000).  Each circle is still its own
+      // path: the canvas draws a path of one full arc as an oval, much faster than a path of
+      // many (one path per colour cost 1.3 times as much as this, session 12).
       const CV = req("models/glyphs/circle").CircleView;
       if (CV && CV.prototype._paint) {
         const paint = CV.prototype._paint;
@@ -124,7 +126,7 @@ if (window.__wg_paintshim === undefined) {
               !scalar(fill, ["fill_alpha"]) || !scalar(line, line.attrs))
             return paint.call(this, ctx, indices, data);
           const {sx, sy, sradius} = {...this, ...data};
-          const groups = new Map();
+          const groups = new Map();     // fill colour (RGBA as an integer) -> circles
           const drawn = [];
           for (const i of indices) {
             if (!isFinite(sx[i] + sy[i] + sradius[i])) continue;
@@ -134,20 +136,17 @@ if (window.__wg_paintshim === undefined) {
             if (g === undefined) groups.set(c, [i]); else g.push(i);
           }
           if (drawn.length == 0) return;
-          const circles = (js) => {
-            ctx.beginPath();
-            for (const i of js) {
-              ctx.moveTo(sx[i] + sradius[i], sy[i]);
-              ctx.arc(sx[i], sy[i], sradius[i], 0, 2 * Math.PI, false);
-            }
-          };
+          const stroke = line.doit && line.v_doit(drawn[0]);
+          if (stroke) line.set_vectorize(ctx, drawn[0]);
           for (const g of groups.values()) {
-            circles(g);
-            fill.apply(ctx, g[0]);
-          }
-          if (line.doit) {
-            circles(drawn);
-            line.apply(ctx, drawn[0]);
+            const filled = fill.v_doit(g[0]);
+            if (filled) fill.set_vectorize(ctx, g[0]);
+            for (const i of g) {
+              ctx.beginPath();
+              ctx.arc(sx[i], sy[i], sradius[i], 0, 2 * Math.PI, false);
+              if (filled) ctx.fill();
+              if (stroke) ctx.stroke();
+            }
           }
         };
       }
