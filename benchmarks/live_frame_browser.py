@@ -22,7 +22,8 @@ Variants, alternated in one page (order reversed every other round):
 * ``rounded card``: the main card's rounded corners back (4 px, Panel's Fast default);
 * ``circles one by one``: the shim's fifth part off (``window.__wg_batch_circles = false``:
   each disc's fill and outline styles set on its own, as BokehJS does);
-* ``all four``: the browser's side of a frame before session 11 (but for the trace
+* ``columns copied by index``: the shim's sixth part off (``window.__wg_fast_select = false``);
+* ``all five``: the browser's side of a frame before session 11 (but for the trace
   legends, now drawn by proxies).
 
 With ``--parts``, the variants hide parts of the live figure instead: the discs' outlines
@@ -47,8 +48,8 @@ import load_app as la  # noqa: E402
 import pagejs  # noqa: E402  (the JS the browser tests use too)
 
 OBS_EVERY = 8       # app/wgdash/live.py
-VARIANTS = {"as served": "", "circles one by one": "nobatch", "position every paint": "pos",
-            "index every change": "idx", "rounded card": "radius", "all four": "pos idx radius nobatch"}
+VARIANTS = {"as served": "", "circles one by one": "nobatch", "columns copied by index": "noselect", "position every paint": "pos",
+            "index every change": "idx", "rounded card": "radius", "all five": "pos idx radius nobatch noselect"}
 #: --parts: what the live figure's parts cost (hidden in the page, as served otherwise)
 PARTS = {"as served": "", "disc outlines off": "nooutline", "bridges hidden": "nobridges",
          "discs hidden": "nodiscs", "discs and bridges hidden": "nodiscs nobridges"}
@@ -83,6 +84,7 @@ JS_SETUP = """(obsEvery) => {
     window.__wg_position_once = !variant.includes('pos');
     window.__wg_lazy_index = !variant.includes('idx');
     window.__wg_batch_circles = !variant.includes('nobatch');
+    window.__wg_fast_select = !variant.includes('noselect');
     circ.glyph.line_alpha = variant.includes('nooutline') ? 0 : 1;
     circ.visible = !variant.includes('nodiscs');
     line.visible = !variant.includes('nobridges');

@@ -397,6 +397,69 @@ def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, er
     assert not errors, errors
 
 
+JS_SELECT_CASES = """() => {
+  const BS = Bokeh.require("core/util/bitset").BitSet;
+  const a = Float32Array.of(1.5, 2.5, 3.5, 4.5, 5.5);
+  const full = BS.all_set(5).select(a), head = BS.all_set(3).select(a);
+  const part = BS.from_indices(5, [0, 3]).select(a), list = BS.all_set(4).select([7, 8, 9, 10, 11]);
+  return {full: Array.from(full), full_type: full.constructor.name, full_copy: full !== a,
+          head: Array.from(head), part: Array.from(part), list: Array.from(list), list_array: Array.isArray(list)};
+}"""
+
+JS_SET_DATA_AGAIN = """async (fast) => {
+  window.__wg_fast_select = fast;
+  const BS = Bokeh.require("core/util/bitset").BitSet, ones = BS.prototype.ones;
+  let calls = 0;
+  BS.prototype.ones = function (...a) { calls++; return ones.apply(this, a); };
+  const views = [];
+  const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
+    for (const c of (v.child_views ?? [])) walk(c);
+    if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
+  for (const v of Object.values(Bokeh.index)) walk(v);
+  const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
+  try {
+    for (const [m, rv] of plot.renderer_views) if (m.glyph) rv.set_data(true);
+    await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
+    await new Promise(r => setTimeout(r, 300));
+  } finally { BS.prototype.ones = ones; window.__wg_fast_select = true; }
+  return calls;
+}"""
+
+
+def test_paint_shim_copies_whole_columns_at_once_with_the_same_values(page, app_url, errors):
+    """The paint shim's sixth part: a glyph's columns taken through an index set that holds
+    every row are copied in one go.  The cases' expected values are BitSet.select's
+    definition (the rows of the set, in order); the live figure, its data taken again, is
+    drawn pixel for pixel the same either way, and the element-by-element copy (which walks
+    the set's list of indices) is not used for it."""
+    pil = pytest.importorskip("PIL.Image")
+    import io
+
+    open_app(page, app_url)
+    assert page.evaluate("() => window.__wg_paintshim") == "applied"
+    got = page.evaluate(JS_SELECT_CASES)
+    assert got == {"full": [1.5, 2.5, 3.5, 4.5, 5.5], "full_type": "Float32Array", "full_copy": True,
+                   "head": [1.5, 2.5, 3.5], "part": [1.5, 4.5], "list": [7, 8, 9, 10], "list_array": True}, got
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    play = page.locator(".wg-play button").first
+    play.click()
+    wait_changed(page, lambda: _frame(page) >= 10, False, timeout=60)
+    play.click()
+    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
+    page.wait_for_timeout(500)
+    page.mouse.move(0, 0)
+    box = page.evaluate(pagejs.SIM_CANVAS_BOX)
+    shots, calls = [], []
+    for fast in (False, True):
+        calls.append(page.evaluate(JS_SET_DATA_AGAIN, fast))
+        png = page.screenshot(clip=box)
+        shots.append(np.asarray(pil.open(io.BytesIO(png)).convert("RGB"), dtype=int))
+    assert np.array_equal(shots[0], shots[1])
+    assert calls[0] > calls[1], calls          # the discs' x, y, radius and the bridges' x, y
+    assert not errors, errors
+
+
 def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, errors, tmp_path):
     """Issue 12: "download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
     (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""

@@ -1,8 +1,8 @@
-"""A browser-side shim that takes five avoidable costs out of BokehJS repaints.
+"""A browser-side shim that takes six avoidable costs out of BokehJS repaints.
 
 BokehJS 3.9 does these on every paint or data change of every renderer; the first two cost
-the dashboard about 20-30 ms of the browser's main thread per slider step, the third and
-fourth about 10 % and 6 % of the browser's CPU per live frame (docs/performance-app.md):
+the dashboard about 20-30 ms of the browser's main thread per slider step, the third to
+sixth about 10, 6, 10-20 and 15 % of the browser's CPU per live frame (docs/performance-app.md):
 
 1. Each scalar visual property (line colour, fill alpha, text font, ...) is first looked
    up as a CSS variable, ``getComputedStyle(el).getPropertyValue("--bk-...")``, which
@@ -23,21 +23,26 @@ fourth about 10 % and 6 % of the browser's CPU per live frame (docs/performance-
 5. A circle glyph sets the canvas's fill and stroke styles for each circle, from a colour
    string built for it and parsed by the canvas: 2 x 2000 times per live frame at
    N = 2000, where the discs have at most 21 fill colours and one outline style.
+6. A glyph takes each column of its data through its view's index set
+   (``BitSet.select``), which copies it element by element through a list of the set's
+   indices, also when the set holds every row (always, on this page): 35,000 elements
+   per live frame at N = 2000.
 
 The shim answers (1) with "" at once (what the lookup returns on this page anyway), makes
 (2) skip identical rewrites, and (3) positions an empty glyph-renderer element once, at its
 first paint (an element with content, e.g. a renderer's menu, is still positioned on every
-paint), and (4) builds the index on its first read after a change instead and skips the
-bounds of a plot whose ranges are all ``Range1d``'s, and (5) draws a circle glyph whose
-outline and fill alpha are the same for all circles (and that has no hatch) colour by
-colour, with the styles set once per colour. The first four leave what is drawn unchanged;
-the fifth draws the circles of one colour after those of another, which moves the
-anti-aliasing of a few pixels where two discs of different colours touch (tests/test_ui_app.py).
-It is applied once per page on Bokeh's ``document_ready``; ``window.__wg_paintshim`` says
-whether it was applied ("applied", or why not), and it does nothing on a BokehJS without
-these internals. Set ``WGDASH_PAINTSHIM=0`` to serve the app without it; in the page,
-``window.__wg_position_once = false`` turns (3) off, ``window.__wg_lazy_index = false`` (4)
-and ``window.__wg_batch_circles = false`` (5) (for side-by-side measurements,
+paint), (4) builds the index on its first read after a change instead and skips the
+bounds of a plot whose ranges are all ``Range1d``'s, (5) draws a circle glyph whose outline
+and fill alpha are the same for all circles (and that has no hatch) colour by colour, with
+the styles set once per colour, and (6) copies a column taken through a set of every row in
+one go. Only the fifth changes what is drawn: it draws the circles of one colour after those
+of another, which moves the anti-aliasing of a few pixels where two discs of different
+colours touch (tests/test_ui_app.py). It is applied once per page on Bokeh's
+``document_ready``; ``window.__wg_paintshim`` says whether it was applied ("applied", or why
+not), and it does nothing on a BokehJS without these internals. Set ``WGDASH_PAINTSHIM=0``
+to serve the app without it; in the page, ``window.__wg_position_once = false`` turns (3)
+off, ``window.__wg_lazy_index = false`` (4), ``window.__wg_batch_circles = false`` (5) and
+``window.__wg_fast_select = false`` (6) (for side-by-side measurements,
 ``benchmarks/live_frame_browser.py``).
 """
 from __future__ import annotations
@@ -148,6 +153,19 @@ if (window.__wg_paintshim === undefined) {
               if (stroke) ctx.stroke();
             }
           }
+        };
+      }
+      // (6) a glyph takes its columns through its view's index set (BitSet.select), which
+      // copies them element by element through a list of the set's indices, also when the set
+      // holds every row (always, on this page): copy such a column in one go
+      const BS = req("core/util/bitset").BitSet;
+      if (BS && BS.prototype.select) {
+        const select = BS.prototype.select;
+        BS.prototype.select = function (array) {
+          if (window.__wg_fast_select !== false && this.size <= array.length && this.count === this.size &&
+              typeof array.slice === "function")
+            return array.slice(0, this.size);
+          return select.call(this, array);
         };
       }
       return "applied";
