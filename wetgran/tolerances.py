@@ -36,6 +36,12 @@ PHI_J_MARGIN: float = 1e-9
 MD_N_STEPS: int = 16
 #: Staircase steps of the live animation (cheapest still faithful; stated on screen).
 LIVE_N_STEPS: int = 4
+#: Cell hysteresis margin of the MD engine [d]: a disc changes cell only once it is this far
+#: beyond its cell's edge, and the cells are d_max + 2 margin wide (wetgran.md._kernels
+#: ._cell_exit).  Exact either way (a performance knob): fewer cell crossings against more
+#: candidates per prediction; chosen from the chart in docs/performance-md.md.
+MD_CELL_MARGIN_DRY: float = 0.0
+MD_CELL_MARGIN_WET: float = 0.0
 #: Gauss-Legendre nodes per sub-interval of the equal-area integral int P dv of the
 #: Maxwell construction (:func:`wetgran.phase.binodal`); P(phi) is analytic on the tie line,
 #: 64 nodes integrate it to ~1e-13 relative (checked against scipy.quad in tests/test_binodal.py).

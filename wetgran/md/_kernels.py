@@ -119,6 +119,7 @@ F_WX = 6      # cell widths
 F_WY = 7
 F_GROW = 8    # Lubachevsky-Stillinger growth rate of the diameter scale (0 in production)
 F_LAM = 9     # diameter scale at time 0 of the current segment (1 in production)
+F_MARGIN = 10  # cell hysteresis margin: a disc changes cell this far beyond the edge [d]
 NFPAR = 12
 
 # --- integer parameters (ipar) ---------------------------------------------------------
@@ -311,14 +312,17 @@ def _neighbour_span(c, n):
 
 
 @jit
-def _cell_exit(x, v, c, w, d0):
-    """Time until a particle at coordinate x with velocity v leaves cell c (width w) along one
-    axis, and the direction code d0 (upper wall) or d0 + 1 (lower wall); (INF, -1) at rest."""
+def _cell_exit(x, v, c, w, d0, m):
+    """Time until a particle at coordinate x with velocity v is the margin m beyond cell c
+    (width w) along one axis, and the direction code d0 (upper wall) or d0 + 1 (lower wall);
+    (INF, -1) at rest.  With m > 0 a disc that rattles across a cell edge keeps its cell
+    until it is m beyond it (hysteresis); the cells are then at least d_max + 2 m wide, so
+    that the 3 x 3 stencil still holds every disc a disc can touch."""
     if v > 0.0:
-        tc = ((c + 1) * w - x) / v
+        tc = ((c + 1) * w + m - x) / v
         d = d0
     elif v < 0.0:
-        tc = (c * w - x) / v
+        tc = (c * w - m - x) / v
         d = d0 + 1
     else:
         return INF, -1
@@ -348,9 +352,10 @@ def predict(i, t, pos, vel, tloc, diam, cell, head, nxt, bpart, bstep, nb, ecoun
     best = INF
     btype = EV_NONE
     bpartner = -1
+    cm = fpar[F_MARGIN]
     for axis in range(2):  # the x (directions 0, 1) and y (directions 2, 3) cell walls
         tc, d = _cell_exit(xi if axis == 0 else yi, vxi if axis == 0 else vyi,
-                           cx if axis == 0 else cy, wx if axis == 0 else wy, 2 * axis)
+                           cx if axis == 0 else cy, wx if axis == 0 else wy, 2 * axis, cm)
         if tc < best:
             best = tc
             btype = EV_CELL
@@ -633,13 +638,14 @@ def _ph_path_extent(p, v, tl, t0, t1, origin):
 
 
 @jit_inline
-def _ph_cell_gap(a, w, lo, hi):
+def _ph_cell_gap(a, w, lo, hi, m):
     """Gap along one axis between a path spanning [lo, hi] (local to its cell of width w) and
-    the cell ``a`` cells away (0 for the path's own cell and for overlaps)."""
+    the discs of the cell ``a`` cells away, which lie within the margin m of it (0 for the
+    path's own cell and for overlaps)."""
     if a > 0:
-        g = (a - 1) * w + (w - hi)
+        g = (a - 1) * w + (w - hi) - m
     elif a < 0:
-        g = (-a - 1) * w + lo
+        g = (-a - 1) * w + lo - m
     else:
         g = 0.0
     if g < 0.0:
@@ -672,10 +678,10 @@ def _ph_neighbours(i, t, tseg, pos, vel, tloc, diam, cell, head, nxt, fpar, ipar
     va, vb = _ph_path_extent(pos[i, 1], vel[i, 1], tloc[i], ti, t, cy * wy)
     ccy = sy
     for oy in range(nyr):
-        gy = _ph_cell_gap(oy - h, wy, va, vb)
+        gy = _ph_cell_gap(oy - h, wy, va, vb, fpar[F_MARGIN])
         ccx = sx
         for ox in range(nxr):
-            gx = _ph_cell_gap(ox - h, wx, ua, ub)
+            gx = _ph_cell_gap(ox - h, wx, ua, ub, fpar[F_MARGIN])
             if full or gx * gx + gy * gy < rmax2:
                 j = head[ccy * ncx + ccx]
                 while j >= 0:

@@ -36,15 +36,16 @@ def new_histogram(st, s_max: float, bins: int) -> np.ndarray:
     Lx, Ly = float(st.fpar[K.F_LX]), float(st.fpar[K.F_LY])
     w = min(float(st.fpar[K.F_WX]), float(st.fpar[K.F_WY]))
     dmax = float(st.diam.max())
+    m = float(st.fpar[K.F_MARGIN])     # a disc lies within m of its cell
     # one image within range at a time (L > 2 r_max) and at most a 7 x 7 cell stencil
-    s_lim = min(0.5 * min(Lx, Ly) - dmax, 3.0 * w - dmax) * (1 - 1e-9)
+    s_lim = min(0.5 * min(Lx, Ly) - dmax, 3.0 * w - dmax - 2 * m) * (1 - 1e-9)
     if not (math.isfinite(s_max) and 0.0 < s_max <= s_lim):
         raise ValueError(f"s_max must be in (0, {s_lim:.4g}] [d] for this box and cell size, got {s_max!r}")
     ph = np.zeros(K.PH_HDR + 2 * int(bins) + 1)
     ph[K.PH_ON] = 1.0
     ph[K.PH_SMAX] = s_max
     ph[K.PH_NBIN] = int(bins)
-    ph[K.PH_HALF] = math.ceil((dmax + s_max) / w)
+    ph[K.PH_HALF] = math.ceil((dmax + s_max + 2 * m) / w)
     ph[K.PH_DMAX] = dmax
     return ph
 

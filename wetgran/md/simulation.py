@@ -80,6 +80,12 @@ class Simulation:
         Homogeneous start above phi = 0.70: ``"auto"`` (perturbed triangular lattice + growth)
         or ``"random"`` (random insertion + Lubachevsky-Stillinger growth with swaps: an
         amorphous, not lattice-born start; may jam above phi ~ 0.84).
+    cell_margin : float or None
+        Hysteresis margin of the cell lists [d], in [0, 0.5]: a disc changes cell only once it
+        is this far beyond its cell's edge, so that a disc rattling across an edge is not
+        moved back and forth (fewer cell-crossing events, more candidates per prediction).
+        Trajectories are exact for any margin.  None: :data:`wetgran.tolerances.MD_CELL_MARGIN_DRY`
+        or ``MD_CELL_MARGIN_WET``.
     """
 
     def __init__(self, n: int = 1024, phi: float = 0.5, temperature: float = 1.0,
@@ -87,7 +93,7 @@ class Simulation:
                  delta: float = 0.06, mass_scaling: bool = False,
                  thermostat_rate: float = 1.0, free_cooling: bool = False,
                  aspect: float = 1.0, seed: int = 0, *, bridge: str | None = None,
-                 init: str = "auto", _state: MDState | None = None):
+                 init: str = "auto", cell_margin: float | None = None, _state: MDState | None = None):
         if _state is not None:
             self._st = _state
             self._wall = 0.0
@@ -102,6 +108,8 @@ class Simulation:
         delta = _check_range("delta", delta, 0.0, 0.2, False, True, "[0, 0.2)")
         aspect = _check_range("aspect", aspect, 1 / 6, 6.0, False, False, "[1/6, 6]")
         seed = _check_int("seed", seed, 0)
+        if cell_margin is not None:
+            cell_margin = _check_range("cell_margin", cell_margin, 0.0, 0.5, False, False, "[0, 0.5]")
         limits.check_new(n, phi, temperature)   # memory and initialisation time (LimitError)
         if free_cooling:
             rate = float(thermostat_rate) if thermostat_rate is not None else 0.0
@@ -149,7 +157,8 @@ class Simulation:
         pos, vel, diam, mass = pos[order], vel[order], diam[order], mass[order]
         self._st = _new_state(pos, vel, diam, mass, (Lx, Ly), s_crit=s_crit, n_steps=n_steps,
                               dry=dry, temperature=temperature, rate_pp=rate,
-                              free_cooling=free_cooling, rng_state=rng_state, meta=meta)
+                              free_cooling=free_cooling, rng_state=rng_state, meta=meta,
+                              cell_margin=cell_margin)
         self._st.meta[0] = self.energy_total()
         self.init_method = method
         self._wall = 0.0
@@ -159,11 +168,13 @@ class Simulation:
     @classmethod
     def from_arrays(cls, positions, velocities, diameters, box, *, masses=None, bonds=None,
                     bond_steps=None, s_crit=0.07, n_steps=None, dry=False, temperature=1.0,
-                    thermostat_rate=1.0, free_cooling=True, seed=0, bridge=None) -> "Simulation":
+                    thermostat_rate=1.0, free_cooling=True, seed=0, bridge=None,
+                    cell_margin=None) -> "Simulation":
         """A simulation from explicit arrays (few-body tests, custom set-ups).
 
         ``bonds`` is an (M,2) list of bridged pairs, ``bond_steps`` their step intervals
         (default 0: near contact).  No overlap check is made beyond ``max_overlap``.
+        ``cell_margin`` [d] as for the constructor.
         """
         pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
         n = pos.shape[0]
@@ -173,6 +184,8 @@ class Simulation:
             n_steps = _check_int("n_steps", n_steps, 1)
         _, n_steps = resolve_bridge(bridge, n_steps)
         temperature = _check_range("temperature", temperature, 0.0, None, True, False, "(0, inf)")
+        if cell_margin is not None:
+            cell_margin = _check_range("cell_margin", cell_margin, 0.0, 0.5, False, False, "[0, 0.5]")
         if not free_cooling:
             thermostat_rate = _check_range("thermostat_rate", thermostat_rate, 0.0, None, True,
                                            False, "(0, inf)")
@@ -190,7 +203,7 @@ class Simulation:
                         (Lx, Ly), s_crit=s_crit, n_steps=n_steps, dry=dry,
                         temperature=temperature, rate_pp=float(thermostat_rate or 0.0),
                         free_cooling=free_cooling, rng_state=_seed_rng_state(gen),
-                        bonds=bonds, bond_steps=bond_steps, meta=meta)
+                        bonds=bonds, bond_steps=bond_steps, meta=meta, cell_margin=cell_margin)
         sim = cls(_state=st)
         sim._st.meta[0] = sim.energy_total()
         sim.init_method = "arrays"
@@ -470,6 +483,7 @@ class Simulation:
             "bridge": self.bridge,
             "n_steps": self.n_steps,
             "s_crit": self.s_crit,
+            "cell_margin": float(st.fpar[K.F_MARGIN]),
             "temperature_target": self.temperature_target,
             "time": self.time,
             "time_measured": float(t),

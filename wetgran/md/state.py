@@ -11,6 +11,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..domain import in_interval
+from ..tolerances import MD_CELL_MARGIN_DRY, MD_CELL_MARGIN_WET
 from . import _kernels as K
 
 #: Capacity of the per-particle bond lists.  In 2D at most 7 discs (diameter ratio
@@ -94,18 +95,28 @@ def _seed_rng_state(gen: np.random.Generator) -> np.ndarray:
     return np.array([s], dtype=np.uint64)
 
 
+def cell_margin_for(dry: bool) -> float:
+    """The cell hysteresis margin [d] a new state gets (wetgran.tolerances)."""
+    return MD_CELL_MARGIN_DRY if dry else MD_CELL_MARGIN_WET
+
+
 def _cells_for(L: float, width_min: float) -> int:
     return max(1, int(L / (width_min * (1.0 + 1e-6))))
 
 
 def _new_state(pos, vel, diam, mass, box, *, s_crit, n_steps, dry, temperature, rate_pp,
                free_cooling, rng_state, bonds=None, bond_steps=None, lam=1.0, grow=0.0,
-               meta=None) -> MDState:
+               meta=None, cell_margin=None) -> MDState:
     n = pos.shape[0]
     Lx, Ly = float(box[0]), float(box[1])
     dmax = float(diam.max())
-    ncx = _cells_for(Lx, dmax)
-    ncy = _cells_for(Ly, dmax)
+    # cell hysteresis margin [d] (_kernels._cell_exit): cells at least d_max + 2 margin wide
+    margin = cell_margin_for(dry) if cell_margin is None else float(cell_margin)
+    ncx = _cells_for(Lx, dmax + 2 * margin)
+    ncy = _cells_for(Ly, dmax + 2 * margin)
+    if min(ncx, ncy) < 3:      # a box of fewer than 3 cells is searched whole: no margin needed
+        margin = 0.0
+        ncx, ncy = _cells_for(Lx, dmax), _cells_for(Ly, dmax)
     fpar = np.zeros(K.NFPAR)
     fpar[K.F_LX] = Lx
     fpar[K.F_LY] = Ly
@@ -117,6 +128,7 @@ def _new_state(pos, vel, diam, mass, box, *, s_crit, n_steps, dry, temperature, 
     fpar[K.F_WY] = Ly / ncy
     fpar[K.F_GROW] = grow
     fpar[K.F_LAM] = lam
+    fpar[K.F_MARGIN] = margin
     ipar = np.zeros(K.NIPAR, dtype=np.int64)
     ipar[K.I_N] = n
     ipar[K.I_NSTEPS] = n_steps
