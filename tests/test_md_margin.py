@@ -94,12 +94,14 @@ def test_a_margin_keeps_the_pair_histogram():
     np.testing.assert_array_equal(hw["crossings"][1:], hb["crossings"][1:])
 
 
+@pytest.mark.kernels
 @pytest.mark.parametrize("bad", [-0.1, 0.6, float("nan"), "x"])
 def test_cell_margin_is_checked(bad):
     with pytest.raises(ValueError, match=r"cell_margin.*\[0, 0.5\]"):
         Simulation(n=200, phi=0.3, cell_margin=bad)
 
 
+@pytest.mark.kernels
 def test_a_box_of_few_cells_gets_no_margin():
     sim = Simulation.from_arrays([[1.0, 1.0], [2.5, 2.5]], [[0.3, 0.1], [-0.2, 0.4]], [1.0, 1.0], (3.5, 3.5),
                                  dry=True, cell_margin=0.3)
