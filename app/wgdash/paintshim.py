@@ -120,7 +120,7 @@ if (window.__wg_paintshim === undefined) {
       // stroke styles set once per colour and once, in place of per circle (2 x 2000 colour
       // strings built and parsed per live frame at N = 2000).  Each circle is still its own
       // path: the canvas draws a path of one full arc as an oval, much faster than a path of
-      // many (one path per colour cost 1.3 times as much as this, session 12).
+      // many (one path per colour cost 1.14-1.26 times as much as this, session 12).
       const CV = req("models/glyphs/circle").CircleView;
       if (CV && CV.prototype._paint) {
         const paint = CV.prototype._paint;

@@ -85,7 +85,9 @@ class Simulation:
         is this far beyond its cell's edge, so that a disc rattling across an edge is not
         moved back and forth (fewer cell-crossing events, more candidates per prediction).
         Trajectories are exact for any margin.  None: :data:`wetgran.tolerances.MD_CELL_MARGIN_DRY`
-        or ``MD_CELL_MARGIN_WET``.
+        or ``MD_CELL_MARGIN_WET`` (both 0).  A box with fewer than 3 cells of the wider width
+        along a side gets no margin (it is searched whole); ``observables()["cell_margin"]``
+        reports the margin in use.
     """
 
     def __init__(self, n: int = 1024, phi: float = 0.5, temperature: float = 1.0,
