@@ -14,12 +14,34 @@ DEEP = """const wgAll = () => { const all = [];
 """
 
 
-def deep(fn: str) -> str:
-    """The JS arrow function ``fn`` (``"(args) => { body }"``) with ``DEEP``'s helpers in its body."""
+#: ``wgPlotView(name)``: the BokehJS view of the plot named ``name`` (its ``renderer_views``
+#: map each renderer model to its view), found through every view of the page
+VIEWS = """const wgPlotView = (name) => { const views = [];
+    const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
+      for (const c of (v.child_views ?? [])) walk(c);
+      if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
+    for (const v of Object.values(Bokeh.index)) walk(v);
+    return views.find((v) => v.model.name === name && v.renderer_views); };
+"""
+
+
+def inject(fn: str, *helpers: str) -> str:
+    """The JS arrow function ``fn`` (``"(args) => { body }"`` or ``"async (args) => { body }"``)
+    with the ``helpers`` (snippets such as ``DEEP`` or ``VIEWS``) at the top of its body."""
     head, sep, body = fn.partition("=> {")
     if not sep:
-        raise ValueError("deep() takes an arrow function with a block body: (args) => { ... }")
-    return f"{head}=> {{ {DEEP}{body}"
+        raise ValueError("inject() takes an arrow function with a block body: (args) => { ... }")
+    return f"{head}=> {{ {''.join(helpers)}{body}"
+
+
+def deep(fn: str) -> str:
+    """The JS arrow function ``fn`` with ``DEEP``'s helpers in its body."""
+    return inject(fn, DEEP)
+
+
+def with_views(fn: str) -> str:
+    """The JS arrow function ``fn`` with ``VIEWS``' helper in its body."""
+    return inject(fn, VIEWS)
 
 
 #: Count the DOM mutations on every root from now on, in ``window.__wgmut``: {"<type>

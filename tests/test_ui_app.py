@@ -223,6 +223,18 @@ def _frame(page):
     return int(t) if t is not None else None
 
 
+def _play_then_pause(page, frames):
+    """Play the live panel until ``frames`` more frames are shown, pause it, and wait until
+    a frame already on its way when the pause arrived has come."""
+    play = page.locator(".wg-play button").first
+    f0 = _frame(page)
+    play.click()
+    wait_changed(page, lambda: _frame(page) >= f0 + frames, False, timeout=60)
+    play.click()
+    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
+    page.wait_for_timeout(500)
+
+
 def test_simulation_plays_and_pauses(page, app_url, errors):
     open_app(page, app_url)
     _tab(page, "Live simulation")
@@ -259,16 +271,10 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
     page.wait_for_selector(".wg-frame", timeout=30_000)
     page.wait_for_timeout(500)
     assert page.evaluate("() => window.__wg_paintshim") == "applied"
-    play = page.locator(".wg-play button").first
 
     def frames(n_frames):
-        f0 = _frame(page)
         page.evaluate(pagejs.MUTATION_WATCH)
-        play.click()
-        wait_changed(page, lambda: _frame(page) >= f0 + n_frames, False, timeout=60)
-        play.click()
-        wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
-        page.wait_for_timeout(500)
+        _play_then_pause(page, n_frames)
         return page.evaluate("() => window.__wgmut")
 
     t0 = len(cds(page, "sim_traces")["t"])
@@ -281,17 +287,12 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
     assert not errors, errors
 
 
-JS_SIM_VIEWS = """() => {
-  const views = [];
-  const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
-    for (const c of (v.child_views ?? [])) walk(c);
-    if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
-  for (const v of Object.values(Bokeh.index)) walk(v);
-  const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
+JS_SIM_VIEWS = pagejs.with_views("""() => {
+  const plot = wgPlotView('fig_sim');
   const out = {};
   for (const [m, rv] of plot.renderer_views) if (rv.glyph) out[m.glyph.type] = rv.glyph._index != null;
   return out;
-}"""
+}""")
 
 
 def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url, errors):
@@ -301,12 +302,7 @@ def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
-    play = page.locator(".wg-play button").first
-    play.click()
-    wait_changed(page, lambda: _frame(page) >= 10, False, timeout=60)
-    play.click()
-    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
-    page.wait_for_timeout(500)
+    _play_then_pause(page, 10)
     built = page.evaluate(JS_SIM_VIEWS)
     assert built == {"Circle": True, "Line": False}, built
     # hover a disc: the middle of the (dense, phi = 0.8) box
@@ -319,14 +315,9 @@ def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url
     assert not errors, errors
 
 
-JS_REPAINT_DISCS = """async (batch) => {
+JS_REPAINT_DISCS = pagejs.with_views("""async (batch) => {
   window.__wg_batch_circles = batch;
-  const views = [];
-  const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
-    for (const c of (v.child_views ?? [])) walk(c);
-    if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
-  for (const v of Object.values(Bokeh.index)) walk(v);
-  const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
+  const plot = wgPlotView('fig_sim');
   const P = CanvasRenderingContext2D.prototype, fill = P.fill, stroke = P.stroke;
   const fs = Object.getOwnPropertyDescriptor(P, 'fillStyle'), ss = Object.getOwnPropertyDescriptor(P, 'strokeStyle');
   const n = {fills: 0, strokes: 0, fill_styles: 0, stroke_styles: 0};
@@ -344,7 +335,7 @@ JS_REPAINT_DISCS = """async (batch) => {
     window.__wg_batch_circles = true;
   }
   return n;
-}"""
+}""")
 
 
 def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, errors):
@@ -360,12 +351,7 @@ def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, er
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
     assert page.evaluate("() => window.__wg_paintshim") == "applied"
-    play = page.locator(".wg-play button").first
-    play.click()
-    wait_changed(page, lambda: _frame(page) >= 10, False, timeout=60)
-    play.click()
-    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
-    page.wait_for_timeout(500)
+    _play_then_pause(page, 10)
     page.mouse.move(0, 0)
     box = page.evaluate(pagejs.SIM_CANVAS_BOX)
     for colouring in ("cluster", "bonds"):
@@ -382,6 +368,7 @@ def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, er
             counts.append(page.evaluate(JS_REPAINT_DISCS, batch))
             png = page.screenshot(clip=box)
             shots.append(np.asarray(pil.open(io.BytesIO(png)).convert("RGB"), dtype=int))
+        pil.fromarray(np.uint8(shots[0])).save(ARTIFACTS / f"app-live-discs-{colouring}.png")
         (b, one) = counts
         assert one["fill_styles"] - b["fill_styles"] == n - colours, (colouring, n, colours, counts)
         assert one["stroke_styles"] - b["stroke_styles"] == n - 1, (colouring, n, counts)
@@ -406,24 +393,19 @@ JS_SELECT_CASES = """() => {
           head: Array.from(head), part: Array.from(part), list: Array.from(list), list_array: Array.isArray(list)};
 }"""
 
-JS_SET_DATA_AGAIN = """async (fast) => {
+JS_SET_DATA_AGAIN = pagejs.with_views("""async (fast) => {
   window.__wg_fast_select = fast;
   const BS = Bokeh.require("core/util/bitset").BitSet, ones = BS.prototype.ones;
   let calls = 0;
   BS.prototype.ones = function (...a) { calls++; return ones.apply(this, a); };
-  const views = [];
-  const walk = (v) => { if (!v || views.includes(v)) return; views.push(v);
-    for (const c of (v.child_views ?? [])) walk(c);
-    if (v.renderer_views) for (const [, c] of v.renderer_views) walk(c); };
-  for (const v of Object.values(Bokeh.index)) walk(v);
-  const plot = views.find(v => v.model.name === 'fig_sim' && v.renderer_views);
+  const plot = wgPlotView('fig_sim');
   try {
     for (const [m, rv] of plot.renderer_views) if (m.glyph) rv.set_data(true);
     await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
     await new Promise(r => setTimeout(r, 300));
   } finally { BS.prototype.ones = ones; window.__wg_fast_select = true; }
   return calls;
-}"""
+}""")
 
 
 def test_paint_shim_copies_whole_columns_at_once_with_the_same_values(page, app_url, errors):
@@ -442,12 +424,7 @@ def test_paint_shim_copies_whole_columns_at_once_with_the_same_values(page, app_
                    "head": [1.5, 2.5, 3.5], "part": [1.5, 4.5], "list": [7, 8, 9, 10], "list_array": True}, got
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
-    play = page.locator(".wg-play button").first
-    play.click()
-    wait_changed(page, lambda: _frame(page) >= 10, False, timeout=60)
-    play.click()
-    wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
-    page.wait_for_timeout(500)
+    _play_then_pause(page, 10)
     page.mouse.move(0, 0)
     box = page.evaluate(pagejs.SIM_CANVAS_BOX)
     shots, calls = [], []
