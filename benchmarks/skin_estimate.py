@@ -34,6 +34,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from wetgran.md import Simulation  # noqa: E402
 from wetgran.md import _kernels as K  # noqa: E402
+from wetgran.md.state import _cells_for  # noqa: E402
 
 
 def margin_table(U, Lx, Ly, w_min, n, t_run, phys_rate, deltas=(0.0, 0.02, 0.05, 0.1, 0.15, 0.2, 0.3)):
@@ -43,7 +44,7 @@ def margin_table(U, Lx, Ly, w_min, n, t_run, phys_rate, deltas=(0.0, 0.02, 0.05,
     print("|---:|---:|---:|---:|---:|---:|")
     base = None
     for delta in deltas:
-        ncx, ncy = int(Lx // (w_min + 2 * delta)), int(Ly // (w_min + 2 * delta))
+        ncx, ncy = _cells_for(Lx, w_min + 2 * delta), _cells_for(Ly, w_min + 2 * delta)   # as the engine
         crossings = 0
         for axis, (L, nc) in enumerate(((Lx, ncx), (Ly, ncy))):
             w = L / nc
@@ -94,7 +95,7 @@ def main(n=4096, phi=0.5, T=0.5, t_run=20.0, dt=0.01, radii=(0.1, 0.2, 0.3, 0.5,
           f"{phys_rate:.2f} physical events per disc per time unit, cell crossings "
           f"{cross_rate / (cross_rate + phys_rate):.1%} of all events\n")
     if margin:
-        # the engine's minimum cell width: the widest disc (dry; state._cells_for)
+        # the engine's minimum cell width without a margin: the widest disc (dry)
         return margin_table(U, Lx, Ly, dmax, n, t_run, phys_rate)
     print("| r_s [d] | skin exits per disc per time unit (>=) | exits / cell crossings | candidates per prediction | candidates / cells' |")
     print("|---:|---:|---:|---:|---:|")

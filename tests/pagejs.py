@@ -66,7 +66,8 @@ TOOLTIP_SHOWN = deep("""(label) => {
                        && (e.shadowRoot ? e.shadowRoot.textContent : e.textContent).includes(label));
 }""")
 
-#: The centre [x, y] of the live panel's figure (the first square canvas at least 250 px wide)
+#: {x, y, width, height} on screen of the live panel's figure (the first square canvas at
+#: least 250 px wide)
 SIM_CANVAS_BOX = deep("""() => {
   const c = wgAll().filter(e => e.tagName == 'CANVAS' && e.width >= 250 && e.width == e.height)[0].getBoundingClientRect();
   return {x: c.x, y: c.y, width: c.width, height: c.height};

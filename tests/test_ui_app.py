@@ -338,7 +338,7 @@ JS_REPAINT_DISCS = pagejs.with_views("""async (batch) => {
 }""")
 
 
-def test_live_discs_drawn_as_one_path_per_colour_and_unchanged(page, app_url, errors):
+def test_live_discs_drawn_colour_by_colour_and_unchanged(page, app_url, errors):
     """The paint shim's fifth part: the live panel's discs are drawn colour by colour, with
     the canvas's fill style set once per colour and the outline style once, in place of both
     for every disc (BokehJS); every disc is still filled and outlined, and they look the same

@@ -132,17 +132,17 @@ if (window.__wg_paintshim === undefined) {
             return paint.call(this, ctx, indices, data);
           const {sx, sy, sradius} = {...this, ...data};
           const groups = new Map();     // fill colour (RGBA as an integer) -> circles
-          const drawn = [];
+          let first = -1;               // the first circle drawn (its outline style is all's)
           for (const i of indices) {
             if (!isFinite(sx[i] + sy[i] + sradius[i])) continue;
-            drawn.push(i);
+            if (first < 0) first = i;
             const c = fill.fill_color.get(i);
             const g = groups.get(c);
             if (g === undefined) groups.set(c, [i]); else g.push(i);
           }
-          if (drawn.length == 0) return;
-          const stroke = line.doit && line.v_doit(drawn[0]);
-          if (stroke) line.set_vectorize(ctx, drawn[0]);
+          if (first < 0) return;
+          const stroke = line.doit && line.v_doit(first);
+          if (stroke) line.set_vectorize(ctx, first);
           for (const g of groups.values()) {
             const filled = fill.v_doit(g[0]);
             if (filled) fill.set_vectorize(ctx, g[0]);
