@@ -19,12 +19,13 @@ except ImportError:  # running from a checkout without `pip install -e .`
 import panel as pn  # noqa: E402
 
 from wgdash import capacity, create_app  # noqa: E402
-from wgdash._compat import (lazy_serializer_references, local_stylesheets, memoize_stable_defaults,  # noqa: E402
-                            skip_session_validation)
+from wgdash._compat import (dispatch_orphaned_writes, lazy_serializer_references, local_stylesheets,  # noqa: E402
+                            memoize_stable_defaults, skip_session_validation)
 from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
 skip_session_validation()  # the tests validate the app's document instead (wgdash/_compat.py)
+dispatch_orphaned_writes()  # patches Panel queued as its last writer finished, sent (wgdash/_compat.py)
 if os.environ.get("WGDASH_MEMO_DEFAULTS", "1") != "0":
     memoize_stable_defaults()  # Bokeh's stable property defaults built once per class (wgdash/_compat.py)
 if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":

@@ -210,3 +210,49 @@ def eager_serializer_references():
 
     if _SERIALIZER_INIT:
         Serializer.__init__ = _SERIALIZER_INIT.pop("init")
+
+
+_DISPATCH = {}
+
+
+def dispatch_orphaned_writes():
+    """Send patches that Panel (1.9) queued while its last writer task was finishing.
+
+    Panel queues a session's outgoing patches (``panel.io.document.schedule_write_events``,
+    used while earlier patches of the session are still being written) in ``_WRITE_MSGS``,
+    marks the document write-blocked (``_WRITE_BLOCK``) and starts a writer task
+    (``_dispatch_msgs``).  A writer that awaits its own writes lifts the block when it
+    resumes, without looking whether more patches were queued meanwhile; the writer started
+    for those then sees no block and returns.  The patches stay queued until the session's
+    next patch, which may never come: the live panel's Pause, sent as the simulation's last
+    frames were written, reached the server and stopped the simulation, but the button kept
+    saying "Pause" and the status "running" until the user clicked again (1 pause in 10-40
+    in the browser tests, and CI failures in sessions 11 and 12).  Wrapped here: when a writer
+    ends and patches are queued without a block, it blocks and starts another writer.
+    Idempotent; returns True, or False where Panel has no such writer."""
+    try:
+        from panel.io import document as pdoc
+        pdoc._WRITE_BLOCK, pdoc._WRITE_MSGS, pdoc._dispatch_write_task  # noqa: B018
+        original = pdoc._dispatch_msgs
+    except (ImportError, AttributeError):   # pragma: no cover - another Panel
+        return False
+    if _DISPATCH:
+        return True
+
+    async def _dispatch_msgs(doc):
+        await original(doc)
+        if doc in pdoc._WRITE_MSGS and doc not in pdoc._WRITE_BLOCK:   # queued, and no writer left for them
+            pdoc._WRITE_BLOCK[doc] = True
+            pdoc._dispatch_write_task(doc, pdoc._dispatch_msgs, doc)
+
+    _DISPATCH["original"] = original
+    pdoc._dispatch_msgs = _dispatch_msgs
+    return True
+
+
+def undo_dispatch_orphaned_writes():
+    """Undo ``dispatch_orphaned_writes`` (for the tests)."""
+    from panel.io import document as pdoc
+
+    if _DISPATCH:
+        pdoc._dispatch_msgs = _DISPATCH.pop("original")
