@@ -25,7 +25,8 @@ from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
 skip_session_validation()  # the tests validate the app's document instead (wgdash/_compat.py)
-dispatch_orphaned_writes()  # patches Panel queued as its last writer finished, sent (wgdash/_compat.py)
+if os.environ.get("WGDASH_ORPHAN_WRITES", "1") != "0":
+    dispatch_orphaned_writes()  # patches Panel queued as its last writer finished, sent (wgdash/_compat.py)
 if os.environ.get("WGDASH_MEMO_DEFAULTS", "1") != "0":
     memoize_stable_defaults()  # Bokeh's stable property defaults built once per class (wgdash/_compat.py)
 if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":
