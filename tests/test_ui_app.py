@@ -262,6 +262,26 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     assert not errors, errors
 
 
+def test_every_pause_is_answered(page, app_url, errors):
+    """Play, pause, twelve times: each pause is answered by the button's label and the status
+    within 10 s.  Before wgdash._compat.dispatch_orphaned_writes, Panel's patch writer left
+    the reply to 1 pause in 10-40 queued until the next click (session 13: once in each of
+    four 24-40-cycle runs; 120 of 120 answered with it)."""
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    play = page.locator(".wg-play button").first
+    for cycle in range(12):
+        f0 = _frame(page)
+        play.click()
+        wait_changed(page, lambda: _frame(page) >= f0 + 5, False, timeout=60)
+        play.click()
+        wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or "")
+                  and (play.text_content() or "").strip() == "Play", timeout=10.0,
+                  what=f"pause {cycle + 1} answered")
+    assert not errors, errors
+
+
 def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url, errors):
     """A live frame changes the canvas only: no glyph renderer rewrites its position
     stylesheet (the paint shim's third part) and no trace legend rebuilds its DOM (legend
