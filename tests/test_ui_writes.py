@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -44,6 +45,25 @@ def _write(conn, events=None, msg=None):
     return [fut]
 
 
+def _run(coro_fn):
+    """``asyncio.run(coro_fn())`` in a thread of its own: the browser tests before this module
+    leave Playwright's event loop running in the main thread."""
+    box = {}
+
+    def target():
+        try:
+            box["value"] = asyncio.run(coro_fn())
+        except BaseException as exc:   # re-raised in the test's thread
+            box["error"] = exc
+
+    t = threading.Thread(target=target)
+    t.start()
+    t.join(60)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
 async def _race():
     doc, conn = Document(), _Conn()
     pdoc.schedule_write_events(doc, [conn], ["first"])
@@ -74,9 +94,9 @@ def test_a_patch_queued_as_the_last_writer_finishes_is_sent(fake_socket):
     installed = bool(_compat._DISPATCH)
     try:
         _compat.undo_dispatch_orphaned_writes()
-        sent_before, queued_before = asyncio.run(_race())
+        sent_before, queued_before = _run(_race)
         assert _compat.dispatch_orphaned_writes()
-        sent, queued = asyncio.run(_race())
+        sent, queued = _run(_race)
     finally:
         _compat.undo_dispatch_orphaned_writes()
         if installed:
@@ -111,7 +131,7 @@ def test_the_wrapper_is_installed_once_and_keeps_the_writer_order(fake_socket):
                         f.set_result(None)
             return conn.sent, doc in pdoc._WRITE_MSGS, doc in pdoc._WRITE_BLOCK
 
-        sent, queued, blocked = asyncio.run(many())
+        sent, queued, blocked = _run(many)
         assert sent == list(range(30)) and not queued and not blocked
     finally:
         _compat.undo_dispatch_orphaned_writes()
