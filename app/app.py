@@ -19,8 +19,9 @@ except ImportError:  # running from a checkout without `pip install -e .`
 import panel as pn  # noqa: E402
 
 from wgdash import capacity, create_app  # noqa: E402
-from wgdash._compat import (dispatch_orphaned_writes, lazy_serializer_references, local_stylesheets,  # noqa: E402
-                            memoize_stable_defaults, skip_session_validation)
+from wgdash._compat import (dispatch_orphaned_writes, lazy_patch_references,  # noqa: E402
+                            lazy_serializer_references, local_stylesheets, memoize_stable_defaults,
+                            skip_session_validation)
 from wgdash import prebuild, theory  # noqa: E402
 
 pn.extension(notifications=False)
@@ -31,6 +32,8 @@ if os.environ.get("WGDASH_MEMO_DEFAULTS", "1") != "0":
     memoize_stable_defaults()  # Bokeh's stable property defaults built once per class (wgdash/_compat.py)
 if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":
     lazy_serializer_references()  # a message's model references made on demand (wgdash/_compat.py)
+if os.environ.get("WGDASH_LAZY_PATCH_REFS", "1") != "0":
+    lazy_patch_references()  # an incoming patch's models looked up in the document's own table (same)
 theory.warm_up()
 prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
 _slot = capacity.admit_session()

@@ -1,4 +1,6 @@
 """Small shims for Panel and Bokeh: version differences, and work they repeat per session or per message."""
+import threading
+
 import panel as pn
 
 #: Panel >= 1.8 calls a widget's caption ``label`` (``name`` is deprecated there).
@@ -210,6 +212,91 @@ def eager_serializer_references():
 
     if _SERIALIZER_INIT:
         Serializer.__init__ = _SERIALIZER_INIT.pop("init")
+
+
+
+class _DocRefs(dict):
+    """A ``Deserializer``'s table of known models for an incoming patch, read from the
+    document's own table instead of copied from it.
+
+    Bokeh (3.9) gives the deserializer of every patch the browser sends
+    (``Document.apply_json_patch``) a new ``{model.id: model}`` of every model of the
+    document; for the dashboard that is one dict of all its models per incoming message.
+    The live panel's browser sends one per frame (its acknowledgement), a slider step about
+    nine.  This table answers from the document's ``{id: model}`` (``models._models``), and
+    keeps the models the patch itself brings (``Deserializer._decode_object_ref``) apart."""
+
+    __slots__ = ("_models",)
+
+    def __init__(self, models):
+        super().__init__()
+        self._models = models
+
+    def __contains__(self, key):
+        return dict.__contains__(self, key) or key in self._models
+
+    def get(self, key, default=None):
+        if dict.__contains__(self, key):
+            return dict.__getitem__(self, key)
+        return self._models.get(key, default)
+
+    def __getitem__(self, key):
+        value = self.get(key, _MISSING)
+        if value is _MISSING:
+            raise KeyError(key)
+        return value
+
+
+_PATCHING = threading.local()
+_DESERIALIZER = {}
+
+
+def lazy_patch_references():
+    """Give the deserializer of each incoming patch a ``_DocRefs`` table (idempotent; undone
+    by ``eager_patch_references``).  Only the one ``Document.apply_json_patch`` makes for
+    the document's whole model list; any other deserializer is Bokeh's.  The patch applied
+    is the same (``tests/test_ui_patches.py``).  Returns True, or False where Bokeh has no
+    such table."""
+    from bokeh.core.serialization import Deserializer
+    from bokeh.document import Document
+
+    if _DESERIALIZER:
+        return True
+    models = getattr(getattr(Document(), "models", None), "_models", None)
+    if not isinstance(models, dict):   # pragma: no cover - another Bokeh
+        return False
+    init, apply = Deserializer.__init__, Document.apply_json_patch
+
+    def apply_json_patch(self, patch_json, *, setter=None):
+        outer = getattr(_PATCHING, "doc", None)
+        _PATCHING.doc = self
+        try:
+            return apply(self, patch_json, setter=setter)
+        finally:
+            _PATCHING.doc = outer
+
+    def __init__(self, references=None, *, setter=None):
+        doc = getattr(_PATCHING, "doc", None)
+        if doc is not None and isinstance(references, list) and len(references) == len(doc.models):
+            _PATCHING.doc = None                   # the patch's own deserializer only
+            init(self, (), setter=setter)
+            self._references = _DocRefs(doc.models._models)
+        else:
+            init(self, references, setter=setter)
+
+    _DESERIALIZER.update(init=init, apply=apply)
+    Deserializer.__init__, Document.apply_json_patch = __init__, apply_json_patch
+    return True
+
+
+def eager_patch_references():
+    """Undo ``lazy_patch_references``."""
+    from bokeh.core.serialization import Deserializer
+    from bokeh.document import Document
+
+    if _DESERIALIZER:
+        Deserializer.__init__ = _DESERIALIZER.pop("init")
+        Document.apply_json_patch = _DESERIALIZER.pop("apply")
 
 
 _DISPATCH = {}

@@ -1,0 +1,157 @@
+"""Incoming patches with ``wgdash._compat.lazy_patch_references`` (the served app's): the
+document a patch leaves is the same as with Bokeh's own deserializer, on the dashboard's
+document, for the kinds of patch the browser sends (a widget's value, a source's data with
+a binary buffer, a new model, a reference the document does not know)."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "app"))
+
+from bokeh.core.serialization import Deserializer, UnknownReferenceError  # noqa: E402
+from bokeh.document import Document  # noqa: E402
+from bokeh.models import ColumnDataSource, Range1d  # noqa: E402
+from bokeh.protocol import Protocol  # noqa: E402
+
+from wgdash import _compat  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def app_json():
+    """The dashboard's document as JSON, as a browser holds it after its pull."""
+    from panel.io.state import set_curdoc
+
+    from wgdash import create_app
+
+    doc = Document()
+    with set_curdoc(doc):
+        create_app().server_doc(doc, title="patches")
+    return doc.to_json()
+
+
+def _clone(doc_json):
+    doc = Document.from_json(doc_json)
+    doc.models.flush_synced()
+    return doc
+
+
+def _browser_patches(doc_json, changes):
+    """The PATCH-DOC payloads a browser holding ``doc_json`` sends after each of ``changes``
+    (applied one after another to its document)."""
+    browser = _clone(doc_json)
+    out = []
+    for change in changes:
+        events = []
+        browser.callbacks.on_change(events.append)
+        change(browser)
+        browser.callbacks.remove_on_change(events.append)
+        assert events
+        out.append(Protocol().create("PATCH-DOC", events).payload)
+    return out
+
+
+def _state(doc):
+    def norm(o):
+        if type(o).__name__ == "Buffer":
+            return bytes(o.data).hex()
+        if type(o).__name__ == "Serialized":
+            return norm(o.content)
+        if isinstance(o, dict):
+            return {k: norm(v) for k, v in o.items()}
+        if isinstance(o, (list, tuple)):
+            return [norm(v) for v in o]
+        return o
+    return json.dumps(norm(doc.to_json()), sort_keys=True, default=repr)
+
+
+def _first(doc, cls, pred=lambda m: True):
+    return next(m for m in doc.models if isinstance(m, cls) and pred(m))
+
+
+def _slider_to(v):
+    from bokeh.models import Slider
+
+    def change(doc):
+        _first(doc, Slider).value = v
+    return change
+
+
+def _source_data(doc):
+    src = _first(doc, ColumnDataSource, lambda m: len(m.data) > 0)
+    src.data = {k: np.arange(7.0) * 1.5 for k in src.data}
+
+
+def _new_range(doc):
+    from bokeh.plotting import figure as _f  # noqa: F401  (registers the plot models)
+    from bokeh.models import Plot
+
+    _first(doc, Plot).x_range = Range1d(0.25, 0.75)
+
+
+CHANGES = {"a slider's value": _slider_to(0.123), "a source's data": _source_data, "a new model": _new_range}
+
+
+def _applied(doc_json, payloads, lazy):
+    """The document's state after each payload, with Bokeh's deserializer or the lazy one."""
+    (_compat.lazy_patch_references if lazy else _compat.eager_patch_references)()
+    doc = _clone(doc_json)
+    states = [_state(doc)]
+    for payload in payloads:
+        doc.apply_json_patch(payload)
+        states.append(_state(doc))
+    return states
+
+
+def test_incoming_patches_leave_the_same_document(app_json, monkeypatch):
+    payloads = _browser_patches(app_json, list(CHANGES.values()))
+    made = []
+    orig = _compat._DocRefs.__init__
+    monkeypatch.setattr(_compat._DocRefs, "__init__", lambda self, m: (made.append(len(m)), orig(self, m))[1])
+    try:
+        plain = _applied(app_json, payloads, lazy=False)
+        assert not made
+        lazy = _applied(app_json, payloads, lazy=True)
+        assert len(made) == len(payloads) and min(made) > 500     # the dashboard's own table answered
+    finally:
+        _compat.eager_patch_references()
+    assert lazy == plain
+    assert len(set(plain)) == len(plain)        # each patch changed the document
+
+
+def test_an_unknown_reference_is_refused_the_same_way(app_json):
+    from bokeh.models import Plot
+
+    def change(doc):            # refers to a model the server's document never had
+        _first(doc, Plot).x_range = Range1d(0, 1)
+    content = json.loads(json.dumps(_browser_patches(app_json, [change])[0].content))
+    content["events"][0]["new"] = {"id": content["events"][0]["new"]["id"]}   # a bare reference
+    doc = _clone(app_json)
+    try:
+        for lazy in (False, True):
+            (_compat.lazy_patch_references if lazy else _compat.eager_patch_references)()
+            with pytest.raises(UnknownReferenceError):
+                doc.apply_json_patch(content)
+    finally:
+        _compat.eager_patch_references()
+
+
+def test_other_deserializers_stay_bokehs(app_json):
+    try:
+        assert _compat.lazy_patch_references() and _compat.lazy_patch_references()   # idempotent
+        d = Deserializer([ColumnDataSource()])
+        assert type(d._references) is dict and len(d._references) == 1
+    finally:
+        _compat.eager_patch_references()
+    assert Deserializer.__init__ is _compat_original_init()
+
+
+def _compat_original_init():
+    _compat.lazy_patch_references()
+    init = _compat._DESERIALIZER["init"]
+    _compat.eager_patch_references()
+    return init
