@@ -3,9 +3,10 @@ with Bokeh's deserializer and with ``wgdash._compat.lazy_patch_references`` (the
 
     python benchmarks/incoming_patch.py [--repeats 300]
 
-Patches: the live panel's acknowledgement of a frame (one number in a source) and a
-slider's value, the two kinds the browser sends while it plays or a slider moves.  Prints the median microseconds per
-``Document.apply_json_patch`` for each, alternating the two deserializers in rounds."""
+Patches: a source's data set to one number (as the live panel's acknowledgement of a
+frame) and a slider's value, the two kinds the browser sends while it plays or a slider
+moves.  Prints the median microseconds per ``Document.apply_json_patch`` for each,
+alternating the two deserializers in rounds."""
 from __future__ import annotations
 
 import argparse
@@ -44,16 +45,9 @@ def main(argv=None):
     js = doc.to_json()
     server, browser = Document.from_json(js), Document.from_json(js)
     first = lambda d, cls, pred=lambda m: True: next(m for m in d.models if isinstance(m, cls) and pred(m))  # noqa: E731
-    ack_name = "sim_ack"
-    ack = [m for m in browser.models if isinstance(m, ColumnDataSource) and m.name == ack_name]
-
-    def frame_ack(d):
-        if ack:
-            ack[0].data = {"n": [int(time.time())]}
-        else:   # pragma: no cover - no live panel in this document
-            first(d, ColumnDataSource).data = {"n": [1]}
     patches = {
-        "frame acknowledgement": _patch(browser, frame_ack),
+        "one-number source data (a frame's acknowledgement)":
+            _patch(browser, lambda d: setattr(first(d, ColumnDataSource), "data", {"n": [1]})),
         "slider value": _patch(browser, lambda d: setattr(first(d, Slider), "value", 0.21)),
     }
     res = {k: {False: [], True: []} for k in patches}

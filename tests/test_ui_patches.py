@@ -87,7 +87,6 @@ def _source_data(doc):
 
 
 def _new_range(doc):
-    from bokeh.plotting import figure as _f  # noqa: F401  (registers the plot models)
     from bokeh.models import Plot
 
     _first(doc, Plot).x_range = Range1d(0.25, 0.75)
@@ -140,18 +139,13 @@ def test_an_unknown_reference_is_refused_the_same_way(app_json):
         _compat.eager_patch_references()
 
 
-def test_other_deserializers_stay_bokehs(app_json):
+def test_other_deserializers_stay_bokehs():
+    bokeh_init = Deserializer.__init__
     try:
         assert _compat.lazy_patch_references() and _compat.lazy_patch_references()   # idempotent
+        assert Deserializer.__init__ is not bokeh_init
         d = Deserializer([ColumnDataSource()])
         assert type(d._references) is dict and len(d._references) == 1
     finally:
         _compat.eager_patch_references()
-    assert Deserializer.__init__ is _compat_original_init()
-
-
-def _compat_original_init():
-    _compat.lazy_patch_references()
-    init = _compat._DESERIALIZER["init"]
-    _compat.eager_patch_references()
-    return init
+    assert Deserializer.__init__ is bokeh_init

@@ -214,7 +214,6 @@ def eager_serializer_references():
         Serializer.__init__ = _SERIALIZER_INIT.pop("init")
 
 
-
 class _DocRefs(dict):
     """A ``Deserializer``'s table of known models for an incoming patch, read from the
     document's own table instead of copied from it.
