@@ -18,6 +18,7 @@ from bokeh.document import Document  # noqa: E402
 from bokeh.models import ColumnDataSource, Range1d  # noqa: E402
 from bokeh.protocol import Protocol  # noqa: E402
 
+from test_ui_logic import _doc_json  # noqa: E402
 from wgdash import _compat  # noqa: E402
 
 
@@ -56,17 +57,7 @@ def _browser_patches(doc_json, changes):
 
 
 def _state(doc):
-    def norm(o):
-        if type(o).__name__ == "Buffer":
-            return bytes(o.data).hex()
-        if type(o).__name__ == "Serialized":
-            return norm(o.content)
-        if isinstance(o, dict):
-            return {k: norm(v) for k, v in o.items()}
-        if isinstance(o, (list, tuple)):
-            return [norm(v) for v in o]
-        return o
-    return json.dumps(norm(doc.to_json()), sort_keys=True, default=repr)
+    return _doc_json(doc)      # the document's JSON, buffers as hashes (tests/test_ui_logic.py)
 
 
 def _first(doc, cls, pred=lambda m: True):

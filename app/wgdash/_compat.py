@@ -147,7 +147,23 @@ def forget_stable_defaults():
     _UNSTABLE.clear()
 
 
-class _LazyRefs(dict):
+class _Overlay(dict):
+    """A table that answers from its own entries first, then through ``get`` from a backing
+    table (``_models``) that it never copies."""
+
+    __slots__ = ("_models",)
+
+    def __contains__(self, key):
+        return dict.__contains__(self, key) or key in self._models
+
+    def __getitem__(self, key):
+        value = self.get(key, _MISSING)
+        if value is _MISSING:
+            raise KeyError(key)
+        return value
+
+
+class _LazyRefs(_Overlay):
     """A ``Serializer``'s table of the references the browser already has, filled on demand.
 
     Bokeh (3.9) builds ``{id(model): model.ref}`` for every synced model of the document
@@ -157,14 +173,11 @@ class _LazyRefs(dict):
     models by ``id`` and makes a model's ``ref`` only when the serializer asks for it; what
     it answers is what Bokeh's dict would have held."""
 
-    __slots__ = ("_models",)
+    __slots__ = ()
 
     def __init__(self, models):
         super().__init__()
         self._models = {id(m): m for m in models}
-
-    def __contains__(self, key):
-        return dict.__contains__(self, key) or key in self._models
 
     def get(self, key, default=None):
         if dict.__contains__(self, key):
@@ -175,12 +188,6 @@ class _LazyRefs(dict):
         ref = model.ref
         dict.__setitem__(self, key, ref)
         return ref
-
-    def __getitem__(self, key):
-        value = self.get(key, _MISSING)
-        if value is _MISSING:
-            raise KeyError(key)
-        return value
 
 
 _MISSING = object()
@@ -214,7 +221,7 @@ def eager_serializer_references():
         Serializer.__init__ = _SERIALIZER_INIT.pop("init")
 
 
-class _DocRefs(dict):
+class _DocRefs(_Overlay):
     """A ``Deserializer``'s table of known models for an incoming patch, read from the
     document's own table instead of copied from it.
 
@@ -225,25 +232,16 @@ class _DocRefs(dict):
     nine.  This table answers from the document's ``{id: model}`` (``models._models``), and
     keeps the models the patch itself brings (``Deserializer._decode_object_ref``) apart."""
 
-    __slots__ = ("_models",)
+    __slots__ = ()
 
     def __init__(self, models):
         super().__init__()
         self._models = models
 
-    def __contains__(self, key):
-        return dict.__contains__(self, key) or key in self._models
-
     def get(self, key, default=None):
         if dict.__contains__(self, key):
             return dict.__getitem__(self, key)
         return self._models.get(key, default)
-
-    def __getitem__(self, key):
-        value = self.get(key, _MISSING)
-        if value is _MISSING:
-            raise KeyError(key)
-        return value
 
 
 _PATCHING = threading.local()
