@@ -14,6 +14,7 @@ import numpy as np
 from . import _kernels as K
 from . import pairhist as _pairhist
 from .bridge_model import bridge_of, resolve_bridge
+from .clusters import component_labels
 from .initial import (INITS, PHI_LATTICE, PHI_RSA, CompressionError, initial_positions, ls_grow,  # noqa: F401
                       maxwell, morton_order)
 from .state import MAX_BONDS, MDState, _check_int, _check_range, _new_state, _seed_rng_state  # noqa: F401
@@ -396,15 +397,9 @@ class Simulation:
         return float(max(0.0, -s.min())) if len(s) else 0.0
 
     def clusters(self) -> tuple[np.ndarray, np.ndarray]:
-        """(labels (N,), sizes (n_clusters,)): connected components of the bridge graph."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-        n = self.n
-        bp = self.bond_pairs()
-        g = coo_matrix((np.ones(len(bp)), (bp[:, 0], bp[:, 1])), shape=(n, n))
-        nc, labels = connected_components(g, directed=False)
-        sizes = np.bincount(labels, minlength=nc)
-        return labels.astype(np.int64), sizes
+        """(labels (N,), sizes (n_clusters,)): connected components of the bridge graph,
+        labelled in the order of their smallest disc index (:mod:`wetgran.md.clusters`)."""
+        return component_labels(self._st.bpart)
 
     def g_of_s(self, s_max: float = 0.5, bins: int = 50, samples: int = 1,
                dt: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
