@@ -186,10 +186,13 @@ def test_url_shows_the_slider_values_rounded(page, app_url, errors):
         press_slider(page, css, "ArrowRight", times=3)
         wait_changed(page, lambda: readout(page), ro0)
         wait_true(page, lambda: key in parse_qs(urlparse(page.url).query), what=f"{key} in the URL")
-        page.wait_for_timeout(300)
+        shown = {"T": "temperature"}.get(key, key)
+        # the URL is written by its own patch, which may come after the readout's (it did,
+        # 300 ms after, once in CI in session 13): wait until the two agree
+        wait_true(page, lambda: abs(float(parse_qs(urlparse(page.url).query)[key][0])
+                                    - float(readout(page)[shown])) < 1e-9, what=f"{key} in the URL as shown")
         text = parse_qs(urlparse(page.url).query)[key][0]
         assert len(text.split(".")[-1]) <= 3, (key, text)      # the sliders' step is 0.001
-        assert float(text) == pytest.approx(float(readout(page)[{"T": "temperature"}.get(key, key)]), abs=1e-9)
     urls = page.evaluate("() => window.__wgurls")
     assert len(urls) >= 3, urls
     for u in urls:
