@@ -258,9 +258,10 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     page.wait_for_timeout(1500)
     assert _frame(page) == f1
     assert cds(page, "sim_discs")["x"] == x1
-    # taken once paused.  The pause once went unanswered in CI right after this screenshot
-    # (session 11), and once in session 12 elsewhere: both were Panel's patch writer leaving
-    # the reply queued (wgdash._compat.dispatch_orphaned_writes, session 13)
+    # the full-page screenshot (Playwright resizes the viewport twice for it) is taken once
+    # paused.  A pause went unanswered in CI right after it in session 11, and elsewhere in
+    # session 12: both were Panel's patch writer leaving the reply queued
+    # (wgdash._compat.dispatch_orphaned_writes, session 13)
     page.screenshot(path=str(ARTIFACTS / "app-live.png"), full_page=True)
     assert not errors, errors
 
