@@ -11,6 +11,21 @@ def label(text):
     return {LABEL: text}
 
 
+def _replace(store, *changes):
+    """Set each ``(owner, name, value)``, keeping what it replaces in ``store`` (a list) so
+    that ``_restore(store)`` can put it back; the shims below install and undo through these."""
+    for owner, name, value in changes:
+        store.append((owner, name, getattr(owner, name)))
+        setattr(owner, name, value)
+
+
+def _restore(store):
+    """Put back, last first, what ``_replace`` replaced into ``store``."""
+    while store:
+        owner, name, value = store.pop()
+        setattr(owner, name, value)
+
+
 class TextHTML(pn.pane.HTML):
     """An HTML pane whose updates send only the new text.
 
@@ -72,7 +87,7 @@ def skip_session_validation(environ=None):
 
 _STABLE_DEFAULTS = {}     # (descriptor id, class) -> the class's default, for defaults that never change
 _UNSTABLE = set()         # (descriptor id, class) whose default is built per instance (lists, models, ...)
-_ORIGINAL = {}            # what memoize_stable_defaults replaced
+_ORIGINAL = []            # what memoize_stable_defaults replaced (see _replace)
 
 
 def _themed_values(self):
@@ -128,21 +143,13 @@ def memoize_stable_defaults():
         _STABLE_DEFAULTS[key] = value
         return value
 
-    _ORIGINAL.update(get_default=original, themed_values=HasProps.themed_values)
-    PropertyDescriptor._get_default = _get_default
-    HasProps.themed_values = _themed_values
+    _replace(_ORIGINAL, (PropertyDescriptor, "_get_default", _get_default), (HasProps, "themed_values", _themed_values))
     return True
 
 
 def forget_stable_defaults():
     """Undo ``memoize_stable_defaults`` (the tests compare documents with and without it)."""
-    from bokeh.core.has_props import HasProps
-    from bokeh.core.property.descriptors import PropertyDescriptor
-
-    if _ORIGINAL:
-        PropertyDescriptor._get_default = _ORIGINAL["get_default"]
-        HasProps.themed_values = _ORIGINAL["themed_values"]
-        _ORIGINAL.clear()
+    _restore(_ORIGINAL)
     _STABLE_DEFAULTS.clear()
     _UNSTABLE.clear()
 
@@ -191,7 +198,7 @@ class _LazyRefs(_Overlay):
 
 
 _MISSING = object()
-_SERIALIZER_INIT = {}
+_SERIALIZER_INIT = []
 
 
 def lazy_serializer_references():
@@ -208,17 +215,13 @@ def lazy_serializer_references():
         original(self, references=(), deferred=deferred, check_circular=check_circular)
         self._references = _LazyRefs(references)
 
-    _SERIALIZER_INIT["init"] = original
-    Serializer.__init__ = __init__
+    _replace(_SERIALIZER_INIT, (Serializer, "__init__", __init__))
     return True
 
 
 def eager_serializer_references():
     """Undo ``lazy_serializer_references``."""
-    from bokeh.core.serialization import Serializer
-
-    if _SERIALIZER_INIT:
-        Serializer.__init__ = _SERIALIZER_INIT.pop("init")
+    _restore(_SERIALIZER_INIT)
 
 
 class _DocRefs(_Overlay):
@@ -245,7 +248,7 @@ class _DocRefs(_Overlay):
 
 
 _PATCHING = threading.local()
-_DESERIALIZER = {}
+_DESERIALIZER = []
 
 
 def lazy_patch_references():
@@ -281,22 +284,16 @@ def lazy_patch_references():
         else:
             init(self, references, setter=setter)
 
-    _DESERIALIZER.update(init=init, apply=apply)
-    Deserializer.__init__, Document.apply_json_patch = __init__, apply_json_patch
+    _replace(_DESERIALIZER, (Deserializer, "__init__", __init__), (Document, "apply_json_patch", apply_json_patch))
     return True
 
 
 def eager_patch_references():
     """Undo ``lazy_patch_references``."""
-    from bokeh.core.serialization import Deserializer
-    from bokeh.document import Document
-
-    if _DESERIALIZER:
-        Deserializer.__init__ = _DESERIALIZER.pop("init")
-        Document.apply_json_patch = _DESERIALIZER.pop("apply")
+    _restore(_DESERIALIZER)
 
 
-_DISPATCH = {}
+_DISPATCH = []
 
 
 def dispatch_orphaned_writes():
@@ -329,14 +326,10 @@ def dispatch_orphaned_writes():
             pdoc._WRITE_BLOCK[doc] = True
             pdoc._dispatch_write_task(doc, pdoc._dispatch_msgs, doc)
 
-    _DISPATCH["original"] = original
-    pdoc._dispatch_msgs = _dispatch_msgs
+    _replace(_DISPATCH, (pdoc, "_dispatch_msgs", _dispatch_msgs))
     return True
 
 
 def undo_dispatch_orphaned_writes():
     """Undo ``dispatch_orphaned_writes`` (for the tests)."""
-    from panel.io import document as pdoc
-
-    if _DISPATCH:
-        pdoc._dispatch_msgs = _DISPATCH.pop("original")
+    _restore(_DISPATCH)
