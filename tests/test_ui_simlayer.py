@@ -131,3 +131,35 @@ def test_an_arrested_dense_phase_is_not_a_binodal_point(results):
     p.write_text("\n".join(lines) + "\n")
     b = mr.binodal(0.07, "literal", results)
     assert sorted((r["branch"], r["T"]) for r in b) == [("dense", 0.12), ("gas", 0.1), ("gas", 0.12)]
+
+
+def _write_hot_tables(results):
+    """Two more isotherm tables shaped like validation/'s s5_hot (N = 512, rate 5, no n
+    column) and s5_branch (N = 1024, rate 5); the values are made up."""
+    head = "T_target,phi,T_sim,T_sim_err,P_sim,P_sim_err,K_sim,K_sim_err,P_dry,R_sim,R_sim_err,runs,events,bridge,n_steps\n"
+    (results / "s5_hot.csv").write_text(head +
+        "0.7,0.75,0.424,0.001,3.30,0.04,3.1,0.01,4.8,0.68,0.01,1,5900000,constant-force,16\n"
+        "0.7,0.8,0.401,0.001,2.91,0.04,3.5,0.01,7.3,0.40,0.01,1,6500000,constant-force,16\n")
+    (results / "s5_branch.csv").write_text(head +
+        "0.55,0.75,0.354,0.0005,2.24,0.05,3.2,0.01,4.0,0.55,0.01,2,22000000,constant-force,16\n"
+        "0.55,0.8,0.343,0.0004,2.02,0.03,3.6,0.01,6.2,0.33,0.01,2,25000000,constant-force,16\n")
+
+
+def test_the_hotter_isotherm_tables_are_read_with_their_size_and_rate(results):
+    """s5_hot and s5_branch join the isotherms: the nearest one of all three tables is shown,
+    each point naming its N and thermostat rate (the study's fixed parameters, as its module
+    says: validation/s5_isotherms.py hot_points / branch_points)."""
+    rows, T, matched = mr.isotherm(0.07, 0.41, "literal", results)
+    assert rows == [] or T != pytest.approx(0.4125)                  # not there before
+    _write_hot_tables(results)
+    rows, T, matched = mr.isotherm(0.07, 0.41, "literal", results)
+    assert matched and T == pytest.approx((0.424 + 0.401) / 2) and [r["phi"] for r in rows] == [0.75, 0.8]
+    assert {(r["N"], r["rate"]) for r in rows} == {("512", "5")}
+    rows, T, matched = mr.isotherm(0.07, 0.35, "literal", results)
+    assert matched and [r["P"] for r in rows] == [2.24, 2.02] and {(r["N"], r["rate"]) for r in rows} == {("1024", "5")}
+    rows, T, _ = mr.isotherm(0.07, 0.15, "literal", results)        # study 5's own isotherm still wins at its T
+    assert {(r["N"], r["rate"]) for r in rows} == {("512", "1")}
+    pts = mr.temperature_points(0.8, 0.07, "literal", results)       # K(T) and P/P_dry: every table at phi
+    assert [p["T"] for p in pts] == [0.149, 0.291, 0.343, 0.401] and [p["ratio"] for p in pts] == [0.28, 0.33, 0.33, 0.40]
+    assert [p["rate"] for p in pts] == ["1", "1", "5", "5"]
+    assert mr.critical_points(0.07, "literal", results)[0]["rate"] == "–"   # the synthetic JSON names none

@@ -70,3 +70,16 @@ def test_shipped_tables(name, cols):
         pytest.skip(f"{path.name} not produced yet")
     t = pd.read_csv(path)
     assert len(t) >= 1 and set(cols) <= set(t.columns)
+
+
+def test_the_docs_show_the_tables_the_shipped_results_give():
+    """Every table ``python -m validation.report`` makes from validation/results stands verbatim
+    in docs/validation.md, so the doc's numbers are the shipped tables' (a table pasted from
+    another study, or left from an earlier run, fails here)."""
+    from validation import report
+    doc = (ROOT / "docs" / "validation.md").read_text()
+    sections = report.sections()
+    assert {"s1", "s5", "s5c", "s5h", "s5b", "cost"} <= set(sections)
+    missing = [key for key, text in sections.items()
+               for table in text.split("\n\n") if table.strip().startswith("|") and table.strip() not in doc]
+    assert missing == []

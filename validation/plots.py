@@ -1,7 +1,7 @@
 """Figures of docs/validation.md from the shipped tables: ``python -m validation.plots``.
 
 Writes docs/img/val-dry-eos.png, val-contact-slope.png, val-sticky.png, val-k-vs-t.png,
-val-isotherms.png (each only if its table exists).
+val-isotherms.png, val-isotherms-hot.png (each only if its table exists).
 """
 from __future__ import annotations
 
@@ -115,16 +115,12 @@ def k_vs_t(t, out):
     plt.close(fig)
 
 
-def isotherms(t, out, hot=None):
-    """Cold isotherms (N = 512, rate 1) and, if given, the N = 1024 rate-5 branch runs."""
-    t = t.assign(label=[f"T_target {x:g}, N 512, rate 1" for x in t["T_target"]], order=t["T_target"])
-    if hot is not None and len(hot):
-        hot = hot.assign(label=[f"T_target {x:g}, N 1024, rate 5" for x in hot["T_target"]], order=hot["T_target"] + 10)
-        t = pd.concat([t, hot], ignore_index=True)
-    temps = list(t.sort_values("order")["label"].unique())
-    fig, axes = plt.subplots(2, len(temps), figsize=(3.0 * len(temps), 6.6), squeeze=False, sharex=True)
-    for j, T0 in enumerate(temps):
-        g = t[t["label"] == T0].sort_values("phi")
+def _isotherm_panels(groups, out, title):
+    """One column per isotherm: P(phi) (top) and P/P_dry (bottom), MD against both readings.
+    ``groups``: [(label, rows of one T_target)]."""
+    fig, axes = plt.subplots(2, len(groups), figsize=(3.0 * len(groups), 6.6), squeeze=False, sharex=True)
+    for j, (label, g) in enumerate(groups):
+        g = g.sort_values("phi")
         tm = g["T_sim"].mean()
         a, b = axes[0][j], axes[1][j]
         a.errorbar(g["phi"], g["P_sim"], g["P_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD")
@@ -133,7 +129,7 @@ def isotherms(t, out, hot=None):
         a.plot(g["phi"], g["P_dry"], "C2:", lw=1, label="theory dry n T (1 + 2 phi g_c)")
         a.set_yscale("symlog", linthresh=0.1)
         a.axhline(0, color="0.7", lw=0.6)
-        a.set_title(f"{T0}\nT_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
+        a.set_title(f"{label}\nT_MD ~ {tm:.3f} (T_sum ~ {2 * tm:.2f})", fontsize=8)
         b.errorbar(g["phi"], g["R_sim"], g["R_sim_err"], fmt="o", color="C3", ms=4, capsize=2, label="MD / MD dry")
         b.plot(g["phi"], g["R_literal"], "k-", lw=1, label="literal / dry")
         b.plot(g["phi"], g["R_perdof"], "C0--", lw=1, label="per-dof / dry")
@@ -145,12 +141,29 @@ def isotherms(t, out, hot=None):
     axes[1][0].set_ylabel("P / P_dry (same T)")
     axes[0][0].legend(fontsize=6)
     axes[1][0].legend(fontsize=6)
-    fig.suptitle(f"Study 5: isotherms at s_crit = 0.07, N = 512, rate 1, 2 seeds, {_model(t)} "
-                 f"(per-dof T_c = {wg.critical_point(0.07, 'per-dof').T_c:.4f} in T_sum)",
-                 fontsize=10)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
+
+
+def isotherms(t, out):
+    """Study 5's isotherms (N = 512, rate 1, two seeds)."""
+    groups = [(f"T_target {x:g}, N 512, rate 1", g) for x, g in t.groupby("T_target")]
+    _isotherm_panels(groups, out, f"Study 5: isotherms at s_crit = 0.07, N = 512, rate 1, 2 seeds, {_model(t)} "
+                     f"(per-dof T_c = {wg.critical_point(0.07, 'per-dof').T_c:.4f} in T_sum)")
+
+
+def hot_isotherms(hot, branch, out):
+    """The hotter isotherms (s5_hot: N = 512, rate 5, one seed) and the falling branch at
+    N = 1024 (s5_branch: rate 5, two seeds); either table may be absent."""
+    groups = []
+    for t, n, seeds in ((hot, 512, 1), (branch, 1024, 2)):
+        if t is not None and len(t):
+            groups += [(f"T_target {x:g}, N {n}, rate 5, {seeds} seed{'s' * (seeds > 1)}", g)
+                       for x, g in t.groupby("T_target")]
+    both = pd.concat([t for t in (hot, branch) if t is not None], ignore_index=True)
+    _isotherm_panels(groups, out, f"Study 5, hotter: isotherms at s_crit = 0.07, thermostat rate 5, {_model(both)}")
 
 
 def main(root=None):
@@ -162,11 +175,12 @@ def main(root=None):
                           ("s5_isotherms", isotherms, "val-isotherms.png")):
         t = _read(name, root)
         if t is not None and len(t):
-            if fn is isotherms:
-                fn(t, IMG / img, _read("s5_branch", root))
-            else:
-                fn(t, IMG / img)
+            fn(t, IMG / img)
             done.append(img)
+    hot, branch = _read("s5_hot", root), _read("s5_branch", root)
+    if any(t is not None and len(t) for t in (hot, branch)):
+        hot_isotherms(hot, branch, IMG / "val-isotherms-hot.png")
+        done.append("val-isotherms-hot.png")
     from .plots_phase import main as phase_main
     done += phase_main(root, IMG)
     print("wrote " + ", ".join(done), file=sys.stderr)

@@ -25,10 +25,16 @@ CONSTANT_FORCE = "constant-force"
 #: fixed parameters of a study that its table has no column for (from the study's module
 #: docstring in validation/); a column of the same name in the table wins
 STUDY_PARAMS = {
-    "s4_k_vs_t.csv": {"phi": 0.75, "s_crit": 0.07, "n": 512},
-    "s5_isotherms.csv": {"s_crit": 0.07, "n": 512},
+    "s4_k_vs_t.csv": {"phi": 0.75, "s_crit": 0.07, "n": 512, "thermostat_rate": 1.0},
+    "s5_isotherms.csv": {"s_crit": 0.07, "n": 512, "thermostat_rate": 1.0},
+    "s5_hot.csv": {"s_crit": 0.07, "n": 512, "thermostat_rate": 5.0},
+    "s5_branch.csv": {"s_crit": 0.07, "n": 1024, "thermostat_rate": 5.0},
     "coexistence.csv": {"s_crit": 0.07},
 }
+
+#: the tables of driven isotherms (thermostat targets T_target): study 5 (N = 512, rate 1),
+#: its hotter isotherms (N = 512, rate 5) and its falling branch (N = 1024, rate 5)
+ISOTHERM_TABLES = ("s5_isotherms.csv", "s5_hot.csv", "s5_branch.csv")
 
 
 def results_dir(path=None):
@@ -95,7 +101,7 @@ def theory_T_err(row, convention, tx_err="T_sim_err", tsum_err=("T_sum_err", "te
 
 
 def hover_fields(row):
-    """N, n_steps, seeds, events of a row, as text (– when absent)."""
+    """N, n_steps, thermostat rate, seeds, events of a row, as text (– when absent)."""
     def txt(*keys):
         for k in keys:
             v = row.get(k)
@@ -103,7 +109,8 @@ def hover_fields(row):
                 f = num(v)
                 return f"{f:.0f}" if f is not None and float(f).is_integer() else str(v)
         return "–"
-    return {"N": txt("n", "N"), "n_steps": txt("n_steps"), "seeds": txt("seeds", "runs"), "events": txt("events")}
+    return {"N": txt("n", "N"), "n_steps": txt("n_steps"), "rate": txt("thermostat_rate", "rate"),
+            "seeds": txt("seeds", "runs"), "events": txt("events")}
 
 
 def _close(a, b, step=1e-3):
@@ -111,14 +118,15 @@ def _close(a, b, step=1e-3):
 
 
 def isotherm(s_crit, T, convention, folder=None):
-    """MD isotherm points for the isotherm plot: the table's isotherm (rows of one
-    T_target) whose theory T is the selected T, else the nearest one.  Returns
-    (rows, T_shown, matched) with each row's phi, P, P_err, T and hover fields, or
-    ([], None, False)."""
-    rows = [r for r in read_rows("s5_isotherms.csv", folder) if _close(num(r.get("s_crit")), s_crit)]
+    """MD isotherm points for the isotherm plot: the isotherm (rows of one table and one
+    T_target, from :data:`ISOTHERM_TABLES`) whose mean theory T is the selected T, else the
+    nearest one (on a tie the earlier table's).  Returns (rows, T_shown, matched) with each
+    row's phi, P, P_err, T and hover fields, or ([], None, False)."""
     groups = {}
-    for r in rows:
-        groups.setdefault(r.get("T_target"), []).append(r)
+    for name in ISOTHERM_TABLES:
+        for r in read_rows(name, folder):
+            if _close(num(r.get("s_crit")), s_crit):
+                groups.setdefault((name, r.get("T_target")), []).append(r)
     best, best_d, best_T = None, math.inf, None
     for g in groups.values():
         ts = [theory_T(r, convention) for r in g]
@@ -148,7 +156,7 @@ def temperature_points(phi, s_crit, convention, folder=None):
     and the isotherms.  Returns rows with T, T_err, K, K_err, ratio, ratio_err (None where
     the table has no such column) and the hover fields."""
     out = []
-    for name in ("s4_k_vs_t.csv", "s5_isotherms.csv"):
+    for name in ("s4_k_vs_t.csv",) + ISOTHERM_TABLES:
         for r in read_rows(name, folder):
             if not (_close(num(r.get("phi")), phi) and _close(num(r.get("s_crit")), s_crit)):
                 continue
@@ -219,5 +227,6 @@ def critical_points(s_crit, convention, folder=None):
             continue     # (an estimate outside the runs' own bracket is not drawn)
         out.append({"method": f"{m.get('method', '')}; {status}", "T": f * T, "T_err": f * (num(m.get("T_c_err")) or 0.0),
                     "phi": phi, "phi_err": num(m.get("phi_c_err")) or 0.0, "reached": reached,
-                    "N": "–", "n_steps": str(d.get("n_steps", "–")), "seeds": "–", "events": "–"})
+                    "N": "–", "n_steps": str(d.get("n_steps", "–")), "rate": str(d.get("thermostat_rate", "–")),
+                    "seeds": "–", "events": "–"})
     return out

@@ -29,7 +29,8 @@ BLOCKS = 5
 CHUNK_S = 0.1
 #: CSV and table columns of a measurement
 FIELDS = ("phi", "s_crit", "convention", "T_target_x", "T_x", "T_x_err", "T_sum", "T_sum_err", "P", "P_err", "K",
-          "K_err", "P_dry", "N", "n_steps", "bridge", "seed", "blocks", "events", "md_time", "wall_s", "status")
+          "K_err", "P_dry", "N", "n_steps", "bridge", "thermostat_rate", "seed", "blocks", "events", "md_time", "wall_s",
+          "status")
 
 
 def sem(values):
@@ -120,6 +121,7 @@ class Measurement:
                "P": float(np.mean(col("pressure"))), "P_err": sem(col("pressure")),
                "K": float(np.mean(col("bridges_per_particle"))), "K_err": sem(col("bridges_per_particle")),
                "N": int(sim.n), "n_steps": int(sim.n_steps), "bridge": str(sim.bridge), "seed": int(p.get("seed", 0)),
+               "thermostat_rate": float(p.get("thermostat_rate", 1.0)),
                "blocks": len(rows), "events": int(sum(int(r["events"]) for r in rows)),
                "md_time": float(sim.time), "wall_s": round(wall, 2), "status": "done"}
         out["P_dry"] = float(wg.pressure_dry(out["phi"], out["T_sum"] if self.convention == "per-dof" else out["T_x"]))
@@ -136,7 +138,8 @@ def plot_row(m, convention):
     return {"phi": m["phi"], "P": m["P"], "P_err": fin(m["P_err"]), "T": T, "T_err": fin(Te), "K": m["K"],
             "K_err": fin(m["K_err"]), "ratio": m["P"] / pdry if pdry > 0 else None,
             "ratio_err": fin(m["P_err"]) / pdry if pdry > 0 else 0.0, "N": str(m["N"]),
-            "n_steps": str(m["n_steps"]), "seeds": str(m["seed"]), "events": str(m["events"])}
+            "n_steps": str(m["n_steps"]), "rate": f"{m['thermostat_rate']:g}" if "thermostat_rate" in m else "–", "seeds": str(m["seed"]),
+            "events": str(m["events"])}
 
 
 def csv_text(measurements):

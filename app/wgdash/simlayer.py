@@ -16,8 +16,9 @@ from .plots import add, src
 
 MD_COLOR = "#e6550d"
 MEAS_COLOR = "#17becf"
-HOVER_MD = [("N", "@N"), ("n_steps", "@n_steps"), ("seeds", "@seeds"), ("events", "@events")]
-COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "seeds", "events", "method")
+HOVER_MD = [("N", "@N"), ("n_steps", "@n_steps"), ("thermostat rate", "@rate"), ("seeds", "@seeds"),
+            ("events", "@events")]
+COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "rate", "seeds", "events", "method")
 
 
 def _empty():
@@ -42,7 +43,7 @@ def _columns(rows, x, y, xerr=None, yerr=None, log_y=False):
         for k, v in (("x", xv), ("y", yv), ("x_lo", xv - ex), ("x_hi", xv + ex), ("y_lo", lo), ("y_hi", yv + ey),
                      ("T", r.get("T", float("nan")))):
             out[k].append(float(v))
-        for k in ("N", "n_steps", "seeds", "events", "method"):
+        for k in ("N", "n_steps", "rate", "seeds", "events", "method"):
             out[k].append(str(r.get(k, "–")))
     return out
 

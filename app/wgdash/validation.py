@@ -14,7 +14,12 @@ RESULTS = ROOT / "validation" / "results"
 IMG = ROOT / "docs" / "img"
 DOC = ROOT / "docs" / "validation.md"
 
-#: (title, csv file, figure, [(column, header, error column or None)]) of each study.
+#: the columns of the rate-5 isotherm tables (s5_hot, s5_branch)
+_S5_RATE5 = [("T_target", "T target", None), ("phi", "φ", None), ("T_sim", "T MD [E_cb]", "T_sim_err"),
+             ("P_sim", "P MD [E_cb/d²]", "P_sim_err"), ("R_sim", "P/P_dry MD", "R_sim_err"), ("P_literal", "P literal", None),
+             ("K_sim", "K MD", "K_sim_err"), ("K_literal", "K literal", None)]
+
+#: (title, csv file, figure or None, [(column, header, error column or None)]) of each study.
 STUDIES = [
     ("0. Which staircase is the paper's constant-force bridge (K, P, T against n_steps)", "s0_staircase.csv",
      "md-staircase-dense.png",
@@ -35,6 +40,10 @@ STUDIES = [
     ("5. Driven isotherms P(φ) at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 1)", "s5_isotherms.csv", "val-isotherms.png",
      [("T_sim", "T MD [E_cb]", "T_sim_err"), ("phi", "φ", None), ("P_sim", "P MD [E_cb/d²]", "P_sim_err"),
       ("P_literal", "P literal", None), ("P_perdof", "P per-dof", None), ("K_sim", "K MD", "K_sim_err")]),
+    ("5h. Hotter isotherms at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 5, one seed; "
+     "the figure also shows 5b)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
+    ("5b. The falling branch at N = 1024 (constant force, n_steps = 16, thermostat rate 5, two seeds)", "s5_branch.csv",
+     None, _S5_RATE5),
     ("6. Coexistence by slab runs at s_crit = 0.07 (constant force, n_steps = 16, N = 1024, rate 1)",
      "coexistence.csv", "val-phase-diagram.png",
      [("T_target", "T target", None), ("T_x", "gas T_x", "T_x_err"), ("T_dense", "dense T_x", "T_dense_err"),
@@ -116,7 +125,7 @@ def validation_tab():
             pn.pane.Markdown(summary_markdown(), sizing_mode="stretch_width")]
         for title, fname, fig, cols in STUDIES:
             items.append(pn.pane.Markdown(f"### {title}"))
-            if (IMG / fig).exists():
+            if fig and (IMG / fig).exists():
                 items.append(pn.pane.PNG(str(IMG / fig), width=820 if fname.startswith("s5") else 560))
             path, label = table_path(fname)
             if path is not None:
