@@ -99,7 +99,7 @@ def test_the_switch_shows_and_hides_the_shipped_points(results, monkeypatch):
     assert src["md_iso"].data["x"] == [0.5, 0.8]
     assert src["md_iso"].data["y_lo"] == pytest.approx([0.38, 2.4])
     assert src["md_iso"].data["N"] == ["512", "512"] and src["md_iso"].data["n_steps"] == ["8", "8"]
-    assert f"T = {(0.148 + 0.149) / 2:.3f} (the selected T)" in d.simlayer.iso_note.text
+    assert d.simlayer.iso_note.text == f"MD (constant force, N 512, rate 1): T = {(0.148 + 0.149) / 2:.3f} (the selected T)"
     assert len(src["md_binodal"].data["x"]) == 4 and len(src["md_cp"].data["x"]) == 1
     assert src["md_ratio"].data["y"] == [0.28, 0.33]
     shown = [r for n in ("md_iso", "md_binodal", "md_cp", "md_ratio") for r in d.simlayer.renderers[n]]

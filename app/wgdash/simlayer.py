@@ -123,7 +123,8 @@ class SimLayer:
         self._set("md_iso", key, _columns(rows, "phi", "P", yerr="P_err", log_y=True))
         label = ""
         if rows:
-            label = f"MD (constant force): T = {t_shown:.3f}" + (" (the selected T)" if matched else " (nearest)")
+            label = (f"MD (constant force, N {rows[0]['N']}, rate {rows[0]['rate']}): T = {t_shown:.3f}"
+                     + (" (the selected T)" if matched else " (nearest)"))
         if self.iso_note.text != label:
             self.iso_note.text = label
         self.iso_T = t_shown if rows else None
