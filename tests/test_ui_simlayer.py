@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import wetgran as wg
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "app"))
 
@@ -163,3 +164,28 @@ def test_the_hotter_isotherm_tables_are_read_with_their_size_and_rate(results):
     assert [p["T"] for p in pts] == [0.149, 0.291, 0.343, 0.401] and [p["ratio"] for p in pts] == [0.28, 0.33, 0.33, 0.40]
     assert [p["rate"] for p in pts] == ["1", "1", "5", "5"]
     assert mr.critical_points(0.07, "literal", results)[0]["rate"] == "–"   # the synthetic JSON names none
+
+
+def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
+    """The header's numbers (wgdash.reading.simulation_verdict) come from the tables at run time
+    (issue 11 item 8): reference values are the rows written here; without tables the lines
+    carry no number."""
+    from wgdash import reading
+
+    (tmp_path / "s5_isotherms.csv").write_text(
+        "T_target,phi,T_sim,P_sim,R_sim,R_perdof,bridge\n"
+        "0.1,0.1,0.1,0.01,0.31,12.6,constant-force\n0.1,0.5,0.1,-0.02,-0.05,41.4,constant-force\n"
+        "0.1,0.88,0.1,3.0,0.90,2.2,constant-force\n"        # the jamming wall: not the fluid's largest ratio
+        "0.1,0.3,0.1,0.5,0.95,99.0,square-well\n")          # another model: left out
+    (tmp_path / "critical_point_md.json").write_text(
+        '{"bridge": "constant-force", "highest_separated_T_x": 0.2, "highest_separated_T_x_all_sizes": 0.21}')
+    f = mr.verdict_figures(tmp_path)
+    assert f == {"perdof_ratio": (2.2, 41.4), "md_ratio_max": 0.31, "coexist_T_x": (0.2, 0.21)}
+    per = reading.simulation_verdict("per-dof", tmp_path)
+    times = 2 * 0.2 / wg.critical_point(0.07, "per-dof").T_c
+    assert f"P 2-41 × the dry pressure where the MD's is at most 0.31 of it" in per and f"{times:.1f} × this" in per
+    assert "coexists up to T_x = 0.200-0.210" in reading.simulation_verdict("literal", tmp_path)
+    empty = tmp_path / "none"
+    empty.mkdir()
+    assert not any(ch.isdigit() for ch in reading.simulation_verdict("per-dof", empty).replace("T_c", ""))
+    assert "coexists" not in reading.simulation_verdict("literal", empty)

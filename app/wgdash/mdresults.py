@@ -230,3 +230,31 @@ def critical_points(s_crit, convention, folder=None):
                     "N": "–", "n_steps": str(d.get("n_steps", "–")), "rate": str(d.get("thermostat_rate", "–")),
                     "seeds": "–", "events": "–"})
     return out
+
+
+def verdict_figures(folder=None):
+    """The numbers the header's one-line verdicts quote (``reading.simulation_verdict``), from
+    the shipped tables; a key is absent when its table is.
+
+    * ``perdof_ratio``: (min, max) of the per-dof theory's P/P_dry on study 5's isotherms;
+    * ``md_ratio_max``: the MD's largest P/P_dry there below the jamming wall (phi < 0.88);
+    * ``coexist_T_x``: the highest gas T_x at which the slab runs separate, at N = 1024 and at
+      any size (critical_point_md.json)."""
+    out = {}
+    rows = read_rows("s5_isotherms.csv", folder)
+    perdof = [v for v in (num(r.get("R_perdof")) for r in rows) if v is not None]
+    md = [num(r.get("R_sim")) for r in rows if (num(r.get("phi")) or 1.0) < 0.88]
+    md = [v for v in md if v is not None]
+    if perdof:
+        out["perdof_ratio"] = (min(perdof), max(perdof))
+    if md:
+        out["md_ratio_max"] = max(md)
+    try:
+        d = json.loads((results_dir(folder) / "critical_point_md.json").read_text())
+    except (OSError, ValueError):
+        d = None
+    if isinstance(d, dict) and d.get("bridge") == CONSTANT_FORCE:
+        lo, hi = num(d.get("highest_separated_T_x")), num(d.get("highest_separated_T_x_all_sizes"))
+        if lo is not None:
+            out["coexist_T_x"] = (lo, hi if hi is not None else lo)
+    return out

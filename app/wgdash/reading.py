@@ -9,14 +9,36 @@ import wetgran as wg
 DEFAULT_CONVENTION = "literal"   # the reading the constant-force validation supports (docs/validation.md)
 assert DEFAULT_CONVENTION in wg.CONVENTIONS
 
-#: one line per reading: what direct simulation (docs/validation.md, constant-force bridges) says about it.
-SIMULATION_VERDICT = {
-    "literal": ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
-                "but its P is too high where the MD's turns negative, and it has no loop at s_crit = 0.07 "
-                "where the MD coexists up to T_x ≈ 0.25-0.26 (docs/validation.md)."),
-    "per-dof": ("simulation (constant-force bridges): excluded: P 2-54 × the dry pressure where the MD's is at most "
-                "0.37 of it; the MD's coexistence lies at twice this reading's T_c (docs/validation.md)."),
-}
+#: the s_crit of the shipped isotherm and coexistence studies (validation/s5_isotherms.py, s6_coexistence.py)
+STUDY_S_CRIT = 0.07
+
+
+def simulation_verdict(convention, folder=None):
+    """One line: what direct simulation (docs/validation.md, constant-force bridges) says about
+    ``convention``; its numbers are read from the shipped tables
+    (:func:`mdresults.verdict_figures`), and left out when a table is absent."""
+    from . import mdresults as mr
+
+    f = mr.verdict_figures(folder)
+    tx = f.get("coexist_T_x")
+    coexist = ("" if tx is None else
+               f"{tx[0]:.3f}" if abs(tx[1] - tx[0]) < 5e-4 else f"{tx[0]:.3f}-{tx[1]:.3f}")
+    if convention == "literal":
+        cp = wg.critical_point(STUDY_S_CRIT, "literal")
+        loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
+                else f"it has no loop at s_crit = {STUDY_S_CRIT:g}")
+        return ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
+                f"but its P is too high where the MD's turns negative, and {loop}"
+                + (f" where the MD coexists up to T_x = {coexist}" if coexist else "") + " (docs/validation.md).")
+    pr, mx = f.get("perdof_ratio"), f.get("md_ratio_max")
+    ratio = (f"P {pr[0]:.0f}-{pr[1]:.0f} × the dry pressure" if pr else "P far above the dry pressure")
+    ratio += f" where the MD's is at most {mx:.2f} of it" if mx is not None else ""
+    tc = ""
+    if tx is not None:
+        # per-dof T is T_sum = 2 T_x: the highest separating T_x against this reading's T_c
+        times = 2.0 * tx[0] / float(wg.critical_point(STUDY_S_CRIT, "per-dof").T_c)
+        tc = f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
+    return f"simulation (constant-force bridges): excluded: {ratio}{tc} (docs/validation.md)."
 
 
 def convention_or_default(value):
@@ -33,4 +55,4 @@ def header_html(convention):
     return (f'<div class="wg-reading" data-convention="{html.escape(convention)}" style="font-size:0.9em">'
             f'<b>Reading shown: {html.escape(convention)}</b>{default}, the other ({html.escape(other)}) is one '
             f'click away in the sidebar. <span class="wg-verdict" style="color:#555">'
-            f'{html.escape(SIMULATION_VERDICT.get(convention, ""))}</span></div>')
+            f'{html.escape(simulation_verdict(convention))}</span></div>')
