@@ -3,6 +3,8 @@ each reading, in one line.  The one place to change either (the header, the conv
 selector's default and the URL clamping read them from here)."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import wetgran as wg
 
 #: the reading a session starts on (a URL ``convention=`` overrides it)
@@ -11,6 +13,12 @@ assert DEFAULT_CONVENTION in wg.CONVENTIONS
 
 #: the s_crit of the shipped isotherm and coexistence studies (validation/s5_isotherms.py, s6_coexistence.py)
 STUDY_S_CRIT = 0.07
+
+
+@lru_cache(maxsize=4)
+def _study_cp(convention):
+    """The theory's critical point at the studies' s_crit (10-20 ms to find: once per process)."""
+    return wg.critical_point(STUDY_S_CRIT, convention)
 
 
 def simulation_verdict(convention, folder=None):
@@ -24,20 +32,21 @@ def simulation_verdict(convention, folder=None):
     coexist = ("" if tx is None else
                f"{tx[0]:.3f}" if abs(tx[1] - tx[0]) < 5e-4 else f"{tx[0]:.3f}-{tx[1]:.3f}")
     if convention == "literal":
-        cp = wg.critical_point(STUDY_S_CRIT, "literal")
+        cp = _study_cp("literal")
         loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
                 else f"it has no loop at s_crit = {STUDY_S_CRIT:g}")
         return ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
                 f"but its P is too high where the MD's turns negative, and {loop}"
-                + (f" where the MD coexists up to T_x = {coexist}" if coexist else "") + " (docs/validation.md).")
+                + (f", while the MD coexists up to T_x = {coexist}" if coexist else "") + " (docs/validation.md).")
     pr, mx = f.get("perdof_ratio"), f.get("md_ratio_max")
     ratio = (f"P {pr[0]:.0f}-{pr[1]:.0f} × the dry pressure" if pr else "P far above the dry pressure")
     ratio += f" where the MD's is at most {mx:.2f} of it" if mx is not None else ""
     tc = ""
     if tx is not None:
         # per-dof T is T_sum = 2 T_x: the highest separating T_x against this reading's T_c
-        times = 2.0 * tx[0] / float(wg.critical_point(STUDY_S_CRIT, "per-dof").T_c)
-        tc = f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
+        cp = _study_cp("per-dof")
+        times = 2.0 * tx[0] / float(cp.T_c) if cp.found else None
+        tc = "" if times is None else f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
     return f"simulation (constant-force bridges): excluded: {ratio}{tc} (docs/validation.md)."
 
 
