@@ -122,11 +122,14 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
 def hot_points(size="full"):
     if size == "tiny":
         return [_pt(64, 0.8, 0.5, 0, rate=5.0, tm=1.0)]
-    return [_pt(512, p, t, 0, rate=5.0) for p in (0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6) for t in (0.4, 0.7)]
+    pts = [_pt(512, p, t, 0, rate=5.0) for p in (0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6) for t in (0.4, 0.7)]
+    # up to which T the falling branch between phi 0.75 and 0.80 goes on (it is there at target 0.7)
+    return pts + [_pt(512, p, t, 0, rate=5.0) for p in (0.7, 0.75, 0.8, 0.83) for t in (1.0, 1.6)]
 
 
 class Hot:
-    """Two hotter isotherms (thermostat targets 0.4, 0.7 at rate 5): where the MD loop ends."""
+    """Hotter isotherms (thermostat targets 0.4, 0.7 at rate 5, and 1.0, 1.6 around the falling
+    branch): where the MD loop ends."""
 
     NAME = "s5_hot"
     TASK = "md"
