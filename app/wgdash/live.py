@@ -34,6 +34,11 @@ PERIOD_MS = 10
 #: client never makes the server queue frames, so memory stays bounded)
 MAX_IN_FLIGHT = 2
 MD_PHI_MAX = 0.89          # wetgran.md accepts phi <= 0.89
+#: the live (and measured) simulations' fixed parameters: polydispersity [d], Andersen rate
+#: [kicks per disc and time unit] (as in the validation studies), the live run's seed
+SIM_DELTA = 0.06
+SIM_RATE = 1.0
+LIVE_SEED = 0
 TRACE_LEN = 400
 OBS_EVERY = 8              # frames per measurement window of the traces
 REF_EVERY = 10             # trace windows between moves of the theory reference lines
@@ -236,8 +241,8 @@ class LivePanel:
             return
         kw, _ = self.params()
         try:
-            self.sim = Simulation(**kw, bridge="constant-force", n_steps=LIVE_N_STEPS, dry=False, delta=0.06,
-                                  thermostat_rate=1.0, seed=0)
+            self.sim = Simulation(**kw, bridge="constant-force", n_steps=LIVE_N_STEPS, dry=False, delta=SIM_DELTA,
+                                  thermostat_rate=SIM_RATE, seed=LIVE_SEED)
             self.error = ""
         except ValueError as exc:
             self.sim = None
@@ -279,9 +284,10 @@ class LivePanel:
             f"{err}<div style='font-size:0.85em'>Driven by the sidebar: φ = {phi_md:.3f}{clamp}, s_crit = {s:.3f} d, "
             f"theory T = {T:.3f} E_cb; convention {conv_txt}. The dashed red lines are the theory's "
             f"m⟨v_x²⟩ = {self.ref['T']:.3f}, P = {p_ref:.4g} E_cb/d² and K = {k_ref:.3f} at this state "
-            f"({'self-consistent' if sc else 'leading order'}). Andersen thermostat; bridge model: "
+            f"({'self-consistent' if sc else 'leading order'}). N = {kw['n']} discs, Andersen thermostat at rate "
+            f"{SIM_RATE:g} per disc and time unit, seed {LIVE_SEED}; bridge model: "
             f"<b class='wg-bridge-model'>{bridge_text()}</b>; "
-            f"6 % polydispersity. Changing a slider restarts the simulation.</div>")
+            f"{100 * SIM_DELTA:g} % polydispersity. Changing a slider restarts the simulation.</div>")
 
     def _draw_reference(self):
         now = self.sim.time if self.sim is not None else 0.0

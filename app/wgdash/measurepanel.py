@@ -59,7 +59,9 @@ class MeasurePanel:
     def params(self):
         kw, _ = self.live.params()
         n = min(max(int(kw["n"]), capacity.N_RANGE[0]), capacity.N_RANGE[1])
-        return dict(kw, n=n, seed=len(self.measurements) + 1, delta=0.06, thermostat_rate=1.0)
+        from .live import SIM_DELTA, SIM_RATE
+
+        return dict(kw, n=n, seed=len(self.measurements) + 1, delta=SIM_DELTA, thermostat_rate=SIM_RATE)
 
     def start(self):
         if self.current is not None:          # one measurement per session at a time
