@@ -158,10 +158,11 @@ def hot_isotherms(hot, branch, out):
     """The hotter isotherms (s5_hot: N = 512, rate 5, one seed) and the falling branch at
     N = 1024 (s5_branch: rate 5, two seeds); either table may be absent."""
     groups = []
-    for t, n, seeds in ((hot, 512, 1), (branch, 1024, 2)):
+    for t, n in ((hot, 512), (branch, 1024)):     # N: the studies' (validation/s5_isotherms.py)
         if t is not None and len(t):
-            groups += [(f"T_target {x:g}, N {n}, rate 5, {seeds} seed{'s' * (seeds > 1)}", g)
-                       for x, g in t.groupby("T_target")]
+            for x, g in t.groupby("T_target"):
+                seeds = int(g["runs"].max())          # one run per seed and state
+                groups.append((f"T_target {x:g}, N {n}, rate 5, {seeds} seed{'s' * (seeds > 1)}", g))
     both = pd.concat([t for t in (hot, branch) if t is not None], ignore_index=True)
     _isotherm_panels(groups, out, f"Study 5, hotter: isotherms at s_crit = 0.07, thermostat rate 5, {_model(both)}")
 
