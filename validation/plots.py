@@ -161,8 +161,9 @@ def hot_isotherms(hot, branch, out):
     for t, n in ((hot, 512), (branch, 1024)):     # N: the studies' (validation/s5_isotherms.py)
         if t is not None and len(t):
             for x, g in t.groupby("T_target"):
-                seeds = int(g["runs"].max())          # one run per seed and state
-                groups.append((f"T_target {x:g}, N {n}, rate 5, {seeds} seed{'s' * (seeds > 1)}", g))
+                lo, hi = int(g["runs"].min()), int(g["runs"].max())    # one run per seed and state
+                seeds = f"{lo} seed{'s' * (lo > 1)}" if lo == hi else f"{lo}-{hi} seeds"
+                groups.append((f"T_target {x:g}, N {n}, rate 5, {seeds}", g))
     both = pd.concat([t for t in (hot, branch) if t is not None], ignore_index=True)
     _isotherm_panels(groups, out, f"Study 5, hotter: isotherms at s_crit = 0.07, thermostat rate 5, {_model(both)}")
 

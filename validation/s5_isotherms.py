@@ -123,13 +123,18 @@ def hot_points(size="full"):
     if size == "tiny":
         return [_pt(64, 0.8, 0.5, 0, rate=5.0, tm=1.0)]
     pts = [_pt(512, p, t, 0, rate=5.0) for p in (0.88, 0.87, 0.86, 0.85, 0.83, 0.8, 0.75, 0.7, 0.6) for t in (0.4, 0.7)]
-    # up to which T the falling branch between phi 0.75 and 0.80 goes on (it is there at target 0.7)
-    return pts + [_pt(512, p, t, 0, rate=5.0) for p in (0.7, 0.75, 0.8, 0.83) for t in (1.0, 1.6)]
+    # up to which T the falling branch between phi 0.75 and 0.80 goes on (it is there at target 0.7,
+    # not at 1.0): around its end with a second seed, and target 0.85 between them
+    near = (0.7, 0.75, 0.8, 0.83)
+    pts += [_pt(512, p, t, 0, rate=5.0) for p in near for t in (1.0, 1.6)]
+    pts += [_pt(512, p, t, 1, rate=5.0) for p in near for t in (0.7, 1.0)]
+    return pts + [_pt(512, p, 0.85, s, rate=5.0) for p in near for s in (0, 1)]
 
 
 class Hot:
-    """Hotter isotherms (thermostat targets 0.4, 0.7 at rate 5, and 1.0, 1.6 around the falling
-    branch): where the MD loop ends."""
+    """Hotter isotherms (thermostat targets 0.4, 0.7 at rate 5, one seed; and 0.7, 0.85, 1.0, 1.6
+    around the end of the falling branch at phi 0.70-0.83, two seeds but at 1.6): where the MD
+    loop ends."""
 
     NAME = "s5_hot"
     TASK = "md"
