@@ -17,7 +17,7 @@ DOC = ROOT / "docs" / "validation.md"
 #: the columns of the rate-5 isotherm tables (s5_hot, s5_branch)
 _S5_RATE5 = [("T_target", "T target", None), ("phi", "φ", None), ("T_sim", "T MD [E_cb]", "T_sim_err"),
              ("P_sim", "P MD [E_cb/d²]", "P_sim_err"), ("R_sim", "P/P_dry MD", "R_sim_err"), ("P_literal", "P literal", None),
-             ("K_sim", "K MD", "K_sim_err"), ("K_literal", "K literal", None)]
+             ("K_sim", "K MD", "K_sim_err"), ("K_literal", "K literal", None), ("runs", "seeds", None)]
 
 #: (title, csv file, figure or None, [(column, header, error column or None)]) of each study.
 STUDIES = [
@@ -40,8 +40,8 @@ STUDIES = [
     ("5. Driven isotherms P(φ) at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 1)", "s5_isotherms.csv", "val-isotherms.png",
      [("T_sim", "T MD [E_cb]", "T_sim_err"), ("phi", "φ", None), ("P_sim", "P MD [E_cb/d²]", "P_sim_err"),
       ("P_literal", "P literal", None), ("P_perdof", "P per-dof", None), ("K_sim", "K MD", "K_sim_err")]),
-    ("5h. Hotter isotherms at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 5, one seed; "
-     "the figure also shows 5b)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
+    ("5h. Hotter isotherms at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 5, one or two "
+     "seeds; the figure also shows 5b)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
     ("5b. The falling branch at N = 1024 (constant force, n_steps = 16, thermostat rate 5, two seeds)", "s5_branch.csv",
      None, _S5_RATE5),
     ("6. Coexistence by slab runs at s_crit = 0.07 (constant force, n_steps = 16, N = 1024, rate 1)",
