@@ -62,6 +62,7 @@ def test_temperature_mapping():
     ("s5_checks", ["phi", "n", "thermostat_rate", "P_sim", "P_literal"]),
     ("s5_hot", ["T_target", "phi", "T_sim", "P_sim", "R_sim", "R_literal"]),
     ("s5_branch", ["T_target", "phi", "T_sim", "P_sim", "P_sim_err"]),
+    ("s5_size", ["T_target", "phi", "n", "T_sim", "P_sim", "P_sim_err", "R_sim"]),
     ("cost", ["study", "runs", "events", "cpu_wall_s", "cluster_wall_s"]),
 ])
 def test_shipped_tables(name, cols):

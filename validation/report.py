@@ -175,6 +175,14 @@ def sections(root=None) -> dict:
             ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
             ("P/P_dry MD", lambda r: _pm(r.R_sim, r.R_sim_err)), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
             ("K theory", lambda r: f"{r.K_literal:.3f}"), ("phi spread", lambda r: f"{r.phi_local_std:.3f}")])
+    t = rd("s5_size")
+    if t is not None:
+        out["s5s"] = md_table(t.sort_values(["T_target", "phi", "n"]), [
+            ("T target", lambda r: f"{r.T_target:g}"), ("phi", lambda r: f"{r.phi:g}"), ("N", lambda r: f"{int(r.n)}"),
+            ("T_x MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)), ("P MD", lambda r: _pm(r.P_sim, r.P_sim_err)),
+            ("P/P_dry MD", lambda r: _pm(r.R_sim, r.R_sim_err)), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
+            ("largest cluster", lambda r: f"{r.largest_cluster_fraction:.2f}"), ("phi spread", lambda r: f"{r.phi_local_std:.3f}"),
+            ("seeds", lambda r: f"{int(r.runs)}")])
     return out
 
 

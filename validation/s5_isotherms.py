@@ -157,6 +157,25 @@ class Branch:
     analyze = staticmethod(analyze)
 
 
+def size_points(size="full"):
+    if size == "tiny":
+        return [_pt(64, 0.8, 0.7, 0, rate=5.0, tm=1.0)]
+    return [_pt(2048, p, t, s, rate=5.0) for p in (0.75, 0.8) for t in (0.7, 0.85) for s in (0, 1)]
+
+
+class Size:
+    """The end of the falling branch (study 5h, N = 512) at N = 2048: targets 0.7 (falling at
+    N = 512) and 0.85 (rising there), phi 0.75 and 0.80, two seeds, rate 5."""
+
+    NAME = "s5_size"
+    TASK = "md"
+    points = staticmethod(size_points)
+
+    @staticmethod
+    def analyze(raw):
+        return analyze(raw, by=("temperature", "phi", "n"))
+
+
 class Checks:
     """The thermostat-rate / system-size check as a study of its own (results/s5_checks.csv)."""
 

@@ -12,4 +12,5 @@ from . import s0_staircase, s1_dry_eos, s2_contact_slope, s3_sticky, s4_k_vs_t, 
 STUDIES = {"s0": s0_staircase, "s1": s1_dry_eos, "s3": s3_sticky, "s4": s4_k_vs_t, "s5": s5_isotherms, "s5c": s5_isotherms.Checks,
            "s2": s2_contact_slope, "s2h": s2_contact_slope.Histogram, "s5h": s5_isotherms.Hot,
            "s5b": s5_isotherms.Branch, "s5i": s5_isotherms.Init,
+           "s5s": s5_isotherms.Size,
            "s6": s6_coexistence, "s7": s7_binder}

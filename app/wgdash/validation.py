@@ -44,6 +44,8 @@ STUDIES = [
      "seeds; the figure also shows 5b)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
     ("5b. The falling branch at N = 1024 (constant force, n_steps = 16, thermostat rate 5, two seeds)", "s5_branch.csv",
      None, _S5_RATE5),
+    ("5s. The falling branch's end at N = 2048 (constant force, n_steps = 16, thermostat rate 5, two seeds)",
+     "s5_size.csv", None, [("n", "N", None)] + _S5_RATE5),
     ("6. Coexistence by slab runs at s_crit = 0.07 (constant force, n_steps = 16, N = 1024, rate 1)",
      "coexistence.csv", "val-phase-diagram.png",
      [("T_target", "T target", None), ("T_x", "gas T_x", "T_x_err"), ("T_dense", "dense T_x", "T_dense_err"),
