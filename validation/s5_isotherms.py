@@ -133,7 +133,7 @@ def hot_points(size="full"):
 
 class Hot:
     """Hotter isotherms (thermostat targets 0.4, 0.7 at rate 5, one seed; and 0.7, 0.85, 1.0, 1.6
-    around the end of the falling branch at phi 0.70-0.83, two seeds but at 1.6): where the MD
+    around the end of the falling branch at phi 0.70-0.83, two seeds except at 1.6): where the MD
     loop ends."""
 
     NAME = "s5_hot"
