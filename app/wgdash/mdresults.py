@@ -191,15 +191,21 @@ def binodal(s_crit, convention, folder=None):
     return out
 
 
+def _critical_json(folder=None):
+    """critical_point_md.json as a dict when it is readable and of the constant-force model,
+    else None."""
+    try:
+        d = json.loads((results_dir(folder) / "critical_point_md.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return d if isinstance(d, dict) and d.get("bridge") == CONSTANT_FORCE else None
+
+
 def critical_points(s_crit, convention, folder=None):
     """The MD critical point estimates (one per method) of critical_point_md.json, in the
     theory's T (the file's T_c is m<v_x^2>, like coexistence.csv's T_x)."""
-    path = results_dir(folder) / "critical_point_md.json"
-    try:
-        d = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return []
-    if not isinstance(d, dict) or d.get("bridge") != CONSTANT_FORCE:
+    d = _critical_json(folder)
+    if d is None:
         return []
     s = num(d.get("s_crit"))
     if s is not None and not _close(s, s_crit):
@@ -249,11 +255,8 @@ def verdict_figures(folder=None):
         out["perdof_ratio"] = (min(perdof), max(perdof))
     if md:
         out["md_ratio_max"] = max(md)
-    try:
-        d = json.loads((results_dir(folder) / "critical_point_md.json").read_text())
-    except (OSError, ValueError):
-        d = None
-    if isinstance(d, dict) and d.get("bridge") == CONSTANT_FORCE:
+    d = _critical_json(folder)
+    if d is not None:
         lo, hi = num(d.get("highest_separated_T_x")), num(d.get("highest_separated_T_x_all_sizes"))
         if lo is not None:
             out["coexist_T_x"] = (lo, hi if hi is not None else lo)

@@ -138,7 +138,7 @@ def plot_row(m, convention):
     return {"phi": m["phi"], "P": m["P"], "P_err": fin(m["P_err"]), "T": T, "T_err": fin(Te), "K": m["K"],
             "K_err": fin(m["K_err"]), "ratio": m["P"] / pdry if pdry > 0 else None,
             "ratio_err": fin(m["P_err"]) / pdry if pdry > 0 else 0.0, "N": str(m["N"]),
-            "n_steps": str(m["n_steps"]), "rate": f"{m['thermostat_rate']:g}" if "thermostat_rate" in m else "–",
+            "n_steps": str(m["n_steps"]), "rate": f"{m['thermostat_rate']:g}",
             "seeds": str(m["seed"]), "events": str(m["events"])}
 
 

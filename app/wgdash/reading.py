@@ -3,8 +3,6 @@ each reading, in one line.  The one place to change either (the header, the conv
 selector's default and the URL clamping read them from here)."""
 from __future__ import annotations
 
-from functools import lru_cache
-
 import wetgran as wg
 
 #: the reading a session starts on (a URL ``convention=`` overrides it)
@@ -15,24 +13,19 @@ assert DEFAULT_CONVENTION in wg.CONVENTIONS
 STUDY_S_CRIT = 0.07
 
 
-@lru_cache(maxsize=4)
-def _study_cp(convention):
-    """The theory's critical point at the studies' s_crit (10-20 ms to find: once per process)."""
-    return wg.critical_point(STUDY_S_CRIT, convention)
-
-
 def simulation_verdict(convention, folder=None):
     """One line: what direct simulation (docs/validation.md, constant-force bridges) says about
     ``convention``; its numbers are read from the shipped tables
     (:func:`mdresults.verdict_figures`), and left out when a table is absent."""
     from . import mdresults as mr
+    from . import theory as th
 
     f = mr.verdict_figures(folder)
     tx = f.get("coexist_T_x")
     coexist = ("" if tx is None else
                f"{tx[0]:.3f}" if abs(tx[1] - tx[0]) < 5e-4 else f"{tx[0]:.3f}-{tx[1]:.3f}")
     if convention == "literal":
-        cp = _study_cp("literal")
+        cp = th.safe_critical_point(STUDY_S_CRIT, "literal", False)
         loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
                 else f"it has no loop at s_crit = {STUDY_S_CRIT:g}")
         return ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
@@ -44,7 +37,7 @@ def simulation_verdict(convention, folder=None):
     tc = ""
     if tx is not None:
         # per-dof T is T_sum = 2 T_x: the highest separating T_x against this reading's T_c
-        cp = _study_cp("per-dof")
+        cp = th.safe_critical_point(STUDY_S_CRIT, "per-dof", False)
         times = 2.0 * tx[0] / float(cp.T_c) if cp.found else None
         tc = "" if times is None else f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
     return f"simulation (constant-force bridges): excluded: {ratio}{tc} (docs/validation.md)."

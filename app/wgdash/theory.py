@@ -106,7 +106,10 @@ def safe_state(phi, T, s_crit, convention, self_consistent, order=8):
     return out
 
 
+@lru_cache(maxsize=1024)
 def safe_critical_point(s_crit, convention, self_consistent):
+    """wg.critical_point, or a not-found point naming the error (cached: the coarse and refined
+    phase data, the critical line and the header's verdict ask for the same points)."""
     try:
         return wg.critical_point(s_crit, convention, self_consistent)
     except ValueError as exc:
