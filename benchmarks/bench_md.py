@@ -34,7 +34,7 @@ def warm_up():
     s.advance(0.1)
 
 
-#: the workloads of the engine-speed issue: (name, Simulation keywords, phi, T)
+#: the benchmark workloads: (name, Simulation keywords, phi, T)
 WORKLOADS = (("dry", dict(dry=True), 0.5, 0.5),
              ("constant force", dict(bridge="constant-force"), 0.75, 0.2),
              ("square well", dict(bridge="square-well"), 0.5, 0.5))

@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/cell_margin.py [--n 4096] [--rounds 6] [--events 1500000]
 
-For each workload of the engine-speed issue (dry discs at phi = 0.5, T = 0.5; constant-force
+For each workload of ``bench_md.py`` (dry discs at phi = 0.5, T = 0.5; constant-force
 bridges with the default n_steps at phi = 0.75, T_x = 0.2; s_crit = 0.07, polydispersity 0.06,
 Andersen rate 1, seed 1), one simulation per margin is built from the same seed and warmed up
 by 30 events per disc; the margins' windows of ``--events`` events then alternate (order

@@ -23,8 +23,8 @@ Variants, alternated in one page (order reversed every other round):
 * ``circles one by one``: the shim's fifth part off (``window.__wg_batch_circles = false``:
   each disc's fill and outline styles set on its own, as BokehJS does);
 * ``columns copied by index``: the shim's sixth part off (``window.__wg_fast_select = false``);
-* ``all five``: the browser's side of a frame before session 11 (but for the trace
-  legends, now drawn by proxies).
+* ``all five``: the five parts above off together, i.e. the browser's side of a frame as
+  plain BokehJS and Panel draw it (but for the trace legends, drawn by proxies).
 
 With ``--parts``, the variants hide parts of the live figure instead: the discs' outlines
 (``line_alpha`` 0), the bridges, the discs, both.

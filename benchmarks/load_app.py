@@ -9,7 +9,8 @@
 ``--session-lifetime-ms`` is the server's ``--unused-session-lifetime`` (default Bokeh's
 15000, what ``make serve`` runs with).  A session whose page took longer than that to
 connect its websocket is discarded and built a second time when it connects (``first``
-reports ``sessions_built``); sessions 1-7 ran these benchmarks with 2000 ms.
+reports ``sessions_built``); a shorter lifetime (e.g. 2000 ms) discards
+more of the slow pages' sessions.
 
 Every run is bounded in count and time (see the options) and prints one JSON document
 (also written to --out).  Uses Debian's /usr/bin/chromium (WETGRAN_CHROMIUM overrides).

@@ -1,9 +1,9 @@
-"""How many bookkeeping events would neighbour lists with a skin need?  (engine-speed issue)
+"""How many bookkeeping events would neighbour lists with a skin need?
 
 A neighbour-list engine (Smallenburg, Eur. Phys. J. E 45, 22 (2022)) replaces cell crossings by
 one "leave the skin" event per particle each time it moves farther than r_s from where its list
 was built; the list then holds every disc whose list centre lies within sigma + 2 r_s.  This
-script measures both sides of that trade on the engine-speed issue's dry workload (N = 4096,
+script measures both sides of that trade on ``bench_md.py``'s dry workload (N = 4096,
 phi = 0.5, T = 0.5, Andersen rate 1) from a real trajectory, without building the engine:
 
 * skin exits per disc per time unit, from first passages of the sampled positions (every

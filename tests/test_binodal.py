@@ -1,4 +1,4 @@
-"""Equal-area (Maxwell) binodal of the wet EOS -- the equilibrium analogue (issue 10 part 5)."""
+"""Equal-area (Maxwell) binodal of the wet EOS -- the equilibrium analogue."""
 import json
 
 import numpy as np

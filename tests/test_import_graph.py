@@ -1,4 +1,4 @@
-"""The package's modules import only downward: no import cycles (issue 12, part 4).
+"""The package's modules import only downward: no import cycles.
 
 Reference: the import statements themselves, read with :mod:`ast` (module level *and*
 function level, where cycles hide), resolved to files of this repository.  The test

@@ -1,5 +1,5 @@
 """The ``md`` sub-command (wetgran.md.cli.register): JSON output and exit code 2 on bad
-parameters.  Reference values: the JSON keys required by issue 3; Z = P/(n T)."""
+parameters.  Reference values: the JSON keys the CLI promises (REQUIRED); Z = P/(n T)."""
 from __future__ import annotations
 
 import argparse
@@ -78,7 +78,7 @@ def test_md_subprocess_wrapper():
 
 
 def test_json_separates_physical_from_bookkeeping_events():
-    """Issue 13: events = physical + bookkeeping (cell crossings); the physical count is the sum of
+    """events = physical + bookkeeping (cell crossings); the physical count is the sum of
     the kernel's physical counters (collisions, steps in/out, reflections, ruptures, kicks)."""
     from wetgran.md import Simulation
     sim = Simulation(n=128, phi=0.5, temperature=0.3, seed=2)

@@ -1,4 +1,4 @@
-"""Hard limits (issue 12, part 3): every entry point refuses what this machine cannot give.
+"""Hard limits (wetgran.md.limits): every entry point refuses what this machine cannot give.
 
 References: the estimates' own formulas in wetgran.md.limits (memory = BASE + N x
 BYTES_PER_PARTICLE against the 16 GiB budget; time = events / EVENT_RATE against one day),

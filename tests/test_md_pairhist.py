@@ -1,4 +1,4 @@
-"""The in-kernel near-contact pair histogram (wetgran.md.pairhist, issue 12 part 2).
+"""The in-kernel near-contact pair histogram (wetgran.md.pairhist).
 
 References: analytic free-flight times (r^2(t) is a quadratic between events), the exact
 snapshot count of a configuration without relative motion, the definition of a time average

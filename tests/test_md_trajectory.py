@@ -1,4 +1,4 @@
-"""GSD trajectories (issue 12, part 1): write, read back, g(r), restart.
+"""GSD trajectories: write, read back, g(r), restart.
 
 References: the engine's own arrays (positions, bonds) for the read-back; the engine's
 g_of_s on the same configurations for freud's RDF (two independent pair counters must

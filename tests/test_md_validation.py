@@ -1,5 +1,5 @@
 """Parameter validation of wetgran.md.Simulation: clear ValueError messages that name
-the parameter and its valid range (spec of issue 3)."""
+the parameter and its valid range."""
 from __future__ import annotations
 
 import pytest

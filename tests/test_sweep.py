@@ -1,4 +1,4 @@
-"""The sweep machinery (issue 5): grids, keys, resumable CSV, LocalCluster runs, CLI.
+"""The sweep machinery (wetgran.sweep): grids, keys, resumable CSV, LocalCluster runs, CLI.
 
 The machinery tests use the stand-in ``_echo`` task (not a simulation); one test runs a
 tiny real MD sweep on an in-process LocalCluster.

@@ -1,4 +1,4 @@
-"""Sweep results as CSV or Parquet (issue 12, part 3): both resumable, load_results reads either.
+"""Sweep results as CSV or Parquet: both resumable, load_results reads either.
 
 References: the rows written (values and types must come back as given); the resume rule
 of the CSV writer (finished keys skipped, failed ones rerun) applied to Parquet.  The

@@ -4,17 +4,19 @@ Screenshots of the main views are written to test-artifacts/ (git-ignored)."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from playwright.sync_api import expect
 
 import pagejs
 
 from test_ui_support import (ARTIFACTS, CDN_FAILURES, cds, console_watch, free_port, model_prop, open_app,
-                             press_slider, readout, start_server, stop_server, text_of, wait_changed, wait_true,
-                             write_synthetic_results)
+                             press_slider, readout, settle, start_server, stop_server, text_of, wait_changed,
+                             wait_stable, wait_true, write_synthetic_results)
 
 pytestmark = pytest.mark.ui
 
@@ -59,12 +61,32 @@ def browser_context_args(browser_context_args):
     return {**browser_context_args, "viewport": {"width": 1500, "height": 1100}}
 
 
+@pytest.fixture(scope="module")
+def read_page(browser, app_url, browser_context_args):
+    """(page, errors): one page of the app at its default URL, opened once for the tests that
+    only read it (they change no widget: tabs, downloads, the window size); ``errors``: its
+    console errors from the load on."""
+    ctx = browser.new_context(**browser_context_args)
+    page = ctx.new_page()
+    errors = console_watch(page, ("error",))
+    open_app(page, app_url)
+    yield page, errors
+    ctx.close()
+
+
 def _tab(page, name):
     page.locator(".bk-tab", has_text=name).first.click()
 
 
-def test_page_loads_and_every_plot_renders(page, app_url, errors):
-    open_app(page, app_url)
+#: the About tab shows its text (which the server writes when the tab is first shown)
+JS_ABOUT_SHOWN = pagejs.deep("""() => {
+  const e = wgAll().find((x) => x.classList && x.classList.contains('wg-about'));
+  return !!e && (e.shadowRoot ? e.shadowRoot.textContent : e.textContent).trim().length > 200;
+}""")
+
+
+def test_page_loads_and_every_plot_renders(read_page):
+    page, errors = read_page
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line');"
                            " const d = m.data; const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }",
                            timeout=90_000)
@@ -84,7 +106,7 @@ def test_page_loads_and_every_plot_renders(page, app_url, errors):
         assert key in ro and ro[key] not in ("", "–"), key
     assert float(ro["phi"]) == pytest.approx(0.8)
     page.set_viewport_size({"width": 1500, "height": 2500})   # the template scrolls inside: show it all
-    page.wait_for_timeout(1500)
+    settle(page)
     page.screenshot(path=str(ARTIFACTS / "app-eos.png"), full_page=True)
     page.set_viewport_size({"width": 1500, "height": 1100})
     _tab(page, "Reproduction")
@@ -97,7 +119,8 @@ def test_page_loads_and_every_plot_renders(page, app_url, errors):
     assert page.locator(".wg-val-table tbody tr").count() >= 20
     assert "±" in page.locator(".wg-val-table").first.inner_text()
     _tab(page, "About")
-    page.wait_for_timeout(300)
+    page.wait_for_function(JS_ABOUT_SHOWN, timeout=30_000)       # the server fills it when shown
+    settle(page)
     page.screenshot(path=str(ARTIFACTS / "app-about.png"))
     assert not errors, errors
 
@@ -173,8 +196,8 @@ def test_url_round_trip_and_clamping(page, app_url, errors):
 def test_url_shows_the_slider_values_rounded(page, app_url, errors):
     """After key presses on the sliders the URL's values are the shown ones, not the browser
     slider's float sums (0.30500000000000005 for T = 0.3 plus five steps of 0.001), and no
-    URL on the way showed such a sum either (each is a browser history entry: session 11's
-    fix wrote the sum first and then the rounded value)."""
+    URL on the way showed such a sum either (each is a browser history entry: a fix that wrote
+    the sum first and then the rounded value would leave the sum in the history)."""
     from urllib.parse import parse_qs, urlparse
 
     open_app(page, app_url)
@@ -187,8 +210,8 @@ def test_url_shows_the_slider_values_rounded(page, app_url, errors):
         wait_changed(page, lambda: readout(page), ro0)
         wait_true(page, lambda: key in parse_qs(urlparse(page.url).query), what=f"{key} in the URL")
         shown = {"T": "temperature"}.get(key, key)
-        # the URL is written by its own patch, which may come after the readout's (it did,
-        # 300 ms after, once in CI in session 13): wait until the two agree
+        # the URL is written by its own patch, which may come after the readout's (300 ms
+        # after it on a busy machine): wait until the two agree
         wait_true(page, lambda: abs(float(parse_qs(urlparse(page.url).query)[key][0])
                                     - float(readout(page)[shown])) < 1e-9, what=f"{key} in the URL as shown")
         text = parse_qs(urlparse(page.url).query)[key][0]
@@ -210,8 +233,8 @@ def test_phi_bound_follows_s_crit(page, app_url, errors):
     assert not errors, errors
 
 
-def test_csv_download(page, app_url):
-    open_app(page, app_url)
+def test_csv_download(read_page):
+    page, _ = read_page
     with page.expect_download(timeout=30_000) as dl:
         page.locator(".wg-download a, .wg-download button").first.click()
     path = dl.value.path()
@@ -248,8 +271,8 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     page.locator(".wg-play button").first.click()
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
     assert cds(page, "sim_discs")["x"] != x0
-    page.wait_for_timeout(1500)
-    assert len(cds(page, "sim_traces")["t"]) > 0
+    # the traces get a point every OBS_EVERY = 8 frames
+    wait_true(page, lambda: len(cds(page, "sim_traces")["t"]) > 0, what="a trace point")
     page.locator(".wg-play button").first.click()
     wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
     page.wait_for_timeout(500)     # a frame already on its way when the pause arrived
@@ -259,9 +282,8 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     assert _frame(page) == f1
     assert cds(page, "sim_discs")["x"] == x1
     # the full-page screenshot (Playwright resizes the viewport twice for it) is taken once
-    # paused.  A pause went unanswered in CI right after it in session 11, and elsewhere in
-    # session 12: both were Panel's patch writer leaving the reply queued
-    # (wgdash._compat.dispatch_orphaned_writes, session 13)
+    # paused.  Right after it, or anywhere, a pause can go unanswered when Panel's patch
+    # writer leaves the reply queued (handled by wgdash._compat.dispatch_orphaned_writes)
     page.screenshot(path=str(ARTIFACTS / "app-live.png"), full_page=True)
     assert not errors, errors
 
@@ -269,8 +291,8 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
 def test_every_pause_is_answered(page, app_url, errors):
     """Play, pause, twelve times: each pause is answered by the button's label and the status
     within 10 s.  Before wgdash._compat.dispatch_orphaned_writes, Panel's patch writer left
-    the reply to 1 pause in 10-40 queued until the next click (session 13: once in each of
-    four 24-40-cycle runs; 120 of 120 answered with it)."""
+    the reply to 1 pause in 10-40 queued until the next click (once in each of four
+    24-40-cycle runs without it; 120 of 120 answered with it)."""
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
@@ -294,7 +316,8 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
-    page.wait_for_timeout(500)
+    page.wait_for_function("() => window.__wg_paintshim !== undefined", timeout=30_000)
+    settle(page)                                # the tab's layout and first paint are done
     assert page.evaluate("() => window.__wg_paintshim") == "applied"
 
     def frames(n_frames):
@@ -383,7 +406,7 @@ def test_live_discs_drawn_colour_by_colour_and_unchanged(page, app_url, errors):
         if colouring == "bonds":
             page.locator(".wg-colour button", has_text="bonds").first.click()
             wait_true(page, lambda: cds(page, "sim_discs")["c"] == cds(page, "sim_discs")["nb"], what="bond colours")
-            page.wait_for_timeout(500)
+            settle(page)                        # drawn in the bond colours
         d = cds(page, "sim_discs")
         n = len(d["x"])
         top = 7 if colouring == "bonds" else 19          # the colour mappers' last bins (app/wgdash/live.py)
@@ -401,8 +424,7 @@ def test_live_discs_drawn_colour_by_colour_and_unchanged(page, app_url, errors):
         diff = np.abs(shots[0] - shots[1]).max(axis=2)
         # One colour: the same order, the same pixels.  Where two discs of different colours
         # touch, the one drawn later covers the other's outline's anti-aliased edge, and the
-        # order changes (session 12, bond colours, N = 500: 0.45 % of the pixels, by at most 16
-        # of 255); a drawing that lost the outlines or mixed up the colours differs by far more
+        # order changes (bond colours, N = 500: 0.45 % of the pixels, by at most 16 of 255); a drawing that lost the outlines or mixed up the colours differs by far more
         if colours == 1:
             assert diff.max() == 0, (colouring, diff.max(), int((diff > 0).sum()))
         assert diff.max() <= 64 and (diff > 0).mean() <= 0.02, (colouring, diff.max(), (diff > 0).mean())
@@ -463,7 +485,7 @@ def test_paint_shim_copies_whole_columns_at_once_with_the_same_values(page, app_
 
 
 def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, errors, tmp_path):
-    """Issue 12: "download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
+    """"download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
     (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""
     gsd_hoomd = pytest.importorskip("gsd.hoomd")
     open_app(page, app_url)
@@ -592,7 +614,7 @@ def test_legend_entry_hides_its_curve_and_paint_shim_is_applied(page, app_url, e
 AA_PIXELS = 400     # pixels whose anti-aliasing may differ between two loads of one page
 
 
-def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
+def test_paint_shim_leaves_the_drawing_unchanged(app_url, browser):
     """Same pixels with and without the BokehJS shim (a second server without it)."""
     pil = pytest.importorskip("PIL.Image")
     import io
@@ -607,7 +629,7 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
             pg = ctx.new_page()
             cdn = []
             pg.on("requestfailed", lambda r: cdn.append(r.url) if "cdn.holoviz.org" in r.url else None)
-            for _ in range(4):   # a page that got Panel's CDN stylesheets (fixed in session 8) is drawn differently
+            for _ in range(4):   # a page that got Panel's CDN stylesheets (see local_stylesheets) is drawn differently
                 cdn.clear()
                 open_app(pg, url)
                 pg.wait_for_function(JS_CL_READY, timeout=90_000)      # the critical line is computed
@@ -616,20 +638,21 @@ def test_paint_shim_leaves_the_drawing_unchanged(page, app_url, browser):
                 if not cdn:
                     break
                 CDN_FAILURES.extend(cdn)
-            pg.wait_for_timeout(2000)
             want = "applied" if url == app_url else None
             assert pg.evaluate("() => window.__wg_paintshim ?? null") == want
             pg.mouse.move(0, 0)
+            settle(pg)
+            png = wait_stable(pg, pg.screenshot, polls=2)      # the whole EOS tab view, drawn to the end
             tag = "shim" if url == app_url else "noshim"
-            png = pg.screenshot(path=str(ARTIFACTS / f"app-paintshim-{tag}.png"))   # the whole EOS tab view
+            (ARTIFACTS / f"app-paintshim-{tag}.png").write_bytes(png)
             shots.append([pil.open(io.BytesIO(png)).convert("RGB")])
             ctx.close()
         for a, b in zip(*shots):
             assert a.size == b.size
             d = np.abs(np.asarray(a, dtype=int) - np.asarray(b, dtype=int)).max(axis=2)
             n_diff = int((d > 0).sum())
-            # Two loads can differ in the anti-aliasing of a few curve and text pixels (CI once,
-            # one local run in three: 68 pixels of 1.65e6, by at most 68 of 255 in a channel, none
+            # Two loads can differ in the anti-aliasing of a few curve and text pixels (in about
+            # one run in three: 68 pixels of 1.65e6, by at most 68 of 255 in a channel, none
             # visible, along the curves near jamming and in the K plot); a shim that changed what
             # is drawn moves far more (one that reddens every colour: 683,378 pixels).
             assert n_diff <= AA_PIXELS, f"{n_diff} pixels differ (max {d.max()}), allowed {AA_PIXELS}"
@@ -646,10 +669,11 @@ JS_VISIBLE = """(name) => { const out = [];
 def test_no_console_warnings_on_load(page, app_url, warnings):
     open_app(page, app_url)
     page.wait_for_function(JS_CL_READY, timeout=90_000)
-    page.wait_for_timeout(1500)
+    page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)
+    settle(page)                                # every view drawn: its warnings are in
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
-    page.wait_for_timeout(1000)
+    settle(page)
     assert not warnings, warnings
 
 
@@ -709,8 +733,8 @@ def test_first_view_defers_the_live_panel_and_the_closeup(page, app_url, errors)
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_selected'); if (!m) return false;"
                            " const d = m.data; const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
                            timeout=30_000)
-    # (the close-up's data and the views' visibility can come in separate patches: CI once saw
-    # the data before the switch)
+    # (the close-up's data and the views' visibility can come in separate patches, the data
+    # before the switch)
     wait_true(page, lambda: model_prop(page, "fig_closeup", "visible") is True, what="close-up shown")
     wait_true(page, lambda: model_prop(page, "fig_isotherms", "visible") is False, what="log-P view hidden")
     p0 = cds(page, "cu_selected")["P"]
@@ -756,7 +780,7 @@ def test_measure_point_with_error_bars_cancel_and_sessions_apart(browser, app_ur
         _tab(a, "Live simulation")
         a.locator(".wg-budget .noUi-handle").first.focus()
         a.locator(".wg-budget .noUi-handle").first.press("Home")      # capacity.BUDGET_RANGE[0] = 10 s
-        a.wait_for_timeout(300)
+        expect(a.locator(".wg-budget .noUi-handle").first).to_have_attribute("aria-valuenow", re.compile(r"^10(\.0*)?$"))
         t0 = time.time()
         a.locator(".wg-measure button").first.click()
         a.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('meas_iso').data;"
@@ -774,7 +798,8 @@ def test_measure_point_with_error_bars_cancel_and_sessions_apart(browser, app_ur
         assert _meas_count(b) == 0
         # a second one, cancelled
         a.locator(".wg-measure button").first.click()
-        a.wait_for_timeout(1500)
+        wait_true(a, lambda: "measuring" in (text_of(a, ".wg-meas-msg") or ""), what="the second run started")
+        expect(a.locator(".wg-cancel button").first).to_be_enabled()
         a.locator(".wg-cancel button").first.click()
         wait_changed(a, lambda: "cancelled" in (text_of(a, ".wg-meas-msg") or ""), False, timeout=20)
         assert _meas_count(a) == 1
@@ -815,8 +840,8 @@ def test_a_session_created_by_its_websocket_has_the_servers_stylesheets(app_url)
 
 def test_no_stylesheet_from_the_cdn():
     """Runs after the browser tests: none of their pages asked Panel's CDN for a stylesheet.
-    (Sessions 1-7 marked this xfail: a page whose session had been discarded before its
-    websocket connected got a second session with CDN URLs; see the test above.)"""
+    (Without wgdash._compat.local_stylesheets it fails: a page whose session had been discarded
+    before its websocket connected gets a second session with CDN URLs; see the test above.)"""
     assert not CDN_FAILURES, CDN_FAILURES[:3]
 
 
@@ -829,15 +854,17 @@ def test_every_plot_whole_at_window_width(browser, app_url, width):
     try:
         open_app(page, app_url)
         page.wait_for_function(JS_CL_READY, timeout=90_000)
-        page.wait_for_timeout(1500)
+        page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)
         for tab in ("Equation of state", "Live simulation"):
             _tab(page, tab)
-            page.wait_for_timeout(1000)
-            boxes = page.evaluate(pagejs.PLOT_BOXES)
+            if tab == "Live simulation":
+                page.wait_for_selector(".wg-frame", timeout=30_000)
+            settle(page)
+            boxes = wait_stable(page, lambda: page.evaluate(pagejs.PLOT_BOXES))   # laid out
             assert boxes, tab
             cut = [b for b in boxes if b[1] > width + 1 or b[0] < -1]
             page.set_viewport_size({"width": width, "height": 3000})
-            page.wait_for_timeout(800)
+            settle(page)
             name = "eos" if tab.startswith("Eq") else "live"
             page.screenshot(path=str(ARTIFACTS / f"app-width-{width}-{name}.png"), full_page=True)
             page.set_viewport_size({"width": width, "height": 1000})
@@ -848,7 +875,7 @@ def test_every_plot_whole_at_window_width(browser, app_url, width):
 
 
 def test_server_log_has_no_application_errors(app_url):
-    """Runs last (the end of this file): no callback of any earlier session raised on the server."""
+    """Runs last (the end of this file): no callback of any of this file's browser sessions raised on the server."""
     text = SERVER["log"].read_text()
     # (a message that reaches a session the server has already destroyed fails in Bokeh with
     # "assert self._session is not None": that is the browser's late patch, not an app error)

@@ -167,8 +167,8 @@ def test_the_hotter_isotherm_tables_are_read_with_their_size_and_rate(results):
 
 
 def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
-    """The header's numbers (wgdash.reading.simulation_verdict) come from the tables at run time
-    (issue 11 item 8): reference values are the rows written here; without tables the lines
+    """The header's numbers (wgdash.reading.simulation_verdict) come from the tables at run time:
+    reference values are the rows written here; without tables the lines
     carry no number."""
     from wgdash import reading
 

@@ -78,7 +78,7 @@ def start_server(port, extra_env=None):
            # destroy closed sessions within ~6 s, so that the tests can see their callbacks stop;
            # not less: a session is "unused" also between its page and its websocket, and a page
            # whose JavaScript took longer than this to connect got its session built twice
-           # (sessions 1-7 used 1000 ms: on 2 busy cores about half the pages; wgdash._compat)
+           # (with 1000 ms, on 2 busy cores, about half the pages; wgdash._compat)
            "--check-unused-sessions", "1000", "--unused-session-lifetime", "5000"]
     log = open(ARTIFACTS / f"panel-serve-{port}.log", "w")
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
@@ -135,6 +135,34 @@ def press_slider(page, css_class, key, times=1):
     handle.focus()
     for _ in range(times):
         handle.press(key)
+
+
+#: true once every BokehJS view of the page has finished drawing (its first render, the
+#: images and the text it waits for)
+JS_DRAWN = "() => !!window.Bokeh && Object.values(Bokeh.index).every((v) => v.has_finished())"
+
+
+def settle(page, timeout_ms=30_000):
+    """Wait until the page has drawn what it has: two animation frames (a resize or a tab
+    switch lays out and paints in the next frames), then every Bokeh view finished."""
+    page.evaluate("() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    page.wait_for_function(JS_DRAWN, timeout=timeout_ms)
+
+
+def wait_stable(page, fn, polls=3, timeout=30.0, poll=0.1):
+    """Wait until fn() gives the same non-empty value ``polls`` times in a row, ``poll`` s and
+    at least one animation frame apart (a layout that has settled); returns it."""
+    deadline = time.time() + timeout
+    last, same = None, 0
+    while time.time() < deadline:
+        page.evaluate("() => new Promise((r) => requestAnimationFrame(r))")
+        now = fn()
+        same = same + 1 if (now and now == last) else 0
+        if same >= polls - 1:
+            return now
+        last = now
+        page.wait_for_timeout(int(poll * 1000))
+    raise AssertionError(f"not stable within {timeout} s: {fn}, last {last!r}")
 
 
 def wait_changed(page, fn, before, timeout=20.0, poll=0.1):

@@ -3,9 +3,9 @@
 The race, made deterministic: a writer task for a session's first queued patch is awaiting
 its write when the write completes and, in the same step of the event loop, a second patch
 is queued (Panel starts a second writer for it).  The first writer resumes first and lifts
-the write block; the second then finds no block.  Measured in the browser before the fix:
+the write block; the second then finds no block.  Measured in the browser without the wrapper:
 the live panel's Pause left the button at "Pause" and the status at "running" in 1 of 10-40
-play/pause cycles, until the next click (session 13, docs/performance-app.md)."""
+play/pause cycles, until the next click (docs/performance-app.md)."""
 from __future__ import annotations
 
 import asyncio

@@ -1,4 +1,4 @@
-"""The validation pipeline (issue 5) end to end on tiny grids, and the shipped result tables."""
+"""The validation pipeline (validation/) end to end on tiny grids, and the shipped result tables."""
 import sys
 from pathlib import Path
 

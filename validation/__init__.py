@@ -1,1 +1,1 @@
-"""Validation studies of the theory against the MD engine (issue 5); see docs/validation.md."""
+"""Validation studies of the theory against the MD engine; see docs/validation.md."""

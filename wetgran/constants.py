@@ -24,7 +24,7 @@ A2: float = 5.89
 #: Number of Voronoi neighbours per particle in 2D (DualFluidCond1).
 VORONOI_NEIGHBOURS: float = 6.0
 #: Largest rupture length of the capillary regime accepted by the API [d].
-#: The issue contract uses (0, 0.2]; the paper's own statement of the regime is
+#: The API accepts s_crit in (0, 0.2]; the paper's own statement of the regime is
 #: s_crit < 0.2 r = 0.1 d (Fig. chpEqStConfirmKsites) and s_crit < Delta d < 0.1 d (intro).
 S_CRIT_MAX: float = 0.2
 #: Bridge energy [E_cb] and diameter [d] (the units).

@@ -71,7 +71,7 @@ def skip_session_validation(environ=None):
 
     Bokeh (3.9) validates each session's document after the app script has run
     (``Application.initialize_document``): a walk over its ~1,000 models and every check,
-    0.5 s per session on the 2-core machine (docs/performance-app.md, session 9), on the
+    0.5 s per session on the 2-core machine (docs/performance-app.md), on the
     path to the first render, whose findings the served app never shows.  The app's
     document is validated by the tests instead (``tests/test_ui_logic.py``).  Returns
     whether validation is now off."""
@@ -103,12 +103,12 @@ def memoize_stable_defaults():
 
     Reading a property that was never set makes Bokeh (3.9) rebuild its default each time:
     ``PropertyDescriptor._get_default`` -> ``themed_default`` -> ``prepare_value``, with the
-    value's validation, and first ``has_unstable_default`` (bokeh/bokeh#13174 cached only the
-    unstable ones).  The walks over the model graph (``Model.references``: Panel's
+    value's validation, and first ``has_unstable_default`` (upstream report: bokeh/bokeh#13174,
+    whose fix cached only the unstable ones).  The walks over the model graph (``Model.references``: Panel's
     ``server_doc`` adds ~18 roots, removes and re-adds them, selects in each figure; then
     ``Document.to_json``) read every reference-holding property of every model, ~1,000
     models per dashboard session, so much of a session's server time went there
-    (docs/performance-app.md, session 10).
+    (docs/performance-app.md).
 
     A default is *stable* when it is no callable or model factory (Bokeh's own test,
     ``has_unstable_default``); such a default depends on the class alone (its
@@ -308,7 +308,7 @@ def dispatch_orphaned_writes():
     next patch, which may never come: the live panel's Pause, sent as the simulation's last
     frames were written, reached the server and stopped the simulation, but the button kept
     saying "Pause" and the status "running" until the user clicked again (1 pause in 10-40
-    in the browser tests, and CI failures in sessions 11 and 12).  Wrapped here: when a writer
+    in the browser tests, where it made the pause tests fail now and then).  Wrapped here: when a writer
     ends and patches are queued without a block, it blocks and starts another writer.
     Idempotent; returns True, or False where Panel has no such writer."""
     try:

@@ -98,7 +98,7 @@ CSS = """
 .wg-repro-table td, .wg-repro-table th { padding: 3px 6px; border-bottom: 1px solid #ddd; vertical-align: top; }
 /* square corners on the main card: with rounded ones (and the card's paint containment) the
    compositor draws the whole card through an extra masked pass whenever anything in it
-   repaints, e.g. every live frame (docs/performance-app.md, session 11) */
+   repaints, e.g. every live frame (docs/performance-app.md) */
 fast-card.pn-wrapper { border-radius: 0; }
 """
 

@@ -49,7 +49,7 @@ def frame_callback(tick):
     callback of Panel's, i.e. not counted in Panel's busy state.  Panel (1.9) otherwise adds
     and removes a busy event around every call (a ``param`` update of ``state._busy_counter``
     and ``state.busy`` with their watchers), 5-9 ms of the server's CPU per frame on the
-    2-core machine (docs/performance-app.md, session 10), for a busy indicator this app does
+    2-core machine (docs/performance-app.md), for a busy indicator this app does
     not show (``busy_indicator=None``).  Panel still registers it with the session, which
     stops it when the session ends."""
     cb = pn.state.add_periodic_callback(tick, period=PERIOD_MS, start=False)

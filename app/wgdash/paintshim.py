@@ -6,7 +6,7 @@ sixth about 10, 6, 10-20 and 15 % of the browser's CPU per live frame (docs/perf
 
 1. Each scalar visual property (line colour, fill alpha, text font, ...) is first looked
    up as a CSS variable, ``getComputedStyle(el).getPropertyValue("--bk-...")``, which
-   forces a style recalculation whenever the page's styles are dirty (upstream issue
+   forces a style recalculation whenever the page's styles are dirty (upstream report:
    bokeh/bokeh#15286, open).  The dashboard defines no ``--bk-*`` variables (neither do
    Panel's templates), so the lookup always returns "" and the model's value is used.
 2. Each renderer rewrites its ``:host`` position stylesheet (``InlineStyleSheet``) even
@@ -120,7 +120,7 @@ if (window.__wg_paintshim === undefined) {
       // stroke styles set once per colour and once, in place of per circle (2 x 2000 colour
       // strings built and parsed per live frame at N = 2000).  Each circle is still its own
       // path: the canvas draws a path of one full arc as an oval, much faster than a path of
-      // many (one path per colour cost 1.14-1.26 times as much as this, session 12).
+      // many (one path per colour cost 1.14-1.26 times as much as this at N = 2000).
       const CV = req("models/glyphs/circle").CircleView;
       if (CV && CV.prototype._paint) {
         const paint = CV.prototype._paint;

@@ -132,7 +132,7 @@ def _note(f, name, x=None, y=None):
 
 
 class EOSPlots:
-    """Figures 1-7 of the issue with their sources, spans and notes."""
+    """The seven equation-of-state figures with their sources, spans and notes."""
 
     def __init__(self):
         S = self.sources = {}

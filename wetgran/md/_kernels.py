@@ -816,7 +816,7 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
         # data, its bond lists and its stencil's three rows of list heads (from column cx - 1;
         # a row's wrap is not followed: only a hint) while this event is processed.  Only
         # loads: the trajectory is bitwise the same; 9-14 % more events/s at N = 65536, 1-8 %
-        # at 4096 (docs/performance-md.md, session 9)
+        # at 4096 (docs/performance-md.md)
         if nh > 2:
             q = heap[1] if hkey[1] <= hkey[2] else heap[2]
             if q < n:

@@ -4,7 +4,7 @@ A numba union-find over ``bpart`` (each disc's bridge partners, -1 for an empty 
 Components are labelled 0, 1, ... in the order of their smallest disc index, the labelling
 of ``scipy.sparse.csgraph.connected_components`` on the same graph (``tests/test_md_clusters.py``
 checks the two agree), at about a fiftieth of its cost for the live panel's 2000 discs
-(it colours the discs by cluster every frame; docs/performance-app.md, session 13).
+(it colours the discs by cluster every frame; docs/performance-app.md).
 """
 from __future__ import annotations
 

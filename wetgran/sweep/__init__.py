@@ -1,4 +1,4 @@
-"""Parameter sweeps of the MD engine on dask.distributed (issue 5).
+"""Parameter sweeps of the MD engine on dask.distributed.
 
 >>> from wetgran.sweep import expand_grid, run_sweep
 >>> pts = expand_grid({"phi": [0.2, 0.4], "seed": [0, 1]}, {"n": 256, "temperature": 0.5})  # doctest: +SKIP
