@@ -10,8 +10,9 @@ from __future__ import annotations
 #: 2e-9 over the whole domain (T down to 0.005, s_crit down to 1e-4), T_c converged to
 #: 4e-13, 200 x 200 grid in ~7 ms; order 10 buys 1e-11 for +15 % cost.
 QUAD_ORDER: int = 8
-#: Coarse order used while a slider drags: max relative error 2e-5 (far below a pixel),
-#: T_c within 4e-6; order 4 is not used because its T_c error jumps to 4e-3.
+#: Coarse order of the accuracy-against-cost chart (benchmarks/bench_eos.py): max relative
+#: error 2e-5, T_c within 4e-6; order 4's T_c error jumps to 4e-3.  The app keeps QUAD_ORDER
+#: while a slider drags (it coarsens the grid instead; docs/performance-app.md).
 QUAD_ORDER_COARSE: int = 5
 #: Absolute tolerance in T and phi for the critical-point solve.
 CRITICAL_XTOL: float = 1e-10
@@ -50,3 +51,15 @@ BINODAL_GL_NODES: int = 64
 BINODAL_PTOL: float = 1e-11
 #: Relative tolerance used in tests for the equal-area condition (residual / (P_coex (v_g - v_d))).
 BINODAL_AREA_RTOL: float = 1e-8
+#: Stationarity verdict of an MD window (:func:`wetgran.stats.stationarity`): a window is
+#: stationary when no observable's block means drift by more than this many of the slope's
+#: own error [-].  With 10 blocks the slope's t statistic has 8 degrees of freedom, and a
+#: stationary series exceeds 3 with probability 0.017 per observable (about 8 % for the five
+#: observables of a wet row: K, T_x, P, P_xy, largest cluster), while 2 would flag 8 % per
+#: observable, a third of all stationary rows.  Its power: the net change's own error is
+#: sqrt(12) standard errors of the mean whatever the number of blocks, so one window
+#: flags a drift of about 10 SEM half the time and one of 20 SEM almost always; smaller
+#: drifts are told apart only by longer runs (the run-length chart, validation/s0_age.py) or
+#: by many windows together (:func:`wetgran.stats.sign_test`).  Both rates are checked on
+#: synthetic correlated series in tests/test_stats.py.
+STATIONARY_DRIFT_SIGMA: float = 3.0

@@ -435,18 +435,9 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
 
 
 def _psi6(pos, Lx, Ly):
-    """Per-disc hexatic order psi_6,j (6 nearest neighbours), freud; None if freud is missing."""
-    try:
-        import freud
-    except ImportError:  # pragma: no cover - freud is a dependency
-        return None
-    box = freud.box.Box(Lx=Lx, Ly=Ly, is2D=True)
-    p = np.zeros((pos.shape[0], 3), dtype=np.float32)
-    p[:, 0] = np.mod(pos[:, 0], Lx) - Lx / 2
-    p[:, 1] = np.mod(pos[:, 1], Ly) - Ly / 2
-    h = freud.order.Hexatic(k=6)
-    h.compute(system=(box, p), neighbors={"num_neighbors": 6})
-    return np.asarray(h.particle_order)
+    """Per-disc hexatic order psi_6,j (6 nearest neighbours), :mod:`wetgran.md.hexatic`."""
+    from .hexatic import particle_psi6
+    return particle_psi6(pos, Lx, Ly)
 
 
 @dataclass

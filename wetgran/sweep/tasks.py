@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from .. import stats
 from ..tolerances import MD_N_STEPS
 
 #: observables averaged over blocks (time-weighted) and given a standard error ``<name>_err``
@@ -40,15 +41,10 @@ RUN_DEFAULTS = dict(events=200_000, blocks=10, equilibrate=50_000)
 
 
 def _block_stats(values, weights):
-    v = np.asarray(values, dtype=float)
-    w = np.asarray(weights, dtype=float)
-    ok = np.isfinite(v)
-    if not ok.any():
-        return float("nan"), float("nan")
-    v, w = v[ok], w[ok]
-    mean = float(np.sum(v * w) / np.sum(w)) if np.sum(w) > 0 else float(np.mean(v))
-    err = float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else float("nan")
-    return mean, err
+    """(time-weighted mean, honest error SEM x sqrt(g)) of block means (:mod:`wetgran.stats`)."""
+    mean, _ = stats.mean_sem(values, weights)
+    v = np.asarray(values, float)
+    return mean, stats.honest_error(v[np.isfinite(v)])
 
 
 _ENGINE_HASH = None
@@ -129,11 +125,15 @@ def md_run(params: dict) -> dict:
     Run length by events (``equilibrate`` events, then ``events`` events) or, when
     ``measure_time`` is given, by simulated time (``equilibrate_time`` then ``measure_time``
     time units) -- the fair choice when comparing bridge models whose event rates differ.
-    Returns the block means (time-weighted) of :data:`BLOCK_MEAN` with standard errors
-    ``*_err`` (SEM over blocks), the summed counters :data:`BLOCK_SUM`, the final-state
-    values :data:`FINAL`, cluster statistics of the bridge network (wet runs; the largest
-    cluster fraction also per block, with its error), the initialisation method, the bridge
-    model used and the engine's events_per_second.
+    Returns the window means of :data:`BLOCK_MEAN` with honest errors ``*_err`` (standard
+    error of the block means times sqrt(g), their statistical inefficiency), the window's
+    counters :data:`BLOCK_SUM`, the final-state values :data:`FINAL`, the shear stress
+    ``pressure_xy`` with its error, cluster statistics of the bridge network and the global
+    hexatic order ``psi6`` (wet runs; the largest cluster fraction also per block, with its
+    error), the block series and stationarity columns of
+    :meth:`wetgran.md.blocks.BlockRecorder.summary` (``age_start``, ``age``, ``*_drift``,
+    ``*_drift_sigma``, ``K_balance``, ``stationary``, ...), the initialisation method, the
+    bridge model used and the engine's events_per_second.
     """
     p = {**MD_DEFAULTS, **RUN_DEFAULTS, **params, **model_params(params)}
     t0 = time.perf_counter()
@@ -148,35 +148,44 @@ def md_run(params: dict) -> dict:
         ev_eq = sim.run(events=int(p["equilibrate"]))
     blocks = int(p["blocks"])
     per = max(1, int(p["events"]) // blocks)
-    obs_b, lcf = [], []
+    from wetgran.md.blocks import BlockRecorder
+    sim.reset_measurements()
+    rec = BlockRecorder(sim)
     t1 = time.perf_counter()
     for _ in range(blocks):
-        sim.reset_measurements()
         if by_time:
             sim.run(time=float(p["measure_time"]) / blocks)
         else:
             sim.run(events=per)
-        obs_b.append(sim.observables())
-        if not p["dry"]:
-            lcf.append(_cluster_stats(sim)["largest_cluster_fraction"])
+        rec.record()
+    series = rec.series()
     t_meas = time.perf_counter() - t1
-    w = [o["elapsed"] for o in obs_b]
+    whole = sim.observables()
+    w = np.diff(np.r_[series["t_start"][:1], series["t_end"]])
     out = {}
-    for k in BLOCK_MEAN:
-        out[k], out[k + "_err"] = _block_stats([o[k] for o in obs_b], w)
+    for k, name in (("T_x", "temperature"), ("P", "pressure"), ("K", "bridges_per_particle")):
+        out[name], out[name + "_err"] = whole[name], _block_stats(series[k], w)[1]
+    out["temperature_sum"], out["temperature_sum_err"] = 2 * out["temperature"], 2 * out["temperature_err"]
+    out["compressibility"] = whole["compressibility"]
+    out["compressibility_err"] = out["compressibility"] * out["pressure_err"] / abs(out["pressure"]) \
+        if out["pressure"] else float("nan")
     for k in BLOCK_SUM:
-        out[k] = sum(o[k] for o in obs_b)
-    last = obs_b[-1]
+        out[k] = whole[k]
+    last = whole
     for k in FINAL:
         out[k] = last[k]
-    pt = np.mean([np.asarray(o["pressure_tensor"]) for o in obs_b], axis=0)
+    pt = np.asarray(whole["pressure_tensor"])
     out["pressure_xx"], out["pressure_yy"], out["pressure_xy"] = float(pt[0, 0]), float(pt[1, 1]), float(pt[0, 1])
+    out["pressure_xy_err"] = _block_stats(series["P_xy"], w)[1]
+    out.update(rec.summary())
     out["box_x"], out["box_y"] = last["box"]
     out["phi_actual"] = last["phi"]
     out["init_method"] = getattr(sim, "init_method", "")
     if not p["dry"]:
         out.update(_cluster_stats(sim))
-        out["largest_cluster_fraction_mean"], out["largest_cluster_fraction_err"] = _block_stats(lcf, w)
+        out["largest_cluster_fraction_mean"], out["largest_cluster_fraction_err"] = _block_stats(series["lcf"], w)
+        from wetgran.md.hexatic import global_psi6
+        out["psi6"] = global_psi6(sim)
     out["phi_local_std"] = local_density_spread(sim)
     out["engine_hash"] = engine_hash()
     out.update(_model(sim))

@@ -1,0 +1,229 @@
+"""Study 0a: the run-length chart -- observables against the age of a run.
+
+Each state is one run from creation (age 0) to ``AGE_MAX`` time units [d sqrt(m/E_cb)], with
+block means saved along the way (block edges :data:`BLOCK_EDGES`: short blocks at first, then
+every 10 time units), so that every other study can choose its run length from it and say
+whether its states are stationary at the age it measures them.
+
+Model: constant-force bridges (the paper's model) on the converged staircase
+``n_steps = wetgran.tolerances.MD_N_STEPS``, s_crit = 0.07, polydispersity 0.06, N = 512,
+Andersen thermostat at rate 1 per particle per unit time; lattice-born starts (``init="auto"``)
+and, at phi = 0.8, amorphous (random insertion + growth) starts.
+
+Resumable and interruptible: each run keeps an engine checkpoint (bitwise restart,
+:meth:`wetgran.md.Simulation.save`) under ``results/age_checkpoints/`` (not in git), and
+the block rows go to ``results/raw/s0_age_blocks.csv``; the run that is youngest in units of
+its seed's pace is advanced next by one chunk of :data:`CHUNK` time units, so that a stopped
+campaign leaves every state at a known age.  Seed 1 advances at half of seed 0's pace.
+
+    nice -n 19 python -m validation.s0_age --workers 2 [--until 2000] [--hours 2]
+    python -m validation.s0_age --status
+
+Columns of a block row: run, phi, T_target, init, seed, n, thermostat_rate, bridge, n_steps,
+s_crit, t_start, t_end (the block's window [time units]), K (time-averaged bridges per disc),
+K_end (instantaneous at t_end), T_x (m<v_x^2>) and T_sum (2 T_x) [E_cb], P, P_xx, P_yy, P_xy
+(pressure and its tensor; P_xy the shear stress) [E_cb/d^2], lcf_end (largest bridge cluster's
+fraction of the discs at t_end), psi6_end (global hexatic order |Psi_6| at t_end, freud),
+formations, ruptures, events, collisions, max_overlap [d], wall_s.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+
+import numpy as np
+
+from wetgran.tolerances import MD_N_STEPS
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+BLOCKS_CSV = RESULTS / "raw" / "s0_age_blocks.csv"
+CHECKPOINTS = RESULTS / "age_checkpoints"
+
+N = 512
+RATE = 1.0
+S_CRIT = 0.07
+DELTA = 0.06
+AGE_MAX = 2000.0
+CHUNK = 100.0
+#: block edges [time units]: short blocks while the start relaxes, then every 10
+BLOCK_EDGES = tuple([0.0, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0] + [float(t) for t in range(20, 100001, 10)])
+#: pace of each seed: seed s is advanced when its age x PACE[s] is the smallest
+PACE = {0: 1.0, 1: 2.0}
+
+STATES = ([(0.75, t, "auto") for t in (0.05, 0.12, 0.25, 0.3, 0.5)]
+          + [(phi, t, "auto") for phi in (0.6, 0.8, 0.85) for t in (0.12, 0.25)]
+          + [(0.8, t, "random") for t in (0.12, 0.25)])
+SEEDS = (0, 1)
+
+FIELDS = ("run", "phi", "T_target", "init", "seed", "n", "thermostat_rate", "bridge", "n_steps", "s_crit",
+          "t_start", "t_end", "K", "K_end", "T_x", "T_sum", "P", "P_xx", "P_yy", "P_xy", "lcf_end", "psi6_end",
+          "formations", "ruptures", "events", "collisions", "max_overlap", "wall_s")
+
+
+def run_id(phi, t, init, seed) -> str:
+    return f"phi{phi:g}_T{t:g}_{init}_s{seed}"
+
+
+def runs():
+    """Every run of the study: dicts with run, phi, T_target, init, seed."""
+    return [dict(run=run_id(phi, t, init, s), phi=phi, T_target=t, init=init, seed=s)
+            for s in SEEDS for (phi, t, init) in STATES]
+
+
+def _new_sim(r):
+    from wetgran.md import Simulation
+    return Simulation(n=N, phi=r["phi"], temperature=r["T_target"], s_crit=S_CRIT, delta=DELTA,
+                      thermostat_rate=RATE, seed=r["seed"], bridge="constant-force", n_steps=MD_N_STEPS,
+                      init=r["init"])
+
+
+def advance(r: dict, ckpt: str | None, target: float, out_ckpt: str) -> list[dict]:
+    """Advance run ``r`` from its checkpoint (or from creation) to age ``target``, block by
+    block; save the end state to ``out_ckpt``; return the block rows.  Runs in a worker."""
+    from wetgran.md import Simulation
+    from wetgran.md.hexatic import global_psi6
+    sim = Simulation.load(ckpt) if ckpt else _new_sim(r)
+    rows = []
+    edges = [e for e in BLOCK_EDGES if e > sim.time + 1e-9 and e <= target + 1e-9]
+    for e in edges:
+        t0, w0 = sim.time, time.perf_counter()
+        sim.reset_measurements()
+        sim.run(time=e - sim.time)
+        o = sim.observables()
+        _, sizes = sim.clusters()
+        pt = o["pressure_tensor"]
+        rows.append(dict(run=r["run"], phi=r["phi"], T_target=r["T_target"], init=r["init"], seed=r["seed"], n=N,
+                         thermostat_rate=RATE, bridge=o["bridge"], n_steps=o["n_steps"], s_crit=S_CRIT,
+                         t_start=t0, t_end=sim.time, K=o["bridges_per_particle"],
+                         K_end=o["bridges_per_particle_instant"], T_x=o["temperature"], T_sum=o["temperature_sum"],
+                         P=o["pressure"], P_xx=pt[0][0], P_yy=pt[1][1], P_xy=pt[0][1],
+                         lcf_end=float(sizes.max() / sim.n), psi6_end=global_psi6(sim),
+                         formations=o["bridge_formations"], ruptures=o["ruptures"], events=o["events"],
+                         collisions=o["collisions"], max_overlap=o["max_overlap"],
+                         wall_s=time.perf_counter() - w0))
+    sim.save(out_ckpt)
+    return rows
+
+
+# ------------------------------------------------------------------ the campaign's files
+def read_blocks(path: Path = BLOCKS_CSV) -> list[dict]:
+    """The block rows; a torn last line (a write cut short) is dropped."""
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [r for r in rows if r.get("wall_s") not in (None, "")]
+
+
+def _write_all(rows, path: Path = BLOCKS_CSV):
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _append(rows, path: Path = BLOCKS_CSV):
+    new = not path.exists()
+    with open(path, "a", newline="") as fh:
+        w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
+        if new:
+            w.writeheader()
+        w.writerows(rows)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def ages(path: Path = BLOCKS_CSV, ckdir: Path = CHECKPOINTS) -> dict[str, float]:
+    """Age [time units] of every run's checkpoint; block rows beyond it (a chunk whose rows were
+    written but whose checkpoint was not) are removed, so rows and checkpoints agree."""
+    out = {}
+    for r in runs():
+        ck = ckdir / f"{r['run']}.npz"
+        out[r["run"]] = _ck_time(ck) if ck.exists() else 0.0
+    rows = read_blocks(path)
+    keep = [b for b in rows if float(b["t_end"]) <= out.get(b["run"], 0.0) + 1e-6]
+    if len(keep) != len(rows) or (rows and path.exists() and _torn(path)):
+        _write_all(keep, path)
+    return out
+
+
+def _ck_time(ck: Path) -> float:
+    from wetgran.md import Simulation
+    return float(Simulation.load(ck).time)
+
+
+def _torn(path: Path) -> bool:
+    with open(path, "rb") as fh:
+        fh.seek(max(0, path.stat().st_size - 1))
+        return fh.read(1) != b"\n"
+
+
+def _next(age: dict, until: float, busy: set):
+    best, key = None, math.inf
+    for r in runs():
+        a = age[r["run"]]
+        if r["run"] in busy or a >= until - 1e-9:
+            continue
+        k = a * PACE[r["seed"]]
+        if k < key:
+            best, key = r, k
+    return best
+
+
+def campaign(workers: int = 2, until: float = AGE_MAX, hours: float | None = None) -> None:
+    CHECKPOINTS.mkdir(parents=True, exist_ok=True)
+    BLOCKS_CSV.parent.mkdir(parents=True, exist_ok=True)
+    age = ages()
+    t_stop = time.time() + hours * 3600 if hours else math.inf
+    busy: dict = {}
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        while True:
+            while len(busy) < workers and time.time() < t_stop:
+                r = _next(age, until, {v["run"] for v in busy.values()})
+                if r is None:
+                    break
+                ck = CHECKPOINTS / f"{r['run']}.npz"
+                target = min(until, (math.floor(age[r["run"]] / CHUNK + 1e-9) + 1) * CHUNK)
+                tmp = str(CHECKPOINTS / f"{r['run']}.next.npz")
+                fut = ex.submit(advance, r, str(ck) if ck.exists() else None, target, tmp)
+                busy[fut] = dict(r, target=target, tmp=tmp, ck=ck)
+            if not busy:
+                return
+            done, _ = wait(list(busy), return_when=FIRST_COMPLETED)
+            for fut in done:
+                job = busy.pop(fut)
+                rows = fut.result()
+                _append(rows)
+                os.replace(job["tmp"], job["ck"])
+                age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
+                print(f"s0_age: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation.s0_age")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--until", type=float, default=AGE_MAX, help="age to reach [time units]")
+    ap.add_argument("--hours", type=float, default=None, help="stop submitting chunks after this wall time")
+    ap.add_argument("--status", action="store_true", help="print each run's age and exit")
+    a = ap.parse_args(argv)
+    if a.status:
+        for k, v in ages().items():
+            print(f"{k:28s} {v:8.1f}")
+        return 0
+    campaign(a.workers, a.until, a.hours)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
