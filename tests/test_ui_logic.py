@@ -55,10 +55,17 @@ def test_safe_state_masks_only_rejected_points():
 
 
 def test_md_temperature_mapping():
-    from wgdash.live import md_temperature
+    # the live panel's MD target and the shipped rows' theory T come from wetgran.Reading
+    from wgdash import mdresults as mr
 
-    assert md_temperature(0.3, "literal") == 0.3
-    assert md_temperature(0.3, "per-dof") == 0.15
+    assert wg.reading("literal").md_temperature(0.3) == 0.3
+    assert wg.reading("per-dof").md_temperature(0.3) == 0.15
+    row = {"T_sim": "0.2", "T_sim_err": "0.01"}
+    assert mr.theory_T(row, "literal") == 0.2 and mr.theory_T(row, "per-dof") == 0.4
+    assert mr.theory_T_err(row, "per-dof") == 0.02
+    assert mr.theory_T({**row, "T_sum": "0.41"}, "per-dof") == 0.41
+    assert mr.theory_T({**row, "T_sum": "0.41"}, "literal") == 0.2
+    assert mr.theory_T({}, "per-dof") is None
 
 
 @pytest.fixture

@@ -71,8 +71,8 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
         if not cp.found:
             ax.plot([], [], " ", label=f"theory {conv}: no critical point at s_crit = {s_crit:g}")
             continue
-        # theory T is T_sum for per-dof: plot in the MD's T_x = T_theory / 2
-        f = 0.5 if conv == "per-dof" else 1.0
+        # plotted in the MD's T_x (per-dof: T_theory / 2)
+        f = wg.reading(conv).md_temperature(1.0)
         sp = wg.spinodal(s_crit, convention=conv)
         b = wg.binodal(s_crit, convention=conv)
         ax.plot(sp.phi_low, sp.temperature * f, "--", color=col, lw=1, label=f"theory {conv}: spinodal")
@@ -96,7 +96,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
             lo, hi = crit["bracket_T_x"]
             ax.axhspan(lo, hi if hi is not None else 0.45, color="0.85", alpha=0.6,
                        label=f"MD: top between gas T_x = {lo:.3f} and {hi:.3f} (not reached)")
-    ax.axhline(0.273 / 2, color="k", ls=":", lw=0.8, label="paper's T_c = 0.273(5) (as T_sum, i.e. T_x = 0.137)")
+    ax.axhline(wg.reading("per-dof").md_temperature(0.273), color="k", ls=":", lw=0.8, label="paper's T_c = 0.273(5) (as T_sum, i.e. T_x = 0.137)")
     ax.set_xlabel("phi")
     ax.set_ylabel("T_x = m<v_x^2> of the gas [E_cb]   (T_sum = 2 T_x)")
     ax.set_xlim(0, 0.92)

@@ -42,8 +42,8 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
         "temperature": "T_target", "measured_temperature": "T_sim", "measured_temperature_err": "T_sim_err",
         "bridges_per_particle": "K_sim", "bridges_per_particle_err": "K_sim_err"})
     T = t["T_sim"].to_numpy()
-    lit = wg.state(0.75, T, 0.07, "literal")
-    pd_ = wg.state(0.75, 2 * T, 0.07, "per-dof")
+    lit = wg.state(0.75, wg.reading("literal").theory_temperature(T), 0.07, "literal")
+    pd_ = wg.state(0.75, wg.reading("per-dof").theory_temperature(T), 0.07, "per-dof")
     t["K_literal"] = np.asarray(lit.K, float)
     t["K_perdof"] = np.asarray(pd_.K, float)
     t["K_sites"] = np.asarray(lit.K_sites, float) * np.ones_like(T)

@@ -81,8 +81,8 @@ def _dry_md(phi, col="Z_sim", log=True):
 def _theory(t):
     phi = t["phi"].to_numpy()
     T = t["T_sim"].to_numpy()
-    lit = wg.state(phi, T, 0.07, "literal")
-    per = wg.state(phi, 2 * T, 0.07, "per-dof")
+    lit = wg.state(phi, wg.reading("literal").theory_temperature(T), 0.07, "literal")
+    per = wg.state(phi, wg.reading("per-dof").theory_temperature(T), 0.07, "per-dof")
     t["P_literal"] = np.asarray(lit.pressure, float)
     t["P_perdof"] = np.asarray(per.pressure, float)
     t["P_dry"] = np.asarray(wg.pressure_dry(phi, T), float)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from .bridges import boltzmann_beta, gamma_pass, gamma_vol, hysteretic_determinant, hysteretic_matrix, k_sites
 from .constants import D, E_CB, PHI_J, PHI_MAX, PHI_O, S_CRIT_MAX, number_density
+from .conventions import Reading, reading
 from .contact import contact_value, g_dense, g_dilute, merge_weight, pressure_factor_dry
 from .correlation import g_A, g_B, g_near_contact, gamma_u, isostatic_coordination
 from .depletion import z_1, z_2, z_3, z_ao, z_corr
@@ -26,10 +27,10 @@ from .phase import Binodal, CriticalPoint, Spinodal, binodal, critical_line, cri
 __version__ = "0.1.0"
 
 __all__ = [
-    "Binodal", "CONVENTIONS", "CriticalPoint", "D", "E_CB", "PHI_J", "PHI_MAX", "PHI_O", "S_CRIT_MAX", "Spinodal", "WetState",
+    "Binodal", "CONVENTIONS", "CriticalPoint", "D", "E_CB", "PHI_J", "PHI_MAX", "PHI_O", "Reading", "S_CRIT_MAX", "Spinodal", "WetState",
     "binodal", "boltzmann_beta", "contact_value", "critical_line", "critical_point", "g_A", "g_B", "g_dense", "g_dilute",
     "g_near_contact", "gamma_pass", "gamma_u", "gamma_vol", "hysteretic_determinant", "hysteretic_matrix",
     "isostatic_coordination", "k_sites", "merge_weight", "phi_max", "number_density", "ordering_band", "phi_min", "phi_pole",
-    "phi_valid_range", "pressure", "pressure_dry", "pressure_factor_dry", "pressure_ideal", "s_bar_scaling",
+    "phi_valid_range", "pressure", "pressure_dry", "pressure_factor_dry", "pressure_ideal", "reading", "s_bar_scaling",
     "spinodal", "state", "z_1", "z_2", "z_3", "z_ao", "z_corr",
 ]

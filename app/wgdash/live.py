@@ -77,12 +77,6 @@ def bridge_text(n_steps=LIVE_N_STEPS):
     return f"constant force, {n_steps}-step staircase"
 
 
-def md_temperature(T, convention):
-    """MD target m<v_x^2> for the theory's T: equal under 'literal'; T/2 under 'per-dof'
-    (there the theory's T = <m v.v> = 2 m<v_x^2>)."""
-    return T / 2.0 if convention == "per-dof" else T
-
-
 def bridge_polyline(a, b):
     """Segments from ``a[i]`` to ``b[i]`` (arrays (M, 2)) as one float32 polyline with NaN
     breaks: ``{"x": [a0x, b0x, nan, a1x, b1x, nan, ...], "y": ...}``."""
@@ -219,7 +213,7 @@ class LivePanel:
     # ------------------------------------------------------------------ simulation
     def params(self):
         s, T, phi, conv, sc = self.dash.values()
-        return dict(n=int(self.n_w.value), phi=min(phi, MD_PHI_MAX), temperature=md_temperature(T, conv),
+        return dict(n=int(self.n_w.value), phi=min(phi, MD_PHI_MAX), temperature=wg.reading(conv).md_temperature(T),
                     s_crit=s), (s, T, phi, conv, sc)
 
     def invalidate(self):

@@ -8,7 +8,8 @@ dropped), so the app never fails on a table that is being rewritten.  The result
 is ``$WGDASH_RESULTS`` or ``validation/results`` of the checkout (or an argument).
 
 Temperatures: the MD measures T_x = m<v_x^2>.  The theory's T is T_x under 'literal' and
-T_sum = m<v.v> = 2 T_x under 'per-dof' (a ``T_sum``/``temperature_sum`` column wins).
+T_sum = m<v.v> = 2 T_x under 'per-dof' (a ``T_sum``/``temperature_sum`` column wins), by
+:meth:`wetgran.Reading.theory_temperature`.
 """
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ import json
 import math
 import os
 from pathlib import Path
+
+import wetgran as wg
 
 ROOT = Path(__file__).resolve().parents[2]
 RESULTS_ENV = "WGDASH_RESULTS"
@@ -84,15 +87,11 @@ def read_rows(name, folder=None):
 
 
 def theory_T(row, convention, tx="T_sim", tsum=("T_sum", "temperature_sum")):
-    """The theory's T of a measured row under ``convention`` (None if not measured)."""
-    t = num(row.get(tx))
-    if convention == "per-dof":
-        for k in tsum:
-            v = num(row.get(k))
-            if v is not None:
-                return v
-        return None if t is None else 2.0 * t
-    return t
+    """The theory's T of a measured row under ``convention`` (None if not measured):
+    :meth:`wetgran.Reading.theory_temperature` of its T_x column ``tx`` and of the first
+    ``tsum`` column present."""
+    t_sum = next((v for v in (num(row.get(k)) for k in tsum) if v is not None), None)
+    return wg.reading(convention).theory_temperature(num(row.get(tx)), t_sum)
 
 
 def theory_T_err(row, convention, tx_err="T_sim_err", tsum_err=("T_sum_err", "temperature_sum_err")):
@@ -101,7 +100,8 @@ def theory_T_err(row, convention, tx_err="T_sim_err", tsum_err=("T_sum_err", "te
 
 
 def hover_fields(row):
-    """N, n_steps, thermostat rate, seeds, events of a row, as text (– when absent)."""
+    """N, n_steps, thermostat rate, seeds, events, age (time units at the end of the measured
+    window) and stationarity ("yes", "no (k of n)", "untested") of a row, as text."""
     def txt(*keys):
         for k in keys:
             v = row.get(k)
@@ -109,8 +109,13 @@ def hover_fields(row):
                 f = num(v)
                 return f"{f:.0f}" if f is not None and float(f).is_integer() else str(v)
         return "–"
+    age = num(row.get("age"))
+    st = row.get("stationary")
     return {"N": txt("n", "N"), "n_steps": txt("n_steps"), "rate": txt("thermostat_rate", "rate"),
-            "seeds": txt("seeds", "runs"), "events": txt("events")}
+            "seeds": txt("seeds", "runs"), "events": txt("events"),
+            "age": f"{age:.0f}" if age is not None else "–",
+            "stationarity": str(st) if st not in (None, "") and not (isinstance(st, float) and math.isnan(st))
+            else "untested"}
 
 
 def _close(a, b, step=1e-3):
@@ -212,7 +217,7 @@ def critical_points(s_crit, convention, folder=None):
         return []
     if s is None and not _close(STUDY_PARAMS["coexistence.csv"]["s_crit"], s_crit):
         return []
-    f = 2.0 if convention == "per-dof" else 1.0
+    f = wg.reading(convention).theory_temperature(1.0)
     reached = bool(d.get("reached"))
     br = d.get("bracket_T_x") or []
     lo, hi = (num(br[0]), num(br[1])) if len(br) == 2 else (None, None)

@@ -36,9 +36,9 @@ def simulation_verdict(convention, folder=None):
     ratio += f" where the MD's is at most {mx:.2f} of it" if mx is not None else ""
     tc = ""
     if tx is not None:
-        # per-dof T is T_sum = 2 T_x: the highest separating T_x against this reading's T_c
+        # the highest separating T_x, as this reading's T, against its T_c
         cp = th.safe_critical_point(STUDY_S_CRIT, "per-dof", False)
-        times = 2.0 * tx[0] / float(cp.T_c) if cp.found else None
+        times = wg.reading("per-dof").theory_temperature(tx[0]) / float(cp.T_c) if cp.found else None
         tc = "" if times is None else f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
     return f"simulation (constant-force bridges): excluded: {ratio}{tc} (docs/validation.md)."
 
