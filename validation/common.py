@@ -8,7 +8,6 @@ Each study module defines ``NAME``, ``TASK``, ``points(size)`` (size "full" or "
 from __future__ import annotations
 
 import csv
-import math
 import platform
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from wetgran import stats
 from wetgran.sweep import run_sweep
 
 HERE = Path(__file__).resolve().parent
@@ -72,14 +72,15 @@ def mean_sem(values, errors=None):
     """Mean over independent runs and its standard error.
 
     With one run the block SEM of that run is returned; with several, the larger of the
-    scatter SEM and the combined block SEM (sqrt(sum err^2)/n), so neither is underestimated.
+    scatter SEM (:func:`wetgran.stats.sem`) and the combined block SEM (sqrt(sum err^2)/n),
+    so neither is underestimated.
     """
     v = np.asarray(values, float)
     e = None if errors is None else np.asarray(errors, float)
     m = float(np.mean(v))
     if v.size == 1:
         return m, float(e[0]) if e is not None else float("nan")
-    sem = float(np.std(v, ddof=1) / math.sqrt(v.size))
+    sem = stats.sem(v)
     if e is not None and np.all(np.isfinite(e)):
         sem = max(sem, float(np.sqrt(np.sum(e**2)) / v.size))
     return m, sem

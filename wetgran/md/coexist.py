@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..stats import sem
 from .initial import maxwell, morton_order, slab_positions
 from .state import _check_int, _check_range
 
@@ -209,12 +210,6 @@ def _fit_profile(xc, phi, Lx, p0=None):
         return None
 
 
-def _sem(x):
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    return float(np.std(x, ddof=1) / math.sqrt(x.size)) if x.size > 1 else float("nan")
-
-
 def _mean(x):
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
@@ -347,7 +342,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         fb = [_fit_profile(xc, 0.5 * (pb + pb[::-1]), Lx, p0=fit) for pb in prof_b]
         fb = np.array([f for f in fb if f is not None])
         if len(fb) >= 2:
-            pg, pg_e, pd_, pd_e = _mean(fb[:, 0]), _sem(fb[:, 0]), _mean(fb[:, 1]), _sem(fb[:, 1])
+            pg, pg_e, pd_, pd_e = _mean(fb[:, 0]), sem(fb[:, 0]), _mean(fb[:, 1]), sem(fb[:, 1])
             # steadiness: change of the plateaus over the measurement (last half minus first half of the blocks)
             hb = len(fb) // 2
             drift_g = float(fb[hb:, 0].mean() - fb[:hb, 0].mean())
@@ -369,7 +364,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         c = cnt_b[:, m].sum(1)
         tx = kx_b[:, m].sum(1) / np.maximum(c, 1)
         ts = (kx_b[:, m] + ky_b[:, m]).sum(1) / np.maximum(c, 1)
-        return _mean(tx), _sem(tx), _mean(ts)
+        return _mean(tx), sem(tx), _mean(ts)
 
     tg, tg_e, tg_s = phase_T(gas_m)
     td, td_e, td_s = phase_T(dense_m)
@@ -398,7 +393,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         if not m.any():
             return float("nan"), float("nan")
         v = pb[:, m].mean(1)
-        return _mean(v), _sem(v)
+        return _mean(v), sem(v)
 
     # thermostat drag: the Andersen kicks exert -rate * (momentum density) on the mean flow; its
     # integral from the far gas (x = 0 or Lx) to the slab centre is the jump of P_xx it supports
@@ -418,8 +413,8 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         temperature_gas=tg, temperature_gas_err=tg_e, temperature_gas_sum=tg_s,
         temperature_dense=td, temperature_dense_err=td_e, temperature_dense_sum=td_s,
         temperature=_mean(t_b),
-        pressure_normal=_mean(pxx_b), pressure_normal_err=_sem(pxx_b),
-        pressure_tangential=_mean(pyy_b), pressure_tangential_err=_sem(pyy_b),
+        pressure_normal=_mean(pxx_b), pressure_normal_err=sem(pxx_b),
+        pressure_tangential=_mean(pyy_b), pressure_tangential_err=sem(pyy_b),
         psi6_dense=psi6, psi6_dense_local=psi6l, dense_phase=classify_dense(psi6, diff, sep), dense_diffusion=diff,
         interface_width=float(xi), slab_half_width=float(h), bridges_per_particle=_mean(k_b),
         n=n, aspect=float(Lx / Ly), box=[Lx, Ly], s_crit=sim.s_crit, temperature_target=sim.temperature_target,
@@ -505,8 +500,8 @@ def subbox_cumulants(sim, divisions=(4, 8), time: float = 200.0, equilibrate: fl
             m2_b[d].append(m2)
     return SubboxResult(
         sizes=[Lx / d for d in divisions], cumulant=[_mean(U_b[d]) for d in divisions],
-        cumulant_err=[_sem(U_b[d]) for d in divisions], m2=[_mean(m2_b[d]) for d in divisions],
-        temperature=_mean(T_b), temperature_err=_sem(T_b), temperature_sum=_mean(Ts_b), phi=sim.phi, n=sim.n,
+        cumulant_err=[sem(U_b[d]) for d in divisions], m2=[_mean(m2_b[d]) for d in divisions],
+        temperature=_mean(T_b), temperature_err=sem(T_b), temperature_sum=_mean(Ts_b), phi=sim.phi, n=sim.n,
         bridge=sim.bridge, n_steps=sim.n_steps, time_measured=float(time), events=int(events))
 
 

@@ -314,14 +314,11 @@ def md_contact_slope(params: dict) -> dict:
     nb = len(zs)
     g_all = hist_tot / (ideal1 * per * nb)
 
-    def sem(x):
-        return float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else float("nan")
-
     o = sim.observables()
-    out = {"Z": float(np.mean(zs)), "Z_err": sem(zs), "Z_fixed": float(np.mean(zfs)), "Z_fixed_err": sem(zfs),
-           "g0_fit": float(np.mean(g0s)), "g0_fit_err": sem(g0s), "compressibility": float(np.mean(comps)),
-           "compressibility_err": sem(comps), "temperature": o["temperature"],
-           "g_c_virial": float(np.mean(gvs)), "g_c_virial_err": sem(gvs), "phi_actual": phi,
+    out = {"Z": float(np.mean(zs)), "Z_err": stats.sem(zs), "Z_fixed": float(np.mean(zfs)), "Z_fixed_err": stats.sem(zfs),
+           "g0_fit": float(np.mean(g0s)), "g0_fit_err": stats.sem(g0s), "compressibility": float(np.mean(comps)),
+           "compressibility_err": stats.sem(comps), "temperature": o["temperature"],
+           "g_c_virial": float(np.mean(gvs)), "g_c_virial_err": stats.sem(gvs), "phi_actual": phi,
            "pairs_counted": int(hist_tot.sum()), "events": events + int(p["equilibrate"]),
            "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "engine_hash": engine_hash(),
            "g_of_s": " ".join(f"{x:.5f}" for x in g_all)}
@@ -374,19 +371,16 @@ def md_contact_slope_hist(params: dict) -> dict:
                      ("Z_time_fixed", ztf), ("g0_time", g0t)):
             keep[k].append(v)
 
-    def sem(x):
-        return float(np.std(x, ddof=1) / math.sqrt(len(x))) if len(x) > 1 else float("nan")
-
     def txt(x):
         return " ".join(f"{v:.10g}" for v in np.ravel(x))
 
     o = sim.observables()
     out = {}
     for k in ("Z", "Z_fixed", "Z_time", "Z_time_fixed"):
-        out[k], out[k + "_err"] = float(np.mean(keep[k])), sem(keep[k])
-    out.update({"g0_fit": float(np.mean(keep["g0"])), "g0_fit_err": sem(keep["g0"]),
-                "g0_time_fit": float(np.mean(keep["g0_time"])), "g0_time_fit_err": sem(keep["g0_time"]),
-                "g_c_virial": float(np.mean(keep["gc"])), "g_c_virial_err": sem(keep["gc"]),
+        out[k], out[k + "_err"] = float(np.mean(keep[k])), stats.sem(keep[k])
+    out.update({"g0_fit": float(np.mean(keep["g0"])), "g0_fit_err": stats.sem(keep["g0"]),
+                "g0_time_fit": float(np.mean(keep["g0_time"])), "g0_time_fit_err": stats.sem(keep["g0_time"]),
+                "g_c_virial": float(np.mean(keep["gc"])), "g_c_virial_err": stats.sem(keep["gc"]),
                 "temperature": o["temperature"], "phi_actual": phi, "events": events + int(p["equilibrate"]),
                 "sim_time": float(np.sum(keep["tm"])), "cpu_s": time.process_time() - c0,
                 "energy_drift": o["energy_drift"], "max_overlap": o["max_overlap"], "engine_hash": engine_hash(),
