@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 
 from validation import s2_hist_analysis as A
-from wetgran.sweep.tasks import TASKS, md_contact_slope_hist
+from validation.tasks import md_contact_slope_hist
+from wetgran.sweep.tasks import TASKS
 
 
 def _synthetic_row(rng, z=2.1, g0=1.17, phi=0.097, nblocks=30, bins=60, s_max=0.3, scale=2e6):

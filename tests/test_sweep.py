@@ -11,7 +11,8 @@ import pytest
 from wetgran.cli import main
 from wetgran.sweep import GridError, ResultWriter, expand_grid, point_key, run_point, run_sweep
 from wetgran.sweep.cli import parse_list, parse_seeds
-from wetgran.sweep.tasks import fit_contact_slope
+from validation.tasks import fit_contact_slope
+from wetgran.sweep.tasks import TASKS, TASKS_ENV, register_task
 
 
 
@@ -136,6 +137,46 @@ def test_sweep_own_local_cluster_is_closed(tmp_path, monkeypatch):
                     processes=False, progress=False)
     assert res.ok == 2 and res.n_workers == 1
     assert len(made) == 1 and made[0].status.name == "closed"
+
+
+def test_study_tasks_keep_the_names_of_the_raw_tables():
+    # the task names in validation/results/raw/*.csv resolve to validation.tasks' functions
+    import validation.tasks as vt
+
+    for name, fn in vt.STUDY_TASKS.items():
+        assert name in TASKS and TASKS[name] is fn
+    assert set(vt.STUDY_TASKS) == {"contact_slope", "contact_slope_hist", "coexist", "subbox"}
+    assert TASKS["validation.tasks:md_coexist"] is vt.md_coexist
+    assert "validation.tasks:no_such_task" not in TASKS and "no.such.module:f" not in TASKS
+    assert "md" in TASKS and "contact_slope" in list(TASKS)
+    # the shipped raw rows name only resolvable tasks
+    from pathlib import Path
+
+    import pandas as pd
+    for f in sorted((Path(__file__).resolve().parents[1] / "validation" / "results" / "raw").glob("*.csv")):
+        names = pd.read_csv(f, usecols=lambda c: c == "task")
+        for t in (names["task"].dropna().unique() if "task" in names else ()):
+            assert t in TASKS, (f.name, t)
+
+
+def test_registered_task_reaches_worker_processes(tmp_path, monkeypatch):
+    """A task registered by name runs on a LocalCluster of worker processes (which import it
+    from its module, announced through TASKS_ENV), under that name and as "module:function"."""
+    monkeypatch.delenv(TASKS_ENV, raising=False)
+    monkeypatch.setattr(TASKS, "_tasks", dict(TASKS._tasks))
+    register_task("echo_named", "wetgran.sweep.tasks:_echo_task")
+    assert "echo_named=wetgran.sweep.tasks:_echo_task" in __import__("os").environ[TASKS_ENV]
+    with pytest.raises(ValueError, match="already registered"):
+        register_task("echo_named", run_point)
+    with pytest.raises(ValueError, match="task name"):
+        register_task("a:b", run_point)
+    out = str(tmp_path / "named.csv")
+    res = run_sweep(expand_grid({"phi": [0.1, 0.2]}, task="echo_named"), out, "echo_named", n_workers=1,
+                    processes=True, progress=False)
+    assert res.ok == 2 and res.failed == 0
+    assert {r["task"] for r in rows(out)} == {"echo_named"}
+    res = run_sweep([{"phi": 0.3}], out, "wetgran.sweep.tasks:_echo_task", n_workers=1, processes=False, progress=False)
+    assert res.ok == 1
 
 
 def test_parse_lists():

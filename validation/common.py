@@ -18,6 +18,8 @@ import pandas as pd
 from wetgran import stats
 from wetgran.sweep import run_sweep
 
+from . import tasks  # noqa: F401  (registers the study tasks with the sweep engine)
+
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
 RAW = RESULTS / "raw"

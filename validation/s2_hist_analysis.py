@@ -23,7 +23,8 @@ import numpy as np
 import pandas as pd
 
 import wetgran as wg
-from wetgran.sweep.tasks import fit_contact_slope
+
+from .tasks import fit_contact_slope
 
 S_FIT = (0.1, 0.15, 0.2, 0.25, 0.3)
 WIDTH = (0.005, 0.01, 0.015, 0.02, 0.03)

@@ -7,7 +7,7 @@
 CLI: ``python -m wetgran sweep --phi 0.2,0.4 --temperature 0.5 --seeds 0-1 --out sweep.csv``.
 """
 from .engine import GridError, ResultWriter, SweepResult, expand_grid, load_results, point_key, run_point, run_sweep
-from .tasks import TASKS, md_contact_slope, md_free_cooling, md_run
+from .tasks import TASKS, md_free_cooling, md_run, register_task
 
-__all__ = ["GridError", "ResultWriter", "SweepResult", "TASKS", "expand_grid", "load_results", "md_contact_slope",
-           "md_free_cooling", "md_run", "point_key", "run_point", "run_sweep"]
+__all__ = ["GridError", "ResultWriter", "SweepResult", "TASKS", "expand_grid", "load_results",
+           "md_free_cooling", "md_run", "point_key", "register_task", "run_point", "run_sweep"]
