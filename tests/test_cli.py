@@ -98,6 +98,35 @@ def test_reproduce_json(capsys):
         assert set(r) == {"id", "description", "paper", "computed", "status", "note"}
         assert r["status"] in {"reproduced", "differs", "erratum"}
     assert "NaN" not in out
+    # the checkout's shipped tables are passed by default: the simulated Z is checked
+    assert next(r for r in rows if r["id"] == "Z_sim")["computed"] is not None
+
+
+def test_reproduce_takes_the_simulation_table():
+    """reproduce(simulations): a folder, the table's path, a DataFrame; none: 'unchecked'."""
+    import pandas as pd
+
+    from wetgran.cli import shipped_results
+    from wetgran.reproduce import Z_SIM_TABLE, _z_sim_row
+
+    bare = _z_sim_row(2.127)
+    assert bare["status"] == "unchecked" and bare["computed"] is None and "no simulation table given" in bare["note"]
+    folder = shipped_results()
+    if folder is None or not (folder / Z_SIM_TABLE).exists():
+        pytest.skip("no shipped study-2 table")
+    by_dir, by_file = _z_sim_row(2.127, folder), _z_sim_row(2.127, folder / Z_SIM_TABLE)
+    by_frame = _z_sim_row(2.127, pd.read_csv(folder / Z_SIM_TABLE))
+    assert by_dir == by_file and by_dir["computed"] == pytest.approx(by_frame["computed"], rel=1e-12)
+    assert by_dir["status"] in {"reproduced", "differs"} and by_dir["computed"] > 2
+    missing = _z_sim_row(2.127, folder / "no_such_table.csv")
+    assert missing["status"] == "unchecked" and "not readable" in missing["note"]
+    assert _z_sim_row(2.127, [{"method": "other"}])["status"] == "unchecked"
+
+
+def test_reproduce_without_tables(capsys):
+    rc, out, _ = run(capsys, "reproduce", "--json", "--simulations", "none")
+    z = next(r for r in json.loads(out) if r["id"] == "Z_sim")
+    assert rc == 0 and z["status"] == "unchecked" and "no simulation table given" in z["note"]
 
 
 def test_module_entry_point():

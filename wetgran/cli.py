@@ -170,10 +170,20 @@ def cmd_critical_line(args):
     _write_csv(args, ["s_crit", "found", "T_c", "phi_c", "P_c", "s_bar"], rows)
 
 
+def shipped_results():
+    """The simulation tables shipped with a checkout (validation/results next to the package),
+    or None where absent (an installed package)."""
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[1] / "validation" / "results"
+    return folder if folder.is_dir() else None
+
+
 def cmd_reproduce(args):
     from .reproduce import format_table, reproduce
 
-    rows = reproduce()
+    sims = args.simulations if args.simulations is not None else shipped_results()
+    rows = reproduce(None if sims in ("", "none") else sims)
     print(_dump(rows) if args.json else format_table(rows))
 
 
@@ -217,6 +227,10 @@ def build_parser():
     cl.set_defaults(func=cmd_critical_line)
     r = sub.add_parser("reproduce", help="table of the paper's numeric claims against this implementation")
     r.add_argument("--json", action="store_true")
+    r.add_argument("--simulations", default=None, metavar="PATH",
+                   help="folder of the validation studies' summary tables (or the study-2 table itself) that the claims "
+                        "about simulations are checked against (default: the checkout's validation/results, when "
+                        "present; 'none': leave them unchecked)")
     r.set_defaults(func=cmd_reproduce)
     for mod in ("md.cli", "md.coexist_cli", "sweep.cli"):  # subcommands contributed by sub-packages
         try:

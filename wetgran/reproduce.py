@@ -2,7 +2,12 @@
 
 Status: ``reproduced`` (agrees within the paper's quoted digits or the stated tolerance),
 ``erratum`` (agrees only after correcting a printed equation; the note says which),
-``differs`` (the implementation of the printed theory gives another value).
+``differs`` (the implementation of the printed theory gives another value),
+``unchecked`` (a claim about simulations, without a simulation table to check it against).
+
+The claims about simulations are checked against the tables given to :func:`reproduce`
+(``simulations``: the validation studies' summary tables, a folder or a table); the
+package ships none (the command line and the app pass the checkout's ``validation/results``).
 """
 from __future__ import annotations
 
@@ -41,23 +46,49 @@ def _z3_printed():
     return 8.0 / math.pi**2 * integrate.quad(f, math.pi / 2, phi_max())[0]
 
 
-#: The simulated Z of study 2 (docs/validation.md), written by ``python -m validation.run_all s2h``.
-Z_SIM_TABLE = Path(__file__).resolve().parent.parent / "validation" / "results" / "s2_contact_slope_hist.csv"
+#: The summary table of the simulated Z of study 2 (docs/validation.md), written by
+#: ``python -m validation.run_all s2h`` into validation/results/.
+Z_SIM_TABLE = "s2_contact_slope_hist.csv"
 
 
-def _z_sim_row(zc):
+def _table_rows(simulations, name):
+    """The rows (dicts) of the table ``name`` in ``simulations``: a folder holding it, the file
+    itself (a path), a pandas DataFrame or a list of row dicts; None when not given.
+    Raises OSError for a path that does not exist."""
+    if simulations is None:
+        return None
+    if hasattr(simulations, "to_dict"):                  # a DataFrame
+        return simulations.to_dict("records")
+    if isinstance(simulations, (str, Path)):
+        path = Path(simulations)
+        if path.is_dir():
+            path = path / name
+        import csv
+        with open(path, newline="") as fh:
+            return list(csv.DictReader(fh))
+    return [dict(r) for r in simulations]
+
+
+def _z_sim_row(zc, simulations=None):
     """The paper's simulated Z = 2.0009 +- 0.0050 at phi = 0.097 (DefinitionZ, text after
-    Fig. chpEqStTestDepl) against this repository's MD (in-kernel pair flux, free fit)."""
+    Fig. chpEqStTestDepl) against this repository's MD (in-kernel pair flux, free fit), from
+    the study-2 table in ``simulations`` (see :func:`reproduce`)."""
     desc = "simulated near-contact slope Z = -g'(0)/(phi g(0)^2) at phi = 0.097 (DefinitionZ), paper 2.0009 +- 0.0050"
     try:
-        import csv
-        with open(Z_SIM_TABLE) as fh:
-            row = next(r for r in csv.DictReader(fh) if "flux" in r["method"])
+        rows = _table_rows(simulations, Z_SIM_TABLE)
+    except OSError as exc:
+        return _row("Z_sim", desc, 2.0009, None, "unchecked", f"simulation table not readable ({exc}); "
+                    f"{Z_SIM_TABLE} is written by python -m validation.run_all s2h")
+    if rows is None:
+        return _row("Z_sim", desc, 2.0009, None, "unchecked", f"no simulation table given ({Z_SIM_TABLE}, written by "
+                    "python -m validation.run_all s2h)")
+    try:
+        row = next(r for r in rows if "flux" in str(r["method"]))
         z, e, sy = float(row["Z_free"]), float(row["Z_free_err"]), float(row["Z_free_sys"])
         zx, ex = float(row["Z_sim"]), float(row["Z_sim_err"])
-    except (OSError, StopIteration, KeyError, ValueError):
-        return _row("Z_sim", desc, 2.0009, None, "differs", f"no simulation table ({Z_SIM_TABLE.name}); "
-                    "run python -m validation.run_all s2h")
+    except (StopIteration, KeyError, ValueError, TypeError):
+        return _row("Z_sim", desc, 2.0009, None, "unchecked", f"the simulation table given has no flux row with "
+                    f"Z_free, Z_free_err, Z_free_sys, Z_sim, Z_sim_err (columns of {Z_SIM_TABLE})")
     err = math.hypot(e, sy)
     status = "reproduced" if abs(z - 2.0009) <= 2 * math.hypot(err, 0.005) else "differs"
     return _row("Z_sim", desc, 2.0009, z, status,
@@ -66,8 +97,15 @@ def _z_sim_row(zc):
                 f"Z_corr = {zc:.4f}, Z_AO = {z_ao():.4f} (docs/validation.md, study 2)")
 
 
-def reproduce():
-    """Return the list of claim rows (dicts with id, description, paper, computed, status, note)."""
+def reproduce(simulations=None):
+    """Return the list of claim rows (dicts with id, description, paper, computed, status, note).
+
+    ``simulations``: the simulation results that the claims about simulations are checked
+    against: a folder with the validation studies' summary tables (validation/results of a
+    checkout), the table itself (path; for Z_sim: s2_contact_slope_hist.csv), a pandas
+    DataFrame or a list of row dicts.  Without it those claims are ``unchecked`` ("no
+    simulation table given"); every other claim is computed from the theory alone.
+    """
     rows = []
     ka = [isostatic_coordination(p) for p in (0.1, 0.5, 0.8, 0.9)]
     ka1 = isostatic_coordination(0.5, dim=1)
@@ -101,7 +139,7 @@ def reproduce():
     zc = z_corr(0.0)
     rows.append(_row("Z_corr", "Z_corr = Z_1 + Z_2 + Z_3 (line B of Fig. chpEqStTestDepl)", 2.127, zc,
                      "reproduced" if _close(zc, 2.127, 5e-4) else "differs", "sum of the three terms above"))
-    rows.append(_z_sim_row(zc))
+    rows.append(_z_sim_row(zc, simulations))
     gu, gb, gv, gp = 0.8, 0.3, 1.07, 0.07 / 1.07
     det = float(np.linalg.det(hysteretic_matrix(gu, gb, gv, gp)))
     printed = gv * (2 + gp) * gb

@@ -263,7 +263,10 @@ def reproduce_future():
         if fut is None:
             def run():
                 from wetgran.reproduce import reproduce
-                return reproduce()
+
+                from .mdresults import results_dir
+                folder = results_dir()
+                return reproduce(folder if folder.is_dir() else None)
             fut = _REPRO["f"] = _EXEC.submit(run)
     return fut
 
