@@ -55,6 +55,7 @@ def test_md_dry_time_limited(capsys):
     (["--n", "1"], "n"),
     (["--s-crit", "0.5"], "s_crit"),
     (["--events", "-1"], "events"),
+    (["--blocks", "0"], "blocks"),
 ])
 def test_md_bad_parameters_exit_2(capsys, argv, word):
     args = _parser().parse_args(["md", "--json"] + argv)
@@ -89,3 +90,23 @@ def test_json_separates_physical_from_bookkeeping_events():
     assert o["events_physical"] == phys and o["events_bookkeeping"] == o["cell_crossings"] > 0
     assert o["events"] == o["events_physical"] + o["events_bookkeeping"]
     assert o["events_per_time"] == pytest.approx(phys / o["time_measured"])
+
+
+def test_md_json_carries_the_windows_stationarity(capsys):
+    """The window in 10 blocks: block series whose time-weighted mean is the window's mean
+    (the same integrals two ways), drift columns and a verdict."""
+    import numpy as np
+    from wetgran import stats
+    args = _parser().parse_args(["md", "--n", "64", "--phi", "0.6", "--time", "2", "--temperature", "0.25",
+                                 "--json", "--seed", "3", "--equilibrate-events", "2000"])
+    assert args.func(args) == 0
+    o = json.loads(capsys.readouterr().out)
+    st = o["stationarity"]
+    assert st["blocks"] == 10 and st["stationary"] in (True, False)
+    k = stats.text_to_blocks(st["K_blocks"])
+    t = stats.text_to_blocks(st["block_t"])
+    assert k.size == 10 and np.all(np.diff(t) > 0)
+    assert float(np.mean(k)) == pytest.approx(o["bridges_per_particle"], rel=1e-6)
+    assert st["age"] == pytest.approx(o["time"]) and st["age"] - st["age_start"] == pytest.approx(2.0)
+    for name in ("K", "T_x", "P", "P_xy", "lcf"):
+        assert name + "_drift_sigma" in st

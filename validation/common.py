@@ -103,11 +103,49 @@ def group(df: pd.DataFrame, by: list[str], cols: list[str]) -> pd.DataFrame:
             ec = c + "_err" if c + "_err" in g else c.removeprefix("measured_") + "_err"
             err = g[ec] if ec in g else None
             row[c], row[c + "_err"] = mean_sem(g[c].to_numpy(), None if err is None else err.to_numpy())
+        row.update(run_length(g))
         ev = "events_total" if "events_total" in g else ("measured_events" if "measured_events" in g else "events")
         row["events"] = int(g[ev].sum())
         row["run_wall_s"] = float(g["wall_time"].sum())
         out.append(row)
     return pd.DataFrame(out)
+
+
+def _col(g: pd.DataFrame, *names):
+    for n in names:
+        if n in g:
+            return pd.to_numeric(g[n], errors="coerce").to_numpy(float)
+    return None
+
+
+def run_length(g: pd.DataFrame) -> dict:
+    """Run length and stationarity of a group of runs of one state.
+
+    ``age`` [time units]: the runs' age at the end of the measured window (``age``, else
+    equilibration + measurement time); ``window``: the measured window's length; ``K_net``:
+    the mean over runs of the window's exact bridge balance 2 (formations - ruptures) / N
+    (the net change of K inside the window; wet rows); ``stationary``: "yes" when every run's
+    window passed :func:`wetgran.stats.stationarity`, "no (k of n)" when k ageing, "untested"
+    for rows without block series."""
+    out = {}
+    age = _col(g, "age")
+    if age is None or not np.isfinite(age).any():
+        eq, ms = _col(g, "equilibrate_time"), _col(g, "measure_time", "time_measured", "elapsed")
+        age = (np.nan_to_num(eq) + ms) if ms is not None else None
+    win = _col(g, "time_measured", "elapsed")
+    out["age"] = float(np.nanmax(age)) if age is not None and np.isfinite(age).any() else float("nan")
+    out["window"] = float(np.nanmean(win)) if win is not None and np.isfinite(win).any() else float("nan")
+    f, r, n = _col(g, "bridge_formations"), _col(g, "ruptures"), _col(g, "n")
+    wet = not g["dry"].astype(str).str.lower().eq("true").all() if "dry" in g else True
+    out["K_net"] = float(np.mean(2 * (f - r) / n)) if wet and f is not None and r is not None else float("nan")
+    st = g["stationary"] if "stationary" in g else None
+    if st is None or st.isna().all():
+        out["stationary"] = "untested"
+    else:
+        v = st.astype(str).str.lower()
+        bad = int(v.eq("false").sum())
+        out["stationary"] = "yes" if v.eq("true").all() else (f"no ({bad} of {len(v)})" if bad else "untested")
+    return out
 
 
 def events_total(df: pd.DataFrame) -> pd.Series:

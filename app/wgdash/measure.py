@@ -23,19 +23,15 @@ from . import capacity
 
 #: the first EQUIL_FRACTION of the budget equilibrates (not measured)
 EQUIL_FRACTION = 0.25
-#: measured blocks (the error bar is the standard error of their means)
-BLOCKS = 5
+#: measured blocks (the error bar is the standard error of their means times sqrt(g); the
+#: drift of the block means decides whether the window was stationary: wetgran.stats)
+BLOCKS = 10
 #: target wall time of one engine call [s] (how often cancel and the budget are checked)
 CHUNK_S = 0.1
 #: CSV and table columns of a measurement
 FIELDS = ("phi", "s_crit", "convention", "T_target_x", "T_x", "T_x_err", "T_sum", "T_sum_err", "P", "P_err", "K",
-          "K_err", "P_dry", "N", "n_steps", "bridge", "thermostat_rate", "seed", "blocks", "events", "md_time", "wall_s",
-          "status")
-
-
-def sem(values):
-    v = np.asarray(values, float)
-    return float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else float("nan")
+          "K_err", "P_dry", "N", "n_steps", "bridge", "thermostat_rate", "seed", "blocks", "events", "age_start", "md_time",
+          "K_drift_sigma", "T_x_drift_sigma", "P_drift_sigma", "stationary", "wall_s", "status")
 
 
 class Measurement:
@@ -92,14 +88,14 @@ class Measurement:
             if not self._advance_for(sim, EQUIL_FRACTION * left, t_run, span):
                 return self._finish("cancelled")
             sim.reset_measurements()
-            rows = []
+            from wetgran.md import BlockRecorder
+            rec = BlockRecorder(sim)
             for b in range(self.blocks):
                 block = (self.budget_s - (time.perf_counter() - t_start)) / (self.blocks - b)
                 if not self._advance_for(sim, block, t_run, span):
                     return self._finish("cancelled")
-                rows.append(sim.observables())
-                sim.reset_measurements()
-            self.result = self._summary(sim, rows, time.perf_counter() - t_start)
+                rec.record()
+            self.result = self._summary(sim, rec, time.perf_counter() - t_start)
             self._finish("done")
         except Exception as exc:  # noqa: BLE001 - reported to the session, never raised into the loop
             self.error = f"{type(exc).__name__}: {exc}"
@@ -111,21 +107,33 @@ class Measurement:
             self.progress = 1.0
         self.on_update(self)
 
-    def _summary(self, sim, rows, wall):
-        col = lambda k: [float(r[k]) for r in rows]  # noqa: E731
-        tx, ts = col("temperature"), col("temperature_sum")
+    def _summary(self, sim, rec, wall):
+        """The window's means, honest errors (SEM x sqrt(g)) and stationarity
+        (:meth:`wetgran.md.blocks.BlockRecorder.summary`)."""
+        o = sim.observables()
+        st = rec.summary()
         p = self.params
+        num = lambda k: float(st[k]) if st.get(k) is not None else float("nan")  # noqa: E731
         out = {"phi": float(sim.phi), "s_crit": float(sim.s_crit), "convention": self.convention,
                "T_target_x": float(p.get("temperature", float("nan"))),
-               "T_x": float(np.mean(tx)), "T_x_err": sem(tx), "T_sum": float(np.mean(ts)), "T_sum_err": sem(ts),
-               "P": float(np.mean(col("pressure"))), "P_err": sem(col("pressure")),
-               "K": float(np.mean(col("bridges_per_particle"))), "K_err": sem(col("bridges_per_particle")),
+               "T_x": float(o["temperature"]), "T_x_err": num("T_x_honest_err"),
+               "T_sum": float(o["temperature_sum"]), "T_sum_err": 2 * num("T_x_honest_err"),
+               "P": float(o["pressure"]), "P_err": num("P_honest_err"),
+               "K": float(o["bridges_per_particle"]), "K_err": num("K_honest_err"),
                "N": int(sim.n), "n_steps": int(sim.n_steps), "bridge": str(sim.bridge), "seed": int(p.get("seed", 0)),
                "thermostat_rate": float(p.get("thermostat_rate", 1.0)),
-               "blocks": len(rows), "events": int(sum(int(r["events"]) for r in rows)),
-               "md_time": float(sim.time), "wall_s": round(wall, 2), "status": "done"}
+               "blocks": int(st["blocks"]), "events": int(o["events"]),
+               "age_start": float(st["age_start"]), "md_time": float(sim.time),
+               "K_drift_sigma": num("K_drift_sigma"), "T_x_drift_sigma": num("T_x_drift_sigma"),
+               "P_drift_sigma": num("P_drift_sigma"), "stationary": stationarity_word(st["stationary"]),
+               "wall_s": round(wall, 2), "status": "done"}
         out["P_dry"] = float(wg.pressure_dry(out["phi"], out["T_sum"] if self.convention == "per-dof" else out["T_x"]))
         return out
+
+
+def stationarity_word(verdict) -> str:
+    """The verdict of :func:`wetgran.stats.stationarity` in the app's words."""
+    return {True: "stationary", False: "ageing"}.get(verdict, "untested")
 
 
 def plot_row(m, convention):
@@ -139,13 +147,16 @@ def plot_row(m, convention):
             "K_err": fin(m["K_err"]), "ratio": m["P"] / pdry if pdry > 0 else None,
             "ratio_err": fin(m["P_err"]) / pdry if pdry > 0 else 0.0, "N": str(m["N"]),
             "n_steps": str(m["n_steps"]), "rate": f"{m['thermostat_rate']:g}",
-            "seeds": str(m["seed"]), "events": str(m["events"])}
+            "seeds": str(m["seed"]), "events": str(m["events"]),
+            "age": f"{m['age_start']:.0f}-{m['md_time']:.0f}", "stationarity": m.get("stationary", "untested")}
 
 
 def csv_text(measurements):
     out = io.StringIO()
     out.write("# wetgran dashboard: this session's MD measurements (constant-force bridges; T_x = m<v_x^2>, "
-              "T_sum = m<v.v>; errors: standard error over blocks); units d=1, E_cb=1\n")
+              "T_sum = m<v.v>; errors: standard error over blocks x sqrt(statistical inefficiency); "
+              "age_start-md_time: the measured window's ages; stationary: drift of the block means within "
+              "3 of its errors, else ageing); units d=1, E_cb=1\n")
     out.write(",".join(FIELDS) + "\n")
     for m in measurements:
         out.write(",".join(f"{m[k]:.8g}" if isinstance(m.get(k), float) else str(m.get(k, "")) for k in FIELDS) + "\n")
@@ -160,10 +171,12 @@ def table_html(measurements):
     rows = "".join(
         f"<tr><td>{i + 1}</td><td>{m['phi']:.3f}</td><td>{m['s_crit']:.3f}</td><td>{pm(m['T_x'], m['T_x_err'])}</td>"
         f"<td>{pm(m['P'], m['P_err'])}</td><td>{pm(m['K'], m['K_err'])}</td><td>{m['N']}</td>"
-        f"<td>{m['n_steps']}</td><td>{m['blocks']}</td><td>{m['wall_s']:.0f}</td></tr>"
+        f"<td>{m['n_steps']}</td><td>{m['blocks']}</td>"
+        f"<td>{m.get('age_start', 0):.0f}–{m.get('md_time', 0):.0f}</td><td>{html.escape(str(m.get('stationary', '')))}</td>"
+        f"<td>{m['wall_s']:.0f}</td></tr>"
         for i, m in enumerate(measurements))
     return ('<table class="wg-meas-table" style="border-collapse:collapse;font-size:0.85em">'
             "<thead><tr><th>#</th><th>φ</th><th>s_crit</th><th>m⟨v_x²⟩</th><th>P</th><th>K</th><th>N</th>"
-            "<th>n_steps</th><th>blocks</th><th>wall s</th></tr></thead><tbody>" + rows + "</tbody></table>"
+            "<th>n_steps</th><th>blocks</th><th>age</th><th>verdict</th><th>wall s</th></tr></thead><tbody>" + rows + "</tbody></table>"
             + f'<div style="font-size:0.8em;color:#555">{html.escape(str(len(measurements)))} kept '
             f"(at most {capacity.MAX_MEASUREMENTS}).</div>")

@@ -129,7 +129,8 @@ class MeasurePanel:
             del self.measurements[:-capacity.MAX_MEASUREMENTS]
             r = m.result
             self._say(f"done: P = {r['P']:.4g} ± {r['P_err']:.2g}, K = {r['K']:.4g} ± {r['K_err']:.2g}, "
-                      f"m⟨v_x²⟩ = {r['T_x']:.4g} ({r['blocks']} blocks, {r['events']} events, {r['wall_s']:.0f} s)")
+                      f"m⟨v_x²⟩ = {r['T_x']:.4g} ({r['blocks']} blocks, {r['events']} events, {r['wall_s']:.0f} s); "
+                      f"{r['stationary']} over ages {r['age_start']:.0f}–{r['md_time']:.0f}")
             self.table.object = table_html(self.measurements)
             self.dash.show_measurements(self.measurements)
         elif m.state == "cancelled":

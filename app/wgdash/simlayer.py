@@ -17,17 +17,27 @@ from .plots import add, src
 MD_COLOR = "#e6550d"
 MEAS_COLOR = "#17becf"
 HOVER_MD = [("N", "@N"), ("n_steps", "@n_steps"), ("thermostat rate", "@rate"), ("seeds", "@seeds"),
-            ("events", "@events")]
-COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "rate", "seeds", "events", "method")
+            ("events", "@events"), ("age", "@age"), ("stationary", "@stationarity")]
+COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "rate", "seeds", "events", "method", "age",
+        "stationarity", "fill")
+#: a point is drawn filled only when its runs were shown stationary (drift of the block means
+#: within errors); ageing or untested points are hollow, and say so in the legend and hover
+STEADY = ("yes", "stationary")
+
+
+def _fill(stationarity, color):
+    return color if str(stationarity).split(" ")[0] in STEADY else "white"
 
 
 def _empty():
     return {c: [] for c in COLS}
 
 
-def _columns(rows, x, y, xerr=None, yerr=None, log_y=False):
+def _columns(rows, x, y, xerr=None, yerr=None, log_y=False, color=None):
     """Source columns of (x, y) points with error bars; on a log y axis non-positive points
-    are left out and the lower bar is kept above zero."""
+    are left out and the lower bar is kept above zero.  ``fill``: ``color`` for stationary
+    points, white for ageing or untested ones."""
+    color = color or MD_COLOR
     out = _empty()
     for r in rows:
         xv, yv = r.get(x), r.get(y)
@@ -43,13 +53,15 @@ def _columns(rows, x, y, xerr=None, yerr=None, log_y=False):
         for k, v in (("x", xv), ("y", yv), ("x_lo", xv - ex), ("x_hi", xv + ex), ("y_lo", lo), ("y_hi", yv + ey),
                      ("T", r.get("T", float("nan")))):
             out[k].append(float(v))
-        for k in ("N", "n_steps", "rate", "seeds", "events", "method"):
+        for k in ("N", "n_steps", "rate", "seeds", "events", "method", "age", "stationarity"):
             out[k].append(str(r.get(k, "–")))
+        out["fill"].append(_fill(r.get("stationarity"), color))
     return out
 
 
-def _points(f, source, color, marker, legend, size=8, fill="white"):
-    """Scatter with x and y error bars on ``f``; returns every renderer added (with the legend proxy)."""
+def _points(f, source, color, marker, legend, size=8, fill="fill"):
+    """Scatter with x and y error bars on ``f`` (fill colour from the source's ``fill`` column:
+    filled when stationary); returns every renderer added (with the legend proxy)."""
     before = list(f.renderers)
     f.segment("x", "y_lo", "x", "y_hi", source=source, line_color=color, line_width=1.5)
     f.segment("x_lo", "y", "x_hi", "y", source=source, line_color=color, line_width=1.5)
@@ -67,13 +79,15 @@ class SimLayer:
         self.renderers = {}     # source name -> its renderers (bars, points, legend proxy)
         self._keys = {}
         F = self.figs
-        spec = [("md_iso", "isotherms", "circle", "MD isotherm (constant force)", [("φ", "@x{0.000}"),
+        # the legend says what a hollow point is (each point's own verdict and age are in its hover)
+        spec = [("md_iso", "isotherms", "circle", "MD isotherm (constant force; hollow: not shown stationary)",
+                 [("φ", "@x{0.000}"),
                  ("P", "@y{0.000e}"), ("T", "@T{0.0000}")]),
                 ("md_binodal", "phase", "diamond", "MD coexistence (constant force)", [("φ", "@x{0.000}"),
                  ("T", "@y{0.0000}")]),
                 ("md_cp", "phase", "star", "MD critical-point estimate", [("φ_c", "@x{0.000}"), ("T_c", "@y{0.0000}"),
                                                                        ("method", "@method")]),
-                ("md_ks", "ks_T", "circle", "MD K (constant force)", [("T", "@x{0.000}"), ("K", "@y{0.000}")]),
+                ("md_ks", "ks_T", "circle", "MD K (constant force; hollow: not shown stationary)", [("T", "@x{0.000}"), ("K", "@y{0.000}")]),
                 ("md_ratio", "ratio", "circle", "MD P/P_dry (constant force)", [("T", "@x{0.000}"),
                  ("P/P_dry", "@y{0.000}")])]
         for name, fig, marker, legend, tips in spec:
@@ -87,11 +101,12 @@ class SimLayer:
                 self.iso_note = Title(text="", name="md_iso_note", text_font_size="9pt", text_color=MD_COLOR)
                 F[fig].add_layout(self.iso_note, "above")
         for name, fig in (("meas_iso", "isotherms"), ("meas_ks", "ks_T"), ("meas_ratio", "ratio")):
-            rs, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session", size=9,
-                              fill=MEAS_COLOR)
+            rs, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session (hollow: ageing)",
+                              size=9)
             self.renderers[name] = rs
             F[fig].add_tools(HoverTool(renderers=[pts], tooltips=[("x", "@x{0.000}"), ("y", "@y{0.000}"),
-                                                                  ("T", "@T{0.0000}"), ("N", "@N")]))
+                                                                  ("T", "@T{0.0000}"), ("N", "@N"), ("age", "@age"),
+                                                                  ("stationary", "@stationarity")]))
         self.shown = True
         self.iso_T = None
         for name in self.renderers:
@@ -142,9 +157,10 @@ class SimLayer:
     def show_measurements(self, iso_rows, t_rows):
         """The session's measurements (``measure.plot_row`` dicts): ``iso_rows`` on the
         isotherm plot, ``t_rows`` (those at the selected φ) on the K(T) and P/P_dry plots."""
-        self.sources["meas_iso"].data = _columns(iso_rows, "phi", "P", yerr="P_err", log_y=True)
-        self.sources["meas_ks"].data = _columns(t_rows, "T", "K", "T_err", "K_err")
+        c = MEAS_COLOR
+        self.sources["meas_iso"].data = _columns(iso_rows, "phi", "P", yerr="P_err", log_y=True, color=c)
+        self.sources["meas_ks"].data = _columns(t_rows, "T", "K", "T_err", "K_err", color=c)
         self.sources["meas_ratio"].data = _columns([r for r in t_rows if r["ratio"] is not None], "T", "ratio",
-                                                   "T_err", "ratio_err")
+                                                   "T_err", "ratio_err", color=c)
         for name in ("meas_iso", "meas_ks", "meas_ratio"):
             self._visibility(name)

@@ -61,12 +61,17 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--gsd", default=None, metavar="PATH",
                    help="write a HOOMD-blue GSD trajectory of the measurement run (OVITO, freud, HOOMD read it); "
                         "the last frame holds the engine state for a bitwise --restart")
+    p.add_argument("--blocks", type=int, default=10,
+                   help="blocks of the measurement window for the stationarity columns (default 10; with --gsd "
+                        "the blocks are the GSD chunks); the totals are over the whole window either way")
     p.add_argument("--gsd-every", dest="gsd_every", type=float, default=None, metavar="DT",
                    help="with --gsd: a frame every DT time units (default: first and last frame only)")
     p.add_argument("--restart", default=None, metavar="PATH",
                    help="continue from the last frame of a GSD file (system and model from the file; "
                         "the model options above are ignored); with --gsd PATH the same file is appended to")
-    p.epilog = ("JSON keys: time = simulated time since creation; time_measured = simulated time of the "
+    p.epilog = ("JSON key stationarity: the window's block series, drifts in units of their errors and the "
+                "verdict (wetgran.md.blocks; wetgran.stats). "
+                "JSON keys: time = simulated time since creation; time_measured = simulated time of the "
                 "measurement window (elapsed: the same, old name, kept one release); wall_time = wall-clock seconds "
                 "in the kernels. Requests beyond this machine (memory, or more than a day of running) are "
                 "refused at once (wetgran.md.limits).")
@@ -104,6 +109,8 @@ def _check(args):
     eq = args.equilibrate_events
     if eq is not None and eq < 0:
         raise ValueError(f"equilibrate_events must be an integer >= 0, got {eq}")
+    if not (1 <= args.blocks <= 10_000):
+        raise ValueError(f"blocks must be an integer in [1, 10000], got {args.blocks}")
     if args.gsd_every is not None:
         if args.gsd is None:
             raise ValueError("gsd_every needs --gsd PATH")
@@ -118,11 +125,19 @@ def _check(args):
     return eq
 
 
-def _measure(sim, args):
-    """The measurement run, with GSD frames at its start, every --gsd-every and at its end."""
+def _measure(sim, args, rec):
+    """The measurement run, with GSD frames at its start, every --gsd-every and at its end;
+    ``rec`` (a :class:`~wetgran.md.blocks.BlockRecorder`) samples every block's end."""
     from .trajectory import TrajectoryWriter
     if args.gsd is None:
-        sim.run(events=args.events, time=args.time)
+        b = args.blocks
+        for k in range(b):
+            ev = None if args.events is None else args.events // b + (1 if k < args.events % b else 0)
+            dt = None if args.time is None else args.time / b
+            if ev == 0 and dt is None:
+                continue
+            sim.run(events=ev, time=dt)
+            rec.record()
         return
     append = args.restart is not None and os.path.abspath(args.restart) == os.path.abspath(args.gsd)
     ev_left = args.events
@@ -143,6 +158,7 @@ def _measure(sim, args):
             ev = sim.run(events=ev_left, time=dt)
             k += 1
             ev_left -= ev
+            rec.record()
             done = last or ev_left <= 0
             w.append(sim, state=done)   # the last frame carries the engine state (bitwise restart)
             if done:
@@ -168,11 +184,14 @@ def main(args) -> int:
             eq = 0 if args.restart is not None else 20 * sim.n
         sim.run(events=eq)
         sim.reset_measurements()
-        _measure(sim, args)
+        from .blocks import BlockRecorder
+        rec = BlockRecorder(sim)
+        _measure(sim, args, rec)
     except (ValueError, RuntimeError, OSError) as exc:  # CompressionError and LimitError are ValueErrors
         print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
         raise SystemExit(2)
     obs = sim.observables_json()
+    obs["stationarity"] = _clean(rec.summary())
     obs["init_seconds"] = t_init
     obs["init_method"] = sim.init_method
     print_result(obs, _SUMMARY, args.json)
