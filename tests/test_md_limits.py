@@ -1,7 +1,9 @@
 """Hard limits (wetgran.md.limits): every entry point refuses what this machine cannot give.
 
 References: the estimates' own formulas in wetgran.md.limits (memory = BASE + N x
-BYTES_PER_PARTICLE against the 16 GiB budget; time = events / EVENT_RATE against one day),
+BYTES_PER_PARTICLE against two thirds of the RAM, here fixed to 24 GiB through
+WETGRAN_MEMORY_GIB so that the cases do not depend on the machine; time = events /
+EVENT_RATE against one day),
 so each case is chosen one clear step beyond (or within) a limit.  No timing asserts: the
 point is that the refusal happens before anything is allocated or run (the messages and
 exit codes are checked; a run would take hours).
@@ -15,14 +17,53 @@ from wetgran.md import Simulation, limits
 from wetgran.sweep import GridError, expand_grid, run_sweep
 
 
+@pytest.fixture(autouse=True)
+def machine_24gib(monkeypatch):
+    # (inherited by the command-line subprocesses below)
+    monkeypatch.setenv(limits.MEMORY_ENV, "24")
+    monkeypatch.setenv(limits.CORES_ENV, "2")
+
+
 def test_memory_limit_is_the_budget():
     n = limits.max_n()
-    assert limits.memory_bytes(n) <= limits.MEMORY_BUDGET_BYTES < limits.memory_bytes(n + 1)
+    assert limits.memory_bytes(n) <= limits.memory_budget_bytes() < limits.memory_bytes(n + 1)
+    assert limits.memory_budget_bytes() == pytest.approx(16 * 2**30)
     limits.check_memory(n)
     with pytest.raises(limits.LimitError, match=rf"n = {n + 1} needs .* GiB .* n must be <= {n}"):
         limits.check_memory(n + 1)
     assert limits.max_n(2) < n / 2   # concurrent sweep workers share the budget
     assert 1e6 < n < 1e8             # the 24 GiB machine: millions of discs, not hundreds of millions
+
+
+def test_limits_come_from_the_machine_with_overrides(monkeypatch):
+    import os
+
+    monkeypatch.delenv(limits.MEMORY_ENV)
+    monkeypatch.delenv(limits.CORES_ENV)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert limits.machine_cores() == cores
+    with open("/proc/meminfo") as fh:
+        total = next(float(line.split()[1]) for line in fh if line.startswith("MemTotal:")) / 2**20
+    assert 0 < limits.machine_memory_gib() <= total * (1 + 1e-12)
+    # the argument wins over the environment, the environment over the machine
+    monkeypatch.setenv(limits.MEMORY_ENV, "3")
+    monkeypatch.setenv(limits.CORES_ENV, "64")
+    assert limits.machine_memory_gib() == 3.0 and limits.machine_cores() == 64
+    assert limits.machine_memory_gib(48) == 48.0 and limits.machine_cores(4) == 4
+    assert limits.max_n(memory_gib=48) > 2 * limits.max_n() > 0
+    n = limits.max_n()
+    with pytest.raises(limits.LimitError, match=rf"^n = {n + 1} needs .* 2 GiB a run may use .*\(3 GiB RAM, "
+                                                rf"shared; WETGRAN_MEMORY_GIB overrides\): n must be <= {n}$"):
+        limits.check_memory(n + 1)
+    limits.check_memory(n + 1, memory_gib=4)
+    with pytest.raises(limits.LimitError, match=r"\(64 cores\)"):
+        limits.check_run(1000, events=1e15)
+    for bad in ("0", "-2", "many", "nan"):
+        monkeypatch.setenv(limits.MEMORY_ENV, bad)
+        with pytest.raises(ValueError, match=r"^WETGRAN_MEMORY_GIB: the memory in GiB must be a positive number"):
+            limits.machine_memory_gib()
+    with pytest.raises(ValueError, match=r"^cores: the number of cores must be a positive integer"):
+        limits.machine_cores(0)
 
 
 def test_time_limit_is_one_day_of_events():

@@ -6,8 +6,12 @@ allocating or running anything, so that a request this machine cannot serve fail
 under a second with a :class:`LimitError` (a ``ValueError``) that names the parameter, the
 limit and why, instead of running until it is killed.
 
-The machine: :data:`MACHINE_CORES` = 2 cores, :data:`MACHINE_RAM_GIB` = 24 GiB of RAM,
-shared with other work (the sweeps run on it all day).
+The machine is read, not assumed: :func:`machine_cores` (the cores this process may run on,
+``os.sched_getaffinity`` / ``os.cpu_count``) and :func:`machine_memory_gib` (the RAM,
+MemTotal of /proc/meminfo or ``os.sysconf``, capped by a cgroup memory limit), each
+overridden by an argument or by the environment variables :data:`CORES_ENV`
+(``WETGRAN_CORES``) and :data:`MEMORY_ENV` (``WETGRAN_MEMORY_GIB``), e.g. for a machine
+shared with other work.
 
 **Memory** of one simulation [bytes] = :data:`BASE_BYTES` + N x :data:`BYTES_PER_PARTICLE`.
 The per-particle arrays of the state (``wetgran.md.state.MDState``: positions, velocities,
@@ -15,8 +19,9 @@ local times, diameters, masses, cell links, 2 x 10 bond slots, event counters, 6
 arrays) are about 330 bytes; the peak RSS measured while initialising, running and
 measuring (KD-tree of ``observables``, copies of ``snapshot``) was 420-530 bytes per
 particle at phi = 0.3 (N = 2e5 and 1e6) and 670 at phi = 0.5 (N = 1e5, LS growth); 1000
-leaves room for temporaries.  One run may use :data:`MEMORY_BUDGET_BYTES` (16 GiB, two
-thirds of the RAM); a sweep's concurrent workers share it.  This gives N <= 1.7e7.
+leaves room for temporaries.  One run may use :func:`memory_budget_bytes`
+(:data:`MEMORY_FRACTION`, two thirds, of the RAM); a sweep's concurrent workers share it.
+With 24 GiB of RAM this gives N <= 1.7e7.
 
 **Run time** of one request [s] >= t_init + events / :data:`EVENT_RATE`, with
 :data:`EVENT_RATE` = 1e6 events/s, the engine's measured single-core rate (dry: 1.76e6 at
@@ -35,12 +40,16 @@ study 0's runs had 0.44-88 events per particle per omega_E.  One request may tak
 """
 from __future__ import annotations
 
+import functools
 import math
+import os
 
-MACHINE_CORES: int = 2
-MACHINE_RAM_GIB: float = 24.0
-#: bytes one run (or all concurrent sweep workers together) may use [bytes]
-MEMORY_BUDGET_BYTES: float = 16 * 2**30
+#: environment variable overriding the number of cores [-]
+CORES_ENV = "WETGRAN_CORES"
+#: environment variable overriding the RAM [GiB]
+MEMORY_ENV = "WETGRAN_MEMORY_GIB"
+#: share of the RAM one run (or all concurrent sweep workers together) may use [-]
+MEMORY_FRACTION: float = 2.0 / 3.0
 #: interpreter, numpy/scipy/numba and compiled kernels (measured RSS 0.21 GB) [bytes]
 BASE_BYTES: float = 0.3e9
 #: memory per particle, peak over initialisation, run and observables [bytes]
@@ -61,6 +70,76 @@ class LimitError(ValueError):
     """A request beyond what this machine can give (memory or run time)."""
 
 
+def _override(value, env: str, kind, arg: str):
+    """``value`` (the argument ``arg``), else the environment variable ``env``, as a positive
+    ``kind``; None if neither is set."""
+    source = arg
+    if value is None:
+        value, source = os.environ.get(env), env
+        if value in (None, ""):
+            return None
+    try:
+        x = kind(value)
+    except (TypeError, ValueError):
+        x = None
+    if x is None or not (x > 0) or not math.isfinite(x):
+        raise ValueError(f"{source}: the {'number of cores' if kind is int else 'memory in GiB'} must be a positive "
+                         f"{'integer' if kind is int else 'number'}, got {value!r}")
+    return x
+
+
+@functools.lru_cache(maxsize=1)
+def _detected_memory_gib() -> float:
+    total = None
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemTotal:"):
+                    total = float(line.split()[1]) * 1024.0
+                    break
+    except (OSError, ValueError, IndexError):
+        total = None
+    if total is None:
+        try:
+            total = float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+        except (AttributeError, OSError, ValueError):
+            total = 8.0 * 2**30          # unknown platform: a small machine
+    for f in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+        try:
+            with open(f) as fh:
+                cap = float(fh.read().strip())
+        except (OSError, ValueError):
+            continue
+        if 0 < cap < total:
+            total = cap
+    return total / 2**30
+
+
+def machine_cores(cores: int | None = None) -> int:
+    """Cores for the engine [-]: ``cores``, else $WETGRAN_CORES, else those this process may
+    run on (``os.sched_getaffinity``, else ``os.cpu_count()``)."""
+    c = _override(cores, CORES_ENV, int, "cores")
+    if c is not None:
+        return c
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def machine_memory_gib(memory_gib: float | None = None) -> float:
+    """RAM of the machine [GiB]: ``memory_gib``, else $WETGRAN_MEMORY_GIB, else MemTotal of
+    /proc/meminfo (``os.sysconf`` elsewhere), capped by a cgroup memory limit."""
+    m = _override(memory_gib, MEMORY_ENV, float, "memory_gib")
+    return m if m is not None else _detected_memory_gib()
+
+
+def memory_budget_bytes(memory_gib: float | None = None) -> float:
+    """Bytes one run (or all concurrent sweep workers together) may use [bytes]:
+    :data:`MEMORY_FRACTION` of :func:`machine_memory_gib`."""
+    return MEMORY_FRACTION * machine_memory_gib(memory_gib) * 2**30
+
+
 def _fmt_s(s: float) -> str:
     if s >= 2 * 86400:
         return f"{s / 86400:.3g} days"
@@ -74,9 +153,9 @@ def memory_bytes(n: int) -> float:
     return BASE_BYTES + float(n) * BYTES_PER_PARTICLE
 
 
-def max_n(workers: int = 1) -> int:
-    """Largest N whose memory fits the budget with ``workers`` runs at once [-]."""
-    return int((MEMORY_BUDGET_BYTES / max(1, workers) - BASE_BYTES) / BYTES_PER_PARTICLE)
+def max_n(workers: int = 1, memory_gib: float | None = None) -> int:
+    """Largest N whose memory fits the budget with ``workers`` runs at once [-] (0 if none)."""
+    return max(0, int((memory_budget_bytes(memory_gib) / max(1, workers) - BASE_BYTES) / BYTES_PER_PARTICLE))
 
 
 def init_seconds(n: int, phi: float) -> float:
@@ -109,15 +188,18 @@ def run_seconds(n: int, phi: float = 0.5, temperature: float = 1.0, events: floa
     return (init_seconds(n, phi) if init else 0.0) + ev / EVENT_RATE
 
 
-def check_memory(n: int, workers: int = 1, name: str = "n") -> None:
-    """Raise :class:`LimitError` if ``workers`` runs of ``n`` discs do not fit in memory."""
+def check_memory(n: int, workers: int = 1, name: str = "n", memory_gib: float | None = None) -> None:
+    """Raise :class:`LimitError` if ``workers`` runs of ``n`` discs do not fit in memory
+    (the machine's, or ``memory_gib`` [GiB] of RAM)."""
     need = memory_bytes(n) * max(1, workers)
-    if need > MEMORY_BUDGET_BYTES:
+    budget = memory_budget_bytes(memory_gib)
+    if need > budget:
         per = f" x {workers} workers" if workers > 1 else ""
         raise LimitError(
             f"{name} = {n} needs about {need / 1e9:.3g} GB of memory ({BYTES_PER_PARTICLE:.0f} bytes per disc{per}), "
-            f"more than the {MEMORY_BUDGET_BYTES / 2**30:.0f} GiB a run may use on this machine "
-            f"({MACHINE_RAM_GIB:.0f} GiB RAM, shared): {name} must be <= {max_n(workers)}")
+            f"more than the {budget / 2**30:.3g} GiB a run may use on this machine "
+            f"({machine_memory_gib(memory_gib):.3g} GiB RAM, shared; {MEMORY_ENV} overrides): "
+            f"{name} must be <= {max_n(workers, memory_gib)}")
 
 
 def check_run(n: int, phi: float = 0.5, temperature: float = 1.0, events: float | None = None,
@@ -144,7 +226,7 @@ def check_run(n: int, phi: float = 0.5, temperature: float = 1.0, events: float 
     raise LimitError(
         f"{name}: this run (n = {n}, about {ev:.3g} events{f' + initialisation {_fmt_s(t_init)}' if t_init else ''}) "
         f"would take at least {_fmt_s(t)} at the engine's {EVENT_RATE:.0e} events/s, more than the "
-        f"{_fmt_s(MAX_RUN_SECONDS)} one request may run on this machine ({MACHINE_CORES} cores); "
+        f"{_fmt_s(MAX_RUN_SECONDS)} one request may run on this machine ({machine_cores()} cores); "
         f"at most {max(0.0, (MAX_RUN_SECONDS - t_init) * EVENT_RATE):.3g} events: split it into restarts "
         f"(Simulation.save/load, or --gsd then --restart)")
 
