@@ -217,7 +217,7 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
     nblocks = 5
     wall = 0.0
     blocks = []
-    tot = {"events": 0, "elapsed": 0.0}
+    tot = {"events": 0, "time_measured": 0.0}
     for b in range(nblocks):
         sim.reset_measurements()
         for _ in range(nsamp // nblocks):
@@ -230,12 +230,12 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
         ob = sim.observables()
         blocks.append((ob["temperature"], ob["bridges_per_particle"], ob["compressibility"]))
         tot["events"] += ob["events"]
-        tot["elapsed"] += ob["elapsed"]
+        tot["time_measured"] += ob["time_measured"]
     blocks = np.array(blocks)
     mean = blocks.mean(0)
     err = blocks.std(0, ddof=1) / np.sqrt(nblocks)
     o = {"temperature": mean[0], "bridges_per_particle": mean[1], "compressibility": mean[2],
-         "events": tot["events"], "elapsed": tot["elapsed"]}
+         "events": tot["events"], "time_measured": tot["time_measured"]}
     sc = 0.5 * (edges[1:] + edges[:-1])
     sig = float(np.mean(sim._st.diam))
     # density of s per unit "radial shell" (divide out the 2 pi r of 2D)
@@ -247,7 +247,7 @@ def staircase_accuracy(n_steps, n=500, phi=0.3, T=0.5, s_crit=0.07, t_run=300.0,
     rel = dens / ref - 1
     return {"n_steps": n_steps, "max_rel_dev": float(np.max(np.abs(rel))),
             "l1_dev": float(np.sum(np.abs(dens - ref)) * (edges[1] - edges[0]) / 2),
-            "wall_per_time": wall / o["elapsed"], "events_per_time": o["events"] / o["elapsed"],
+            "wall_per_time": wall / o["time_measured"], "events_per_time": o["events"] / o["time_measured"],
             "T": o["temperature"], "K": o["bridges_per_particle"], "Z": o["compressibility"],
             "T_err": float(err[0]), "K_err": float(err[1]), "Z_err": float(err[2]),
             "samples": int(hist.sum()), "s": sc.tolist(), "density": dens.tolist(), "ref": ref.tolist()}

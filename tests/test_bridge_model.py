@@ -19,6 +19,7 @@ from wetgran.sweep.tasks import md_run
 from wetgran.tolerances import MD_N_STEPS
 
 
+@pytest.mark.slow
 def test_default_is_constant_force_with_the_converged_staircase():
     sim = Simulation(n=64, phi=0.4, temperature=0.5, seed=1)
     assert sim.bridge == "constant-force"
@@ -45,6 +46,7 @@ def test_contradictions_are_rejected(bridge, n_steps, msg):
         Simulation(n=64, phi=0.4, bridge=bridge, n_steps=n_steps)
 
 
+@pytest.mark.slow
 def test_cli_md_defaults_to_constant_force():
     out = subprocess.run([sys.executable, "-m", "wetgran", "md", "--n", "64", "--phi", "0.6", "--s-crit", "0.07",
                           "--temperature", "0.2", "--events", "20000", "--json"],
@@ -52,7 +54,7 @@ def test_cli_md_defaults_to_constant_force():
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     assert d["bridge"] == "constant-force" and d["n_steps"] == MD_N_STEPS
-    assert d["time_measured"] == d["elapsed"] > 0
+    assert d["time_measured"] > 0 and "elapsed" not in d
     bad = subprocess.run([sys.executable, "-m", "wetgran", "md", "--bridge", "square-well", "--n-steps", "4"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "n_steps must be 1" in bad.stderr and "Traceback" not in bad.stderr
@@ -109,6 +111,7 @@ def _pair_histogram(n_steps, T=0.2, s_crit=0.07, samples=20000, dt=0.05, bins=14
     return _binned_l1(dens, T, s_crit, edges), _staircase_exact_l1(n_steps, T, s_crit, edges), h.sum()
 
 
+@pytest.mark.slow
 def test_two_body_staircase_histogram_approaches_the_constant_force_boltzmann_factor():
     # T = 0.2 E_cb: ruptures are rare (factor e^-5 at s_crit), so the bridged pair samples the
     # Boltzmann density of its (staircase) potential; the square well's is flat.

@@ -45,7 +45,7 @@ def test_md_dry_time_limited(capsys):
                                  "--time", "2.0", "--json", "--delta", "0"])
     args.func(args)
     obs = json.loads(capsys.readouterr().out)
-    assert obs["elapsed"] == pytest.approx(2.0)
+    assert obs["time_measured"] == pytest.approx(2.0) and "elapsed" not in obs
     assert obs["ruptures"] == 0 and obs["bridges_per_particle"] == 0
     assert abs(obs["energy_drift"]) < 1e-10
 

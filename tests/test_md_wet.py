@@ -35,7 +35,8 @@ def test_energy_bookkeeping_with_thermostat(n_steps):
     assert 0 < o["bridges_per_particle"] < 6
 
 
-@pytest.mark.parametrize("bridge, events", [("constant-force", 1_500_000), ("square-well", 300_000)])
+@pytest.mark.parametrize("bridge, events", [pytest.param("constant-force", 1_500_000, marks=pytest.mark.slow),
+                                           ("square-well", 300_000)])
 def test_free_cooling_dissipates_and_clusters(bridge, events):
     sim = Simulation(n=400, phi=0.3, temperature=50.0, free_cooling=True, seed=3, bridge=bridge)
     assert sim.bridge == bridge
@@ -77,7 +78,7 @@ def test_advance_synchronises_and_counts():
     assert np.all(sim._st.tloc == 0.0)
     o = sim.observables()
     assert o["events"] > 0 and o["cell_crossings"] > 0
-    assert o["elapsed"] == pytest.approx(10 / 30, rel=1e-12)
+    assert o["time_measured"] == pytest.approx(10 / 30, rel=1e-12)
     sim.reset_measurements()
     assert sim.observables()["events"] == 0
 

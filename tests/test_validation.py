@@ -18,6 +18,7 @@ RESULTS = ROOT / "validation" / "results"
 
 
 
+@pytest.mark.slow
 def test_tiny_pipeline(tmp_path, client):
     shipped = RESULTS / "s2_contact_slope_hist_systematics.csv"
     before = shipped.read_bytes() if shipped.exists() else None
@@ -84,3 +85,14 @@ def test_the_docs_show_the_tables_the_shipped_results_give():
     missing = [key for key, text in sections.items()
                for table in text.split("\n\n") if table.strip().startswith("|") and table.strip() not in doc]
     assert missing == []
+
+
+def test_time_measured_reads_old_and_new_tables():
+    """Raw tables written before the rename carry ``elapsed``, newer ones ``time_measured``."""
+    old = pd.DataFrame({"elapsed": [2.0, 3.0]})
+    new = pd.DataFrame({"time_measured": [4.0, 5.0]})
+    both = pd.DataFrame({"time_measured": [4.0, None], "elapsed": [None, 3.0]})
+    assert list(common.time_measured(old)) == [2.0, 3.0]
+    assert list(common.time_measured(new)) == [4.0, 5.0]
+    assert list(common.time_measured(both)) == [4.0, 3.0]
+    assert common.time_measured(pd.DataFrame({"x": [1]})).isna().all()

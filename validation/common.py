@@ -152,3 +152,12 @@ def events_total(df: pd.DataFrame) -> pd.Series:
     """All events of a md_run row: equilibration + measurement."""
     ev = df["measured_events"] if "measured_events" in df else df["events"]
     return ev + df.get("events_equilibrate", 0)
+
+
+def time_measured(df: pd.DataFrame) -> pd.Series:
+    """Simulated time of each md_run row's measurement window [time units]: ``time_measured``,
+    else (rows written before the rename) ``elapsed``; NaN where neither."""
+    cols = [pd.to_numeric(df[c], errors="coerce") for c in ("time_measured", "elapsed") if c in df]
+    if not cols:
+        return pd.Series(np.nan, index=df.index)
+    return cols[0].fillna(cols[1]) if len(cols) == 2 else cols[0]

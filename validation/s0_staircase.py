@@ -45,7 +45,7 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
     raw["events_total"] = common.events_total(raw)
     raw["LCF"] = raw["largest_cluster_fraction_mean"]
     raw["LCF_err"] = raw["largest_cluster_fraction_err"]
-    raw["cpu_per_time"] = raw["wall_time"] / (raw["elapsed"] + raw["equilibrate_time"].fillna(0))
+    raw["cpu_per_time"] = raw["wall_time"] / (common.time_measured(raw) + raw["equilibrate_time"].fillna(0))
     t = common.group(raw, ["phi", "temperature", "n_steps"],
                      ["measured_temperature", "pressure", "bridges_per_particle", "LCF", "events_per_time",
                       "cpu_per_time"])

@@ -72,7 +72,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.epilog = ("JSON key stationarity: the window's block series, drifts in units of their errors and the "
                 "verdict (wetgran.md.blocks; wetgran.stats). "
                 "JSON keys: time = simulated time since creation; time_measured = simulated time of the "
-                "measurement window (elapsed: the same, old name, kept one release); wall_time = wall-clock seconds "
+                "measurement window; wall_time = wall-clock seconds "
                 "in the kernels. Requests beyond this machine (memory, or more than a day of running) are "
                 "refused at once (wetgran.md.limits).")
     p.set_defaults(func=main)

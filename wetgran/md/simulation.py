@@ -484,7 +484,6 @@ class Simulation:
             "temperature_target": self.temperature_target,
             "time": self.time,
             "time_measured": float(t),
-            "elapsed": float(t),     # alias of time_measured (simulated time), kept one release
             "temperature": float(T),
             "temperature_sum": float(2 * T),
             "temperature_instant": float((kin_now[0] + kin_now[1]) / (2 * n)),

@@ -28,7 +28,7 @@ from ..tolerances import MD_N_STEPS
 BLOCK_MEAN = ("temperature", "temperature_sum", "pressure", "compressibility", "bridges_per_particle")
 #: observables summed over blocks (event counters)
 BLOCK_SUM = ("events", "collisions", "bridge_formations", "steps_in", "steps_out", "reflections", "ruptures",
-             "thermostat_kicks", "cell_crossings", "stale_events", "elapsed", "time_measured")
+             "thermostat_kicks", "cell_crossings", "stale_events", "time_measured")
 #: observables taken from the state at the end of the run
 FINAL = ("time", "temperature_instant", "bridges_per_particle_instant", "bridges", "bond_overflows",
          "kinetic_energy", "potential_energy", "dissipated_energy", "thermostat_work", "energy_drift", "max_overlap")
@@ -204,7 +204,7 @@ def md_run(params: dict) -> dict:
     out.update(_model(sim))
     out["events_equilibrate"] = int(ev_eq if by_time else p["equilibrate"])
     out["events_per_second"] = out["events"] / t_meas if t_meas > 0 else float("nan")
-    out["events_per_time"] = out["events"] / out["elapsed"] if out["elapsed"] > 0 else float("nan")
+    out["events_per_time"] = out["events"] / out["time_measured"] if out["time_measured"] > 0 else float("nan")
     out["wall_init"] = t_init
     return out
 
