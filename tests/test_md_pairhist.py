@@ -94,7 +94,7 @@ def test_trajectory_bitwise_identical_with_histogram_on():
 
 def test_time_average_agrees_with_snapshots_of_the_same_run():
     # Reference: a time average equals the average over snapshots of the same trajectory; the snapshot
-    # g(s) (Simulation.g_of_s, KD-tree) is sampled every 0.2 while the kernel integrates; blocks give
+    # g(s) (Simulation.advance_sampling_g_of_s, KD-tree) is sampled every 0.2 while the kernel integrates; blocks give
     # the snapshots' error (they are the noisier estimate).
     sim = Simulation(n=400, phi=0.3, dry=True, delta=0.0, free_cooling=True, seed=11)
     sim.run(events=40_000)
@@ -102,7 +102,7 @@ def test_time_average_agrees_with_snapshots_of_the_same_run():
     sim.start_pair_histogram(0.3, 6)
     snaps = []
     for _ in range(8):
-        s, g = sim.g_of_s(s_max=0.3, bins=6, samples=100, dt=0.2)
+        s, g = sim.advance_sampling_g_of_s(100, dt=0.2, s_max=0.3, bins=6)
         snaps.append(g)
     h = sim.pair_histogram()
     snaps = np.array(snaps)

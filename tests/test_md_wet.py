@@ -63,10 +63,26 @@ def test_free_cooling_dissipates_and_clusters(bridge, events):
 def test_g_of_s_tends_to_one():
     sim = Simulation(n=500, phi=0.3, dry=True, free_cooling=True, seed=4)
     sim.run(events=20_000)
-    s, g = sim.g_of_s(s_max=1.5, bins=15, samples=20, dt=0.5)
+    s, g = sim.advance_sampling_g_of_s(20, dt=0.5, s_max=1.5, bins=15)
     assert len(s) == len(g) == 15
     assert g[-5:].mean() == pytest.approx(1.0, abs=0.08)
     assert g[0] > 1.3   # contact value of hard discs at phi = 0.3 (Henderson g_c ~ 1.77)
+
+
+def test_g_of_s_reads_and_the_sampler_advances():
+    sim = Simulation(n=200, phi=0.3, dry=True, free_cooling=True, seed=5)
+    sim.run(events=5_000)
+    t0, pos = sim.time, sim.snapshot()["positions"].copy()
+    s, g = sim.g_of_s(s_max=0.5, bins=10)
+    assert sim.time == t0 and np.array_equal(sim.snapshot()["positions"], pos)   # analysis only
+    s1, g1 = sim.advance_sampling_g_of_s(1, dt=0.5, s_max=0.5, bins=10)
+    assert sim.time == t0 and np.array_equal(g1, g) and np.array_equal(s1, s)
+    sim.advance_sampling_g_of_s(4, dt=0.25, s_max=0.5, bins=10)
+    assert sim.time == pytest.approx(t0 + 3 * 0.25, rel=1e-12)
+    with pytest.raises(TypeError):
+        sim.g_of_s(0.5, 10, 3)          # no sampling argument: the getter never advances
+    with pytest.raises(ValueError, match="samples"):
+        sim.advance_sampling_g_of_s(0)
 
 
 def test_advance_synchronises_and_counts():

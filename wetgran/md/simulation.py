@@ -401,28 +401,42 @@ class Simulation:
         labelled in the order of their smallest disc index (:mod:`wetgran.md.clusters`)."""
         return component_labels(self._st.bpart)
 
-    def g_of_s(self, s_max: float = 0.5, bins: int = 50, samples: int = 1,
-               dt: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
-        """Near-contact pair correlation g(s) of the surface separation s.
+    def g_of_s(self, s_max: float = 0.5, bins: int = 50) -> tuple[np.ndarray, np.ndarray]:
+        """Near-contact pair correlation g(s) of the surface separation s [d] of the current
+        configuration (the simulation is not advanced).
 
         Normalised with the exact ideal-gas count of pairs in each shell (area
-        2 pi r dr with r = (d_i + d_j)/2 + s), so g -> 1 at large s.  With ``samples`` > 1
-        the system is advanced by ``dt`` between samples.  Returns (bin centres, g).
+        2 pi r dr with r = (d_i + d_j)/2 + s), so g -> 1 at large s.  Returns (bin centres, g).
+        A time average over configurations: :meth:`advance_sampling_g_of_s` or the in-kernel
+        :meth:`start_pair_histogram`.
         """
         edges = np.linspace(0.0, s_max, bins + 1)
-        hist = np.zeros(bins)
-        st = self._st
+        return self._g_of_s_normalised(edges, self._pair_counts(edges), 1)
+
+    def advance_sampling_g_of_s(self, samples: int, dt: float = 0.5, s_max: float = 0.5,
+                                bins: int = 50) -> tuple[np.ndarray, np.ndarray]:
+        """g(s) averaged over ``samples`` configurations ``dt`` [time units] apart: samples the
+        current configuration, then **advances the simulation** by ``dt`` before each further
+        sample ((samples - 1) dt in all).  Returns (bin centres, g) as :meth:`g_of_s`."""
+        samples = _check_int("samples", samples, 1)
+        edges = np.linspace(0.0, s_max, bins + 1)
+        hist = self._pair_counts(edges)
+        for _ in range(samples - 1):
+            self.advance(dt)
+            hist += self._pair_counts(edges)
+        return self._g_of_s_normalised(edges, hist, samples)
+
+    def _pair_counts(self, edges) -> np.ndarray:
+        _, s = self._near_pairs(float(edges[-1]))
+        return np.histogram(s, bins=edges)[0].astype(float)
+
+    def _g_of_s_normalised(self, edges, hist, samples):
         n = self.n
-        for k in range(samples):
-            if k:
-                self.advance(dt)
-            _, s = self._near_pairs(s_max)
-            hist += np.histogram(s, bins=edges)[0]
         Lx, Ly = self.box
         sc = 0.5 * (edges[1:] + edges[:-1])
         ds = np.diff(edges)
         # sum over ordered pairs i != j of 2 pi (sigma_ij + s) ds / A, halved for unordered
-        sum_sig = (n - 1) * float(np.sum(st.diam))
+        sum_sig = (n - 1) * float(np.sum(self._st.diam))
         ideal = np.pi * ds / (Lx * Ly) * (n * (n - 1) * sc + sum_sig) * samples
         return sc, hist / ideal
 
