@@ -2,14 +2,21 @@
 
 List syntax for grid options: ``0.1,0.2,0.4`` (values), ``0.1:0.5:5`` (start:stop:count,
 inclusive linspace); ``--seeds`` also takes ``0-3`` (inclusive range); ``--n-seeds 4`` = 0..3.
+
+Exit status: 0 every point ok; 1 some points failed (their rows say why; a rerun retries them);
+2 bad input, found before any run (a grid, an ``--out`` that cannot be written, an unreachable
+scheduler); 3 the sweep stopped part-way (the scheduler lost, ``--out`` no longer writable):
+the rows written are kept and the same command finishes the sweep.  Errors are one line on stderr.
 """
 from __future__ import annotations
 
+import contextlib
+import logging
 import sys
 
 import numpy as np
 
-from .engine import GridError, expand_grid, run_sweep
+from .engine import GridError, SweepAborted, expand_grid, run_sweep
 
 _AXES = [("phi", "phi", "packing fraction(s) in (0, 0.89]", True),
          ("temperature", "temperature", "thermostat target temperature(s) m<v_x^2> [E_cb]", True),
@@ -89,6 +96,29 @@ def build_points(args) -> list[dict]:
     return expand_grid(grid, fixed, task="md")
 
 
+class _OnlyCritical(logging.Filter):
+    def filter(self, record):
+        return record.levelno >= logging.CRITICAL
+
+
+@contextlib.contextmanager
+def _quiet_dask():
+    """dask's own log lines (a lost scheduler: reconnect attempts, tracebacks) kept off stderr
+    while the sweep runs; the command reports a failure in one line of its own."""
+    names = ("distributed", "tornado", "asyncio")
+    f = _OnlyCritical()
+    touched = []
+    for log in [logging.getLogger(n) for n in names] + [logging.getLogger()]:
+        for h in log.handlers:
+            h.addFilter(f)
+            touched.append(h)
+    try:
+        yield
+    finally:
+        for h in touched:
+            h.removeFilter(f)
+
+
 def cmd_sweep(args) -> int:
     try:
         points = build_points(args)
@@ -100,9 +130,14 @@ def cmd_sweep(args) -> int:
             return 0
         if args.workers < 1:
             raise GridError("--workers must be >= 1")
-        res = run_sweep(points, args.out, "md", scheduler=args.scheduler, n_workers=args.workers,
-                        threads_per_worker=args.threads_per_worker, resume=not args.no_resume,
-                        progress=not args.no_progress, connect_timeout=args.connect_timeout)
+        import distributed  # noqa: F401 - its log handlers exist before they are quietened
+        with _quiet_dask():
+            res = run_sweep(points, args.out, "md", scheduler=args.scheduler, n_workers=args.workers,
+                            threads_per_worker=args.threads_per_worker, resume=not args.no_resume,
+                            progress=not args.no_progress, connect_timeout=args.connect_timeout)
+    except SweepAborted as exc:   # after some runs: their rows are kept, a rerun finishes the sweep
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
     except (GridError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -7,11 +7,41 @@
   (:class:`~wetgran.sweep.results.ParquetResultWriter` when the file name ends in ``.parquet``).
 * :func:`run_sweep` -- submit the unfinished points to a ``LocalCluster`` (default) or an
   existing scheduler, write rows in completion order (``as_completed``), show a progress bar.
+
+Faults
+------
+Only the coordinating process (the one running :func:`run_sweep`, e.g. ``python -m wetgran
+sweep``) writes the results file; workers return rows to it.  What each fault costs:
+
+* **A worker dies** (killed, out of memory, a crash) in the middle of a run: dask reruns the
+  run on another worker (or the restarted one); its row is written once, when it finishes.
+  A point whose run kills three workers in turn (dask's ``allowed-failures``) gets a row with
+  status ``error`` (``KilledWorker``) and the sweep goes on; the next resume reruns it.
+* **The coordinator dies** (SIGKILL, power cut) while rows are being written: every row
+  already written is kept.  A CSV row is appended with one ``write`` and is complete only
+  with its newline; a torn last line (or any record with the wrong number of fields) is never
+  read as data: resuming drops it, rewrites the file without it and reruns its point, and
+  :func:`load_results` leaves it out with a warning.  Parquet is rewritten as a temporary
+  file renamed over the table, so the file on disk is always a whole, valid table (up to
+  :data:`~wetgran.sweep.results.REWRITE_INTERVAL` seconds of rows behind above
+  :data:`~wetgran.sweep.results.REWRITE_ALL_ROWS` rows).  Running the same command again
+  finishes the table; with fixed seeds it equals an uninterrupted run's (apart from the
+  ``wall_time``, ``worker`` and ``finished_at`` columns).
+* **The scheduler goes away** (``--scheduler``): once the client gives up reconnecting
+  (``connect_timeout``), :func:`run_sweep` raises :class:`SweepAborted` (the CLI prints one
+  line and exits 3); the rows written so far are kept and a rerun with a new scheduler
+  completes the table.
+* **The results file cannot be written**: checked before anything is submitted (the folder,
+  the file, a temporary file beside it), a :class:`GridError` (the CLI: exit 2, one line).
+  A write that fails later (disk full, a file-size limit) raises :class:`SweepAborted`
+  (exit 3): a partly appended CSV row is cut off again, a failed Parquet rewrite leaves the
+  previous table, so no row already written is lost; rerunning finishes the sweep.
 """
 from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import itertools
 import json
 import math
@@ -24,7 +54,7 @@ from dataclasses import dataclass, field
 
 from ..domain import in_interval
 from . import budget
-from .results import ParquetResultWriter, is_parquet
+from .results import ParquetResultWriter, is_parquet, read_csv_rows
 from .results import load_results as _load_results
 from .tasks import MD_DEFAULTS, RUN_DEFAULTS, TASKS, model_params
 
@@ -55,6 +85,41 @@ _SPEC = {
 
 class GridError(ValueError):
     """A grid that cannot be run (the message names the parameter and the problem)."""
+
+
+class SweepAborted(RuntimeError):
+    """A sweep stopped before its end (scheduler lost, results file no longer writable);
+    the rows already written are kept and a rerun of the same sweep finishes it."""
+
+
+def check_writable(out: str) -> None:
+    """Raise :class:`GridError` unless ``out`` can be written: its folder exists and takes a
+    new file (the temporary file of an atomic rewrite), and ``out`` itself, if present, is a
+    file open for appending.  Nothing is changed."""
+    d = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(d):
+        what = "is not a folder" if os.path.exists(d) else "does not exist"
+        raise GridError(f"directory of --out {what}: {d}")
+    if os.path.isdir(out):
+        raise GridError(f"--out is a folder, not a file: {out}")
+    probe = out + ".tmp"
+    existed = os.path.exists(probe)
+    try:
+        if os.path.exists(out):
+            with open(out, "ab"):
+                pass
+        with open(probe, "ab") as fh:
+            if not existed:
+                fh.write(b"\n")
+                fh.flush()
+    except OSError as exc:
+        raise GridError(f"cannot write --out {out}: {exc.strerror or exc}") from None
+    finally:
+        if not existed:
+            try:
+                os.remove(probe)
+            except OSError:
+                pass
 
 
 def _range_text(lo, hi, lo_open, hi_open):
@@ -200,24 +265,35 @@ def _fmt(v):
 
 
 class ResultWriter:
-    """CSV results file, one row per run, appended and flushed as runs finish.
+    """CSV results file, one row per run, appended (one ``write``) as runs finish.
 
     A row whose keys are not all in the header makes the file be rewritten atomically
     with the widened header (tmp file + rename), so the file is always a valid CSV.
+    On opening, incomplete records (a torn last line of a killed run) are dropped and the
+    file rewritten without them (``repaired`` counts them); their points are rerun.
+    An append that fails (disk full) is cut off again before the error is raised.
     """
 
     def __init__(self, path: str, resume: bool = True):
         self.path = path
         self.header: list[str] = []
         self.rows: list[dict] = []
+        self.repaired = 0
+        try:   # left by a run killed in the middle of a rewrite (the file itself is whole)
+            os.remove(path + ".tmp")
+        except OSError:
+            pass
         if resume and os.path.exists(path) and os.path.getsize(path) > 0:
-            with open(path, newline="") as fh:
-                rd = csv.DictReader(fh)
-                self.header = list(rd.fieldnames or [])
-                if "key" not in self.header or "status" not in self.header:
-                    raise GridError(f"{path} exists but is not a sweep results file (no key/status columns); "
-                                    "use another --out or --no-resume")
-                self.rows = [dict(r) for r in rd if r.get("key")]
+            header, records, _, dropped = read_csv_rows(path)
+            self.header = list(header)
+            if "key" not in self.header or "status" not in self.header:
+                raise GridError(f"{path} exists but is not a sweep results file (no key/status columns); "
+                                "use another --out or --no-resume")
+            self.rows = [dict(zip(self.header, r)) for r in records]
+            self.rows = [r for r in self.rows if r.get("key")]
+            if dropped:
+                self.repaired = dropped
+                self._rewrite()
         elif not resume and os.path.exists(path):
             os.remove(path)
 
@@ -226,14 +302,41 @@ class ResultWriter:
 
     def _rewrite(self):
         tmp = self.path + ".tmp"
-        with open(tmp, "w", newline="") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(self.header)
-            for r in self.rows:
-                w.writerow([r.get(k, "") for k in self.header])
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
+        try:
+            with open(tmp, "w", newline="") as fh:
+                w = csv.writer(fh, lineterminator="\n")
+                w.writerow(self.header)
+                for r in self.rows:
+                    w.writerow([r.get(k, "") for k in self.header])
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.path)   # the old file stays whole until this rename
+        except BaseException:
+            try:
+                os.remove(tmp)
+            except OSError:
+                pass
+            raise
+
+    def _append(self, srow: dict) -> None:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow([srow.get(k, "") for k in self.header])
+        data = buf.getvalue().encode("utf-8")
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        try:
+            size = os.fstat(fd).st_size
+            try:
+                view = memoryview(data)
+                while view:
+                    view = view[os.write(fd, view):]
+            except BaseException:
+                try:   # no torn row left behind
+                    os.ftruncate(fd, size)
+                except OSError:
+                    pass
+                raise
+        finally:
+            os.close(fd)
 
     def add(self, row: dict) -> None:
         srow = {k: _fmt(v) for k, v in row.items()}
@@ -250,9 +353,7 @@ class ResultWriter:
             self.header += new
             self._rewrite()
             return
-        with open(self.path, "a", newline="") as fh:
-            csv.writer(fh, lineterminator="\n").writerow([srow.get(k, "") for k in self.header])
-            fh.flush()
+        self._append(srow)
 
 
 def run_point(task: str, params: dict, key: str) -> dict:
@@ -272,6 +373,25 @@ def run_point(task: str, params: dict, key: str) -> dict:
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     row["finished_at"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     return {k: row[k] for k in META_COLUMNS} | {k: v for k, v in row.items() if k not in META_COLUMNS}
+
+
+def _row_of(fut, task, key, params, *, client, scheduler, written, todo, out) -> dict:
+    """The row of a finished future; a run that killed its workers becomes an error row,
+    a lost scheduler raises :class:`SweepAborted`."""
+    from distributed.scheduler import KilledWorker
+    try:
+        return fut.result()
+    except KilledWorker as exc:
+        return {"key": key, "task": task, "status": "error",
+                "error": " ".join(f"KilledWorker: {exc}".split()), "wall_time": None, "worker": "",
+                "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **params}
+    except BaseException as exc:
+        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+            raise
+        where = f"the scheduler {scheduler}" if scheduler else "the cluster"
+        why = getattr(exc, "reason", None) or " ".join(str(exc).split())[:200] or type(exc).__name__
+        raise SweepAborted(f"lost {where} after {written} of {todo} runs ({type(exc).__name__}: {why}); "
+                           f"the rows written are kept in {out}, rerun the same sweep to finish it") from None
 
 
 @dataclass
@@ -341,9 +461,7 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
         raise GridError(f"unknown task {task!r}")
     if not points:
         raise GridError("the grid is empty")
-    d = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(d):
-        raise GridError(f"directory of --out does not exist: {d}")
+    check_writable(out)   # before any run: an output that cannot be written is bad input
     try:   # before the writer, which may remove the old file
         budget.check_points(points, task, n_workers, time=False)
     except ValueError as exc:
@@ -392,24 +510,47 @@ def run_sweep(points: list[dict], out: str, task: str = "md", *, scheduler: str 
             client = own_client
         res.n_workers = len(client.scheduler_info().get("workers", {}))
         bar = _Bar(len(keyed), skipped, progress)
+        write_failed = False
+        futs = []
         try:
             futs = [client.submit(run_point, task, p, k, key=f"sweep-{task}-{k}", pure=False) for k, p in todo]
+            point_of = {f.key: (k, p) for f, (k, p) in zip(futs, todo)}
             for fut in as_completed(futs):
-                row = fut.result()
-                writer.add(row)
+                row = _row_of(fut, task, *point_of[fut.key], client=client, scheduler=scheduler,
+                              written=res.ok + res.failed, todo=len(todo), out=out)
+                try:
+                    writer.add(row)
+                except OSError as exc:
+                    write_failed = True
+                    raise SweepAborted(f"cannot write {out}: {exc.strerror or exc}; the rows written before "
+                                       f"({res.ok + res.failed} of {len(todo)} runs of this sweep) are kept, "
+                                       "rerun the same sweep to finish it") from None
                 if row["status"] == "ok":
                     res.ok += 1
                 else:
                     res.failed += 1
                     res.errors.append(f"{row['key']}: {row['error']}")
                 bar.update(res.failed)
+        except BaseException:
+            try:
+                client.cancel(futs)
+            except Exception:  # noqa: BLE001 - the client may be gone already
+                pass
+            raise
         finally:
             bar.close()
-            if hasattr(writer, "close"):
-                writer.close()   # Parquet: rows of throttled rewrites
+            if hasattr(writer, "close") and not write_failed:
+                try:
+                    writer.close()   # Parquet: rows of throttled rewrites
+                except OSError as exc:
+                    raise SweepAborted(f"cannot write {out}: {exc.strerror or exc}; the rows of its last "
+                                       "complete version are kept, rerun the same sweep to finish it") from None
     finally:
         if own_client is not None:
-            own_client.close()
+            try:
+                own_client.close(timeout=5)
+            except Exception:  # noqa: BLE001 - a lost scheduler
+                pass
         if cluster is not None:
             cluster.close()
     res.wall_time = time.perf_counter() - t0

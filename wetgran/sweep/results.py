@@ -12,12 +12,21 @@ seconds (and one at ``close``), so a huge grid does not spend its time rewriting
 loses at most that many seconds of rows, which the resumed sweep reruns.  Values
 keep their types (numbers, bools, strings); a column whose values mix types that Arrow
 cannot hold together is stored as strings.
+
+A CSV results file is read by :func:`read_csv_rows`, which keeps only complete records: a
+record must end with its newline and have one field per header column.  A torn last line
+(a process killed while appending, a full disk) or any other malformed record is dropped,
+never read as data; :class:`~wetgran.sweep.engine.ResultWriter` then rewrites the file
+without it (its point is rerun) and :func:`load_results` warns.
 """
 from __future__ import annotations
 
+import csv
+import io
 import math
 import os
 import time
+import warnings
 
 #: tables up to this many rows are rewritten after every run [-]
 REWRITE_ALL_ROWS: int = 2000
@@ -27,6 +36,60 @@ REWRITE_INTERVAL: float = 5.0
 
 def is_parquet(path) -> bool:
     return str(path).lower().endswith(".parquet")
+
+
+def read_csv_rows(path: str):
+    """``(header, records, text, dropped)`` of a CSV results file, complete records only.
+
+    ``records`` are lists of strings, one per header column; ``text`` is the header and the
+    complete records as CSV text; ``dropped`` counts the records left out (unterminated or
+    with the wrong number of fields).  An empty file gives ``([], [], "", 0)``.
+    """
+    with open(path, "rb") as fh:
+        data = fh.read()
+    text = data.decode("utf-8", errors="replace")
+    if not text:
+        return [], [], "", 0
+    pieces = text.split("\n")
+    lines = [ln + "\n" for ln in pieces[:-1]] + ([pieces[-1]] if pieces[-1] else [])
+    state = {"i": 0}
+
+    def feed():
+        while state["i"] < len(lines):
+            state["i"] += 1
+            yield lines[state["i"] - 1]
+
+    reader = csv.reader(feed())
+    header, records, parts, dropped = [], [], [], 0
+    start = 0
+    while True:
+        try:
+            rec = next(reader)
+        except StopIteration:
+            break
+        except csv.Error:   # e.g. an unterminated quoted field at the end of the file
+            start = len(lines)
+            dropped += 1
+            break
+        chunk = "".join(lines[start:state["i"]])
+        start = state["i"]
+        terminated = chunk.endswith("\n")
+        if not header:
+            if not terminated:
+                return [], [], "", 1
+            header = rec
+            parts.append(chunk)
+            continue
+        if not rec:   # a blank line
+            continue
+        if terminated and len(rec) == len(header):
+            records.append(rec)
+            parts.append(chunk)
+        else:
+            dropped += 1
+    if start < len(lines):   # what the reader gave up on
+        dropped += 1
+    return header, records, "".join(parts), dropped
 
 
 def _column(values):
@@ -47,6 +110,10 @@ class ParquetResultWriter:
         self.rows: list[dict] = []
         self._last = 0.0
         self._dirty = False
+        try:   # left by a run killed in the middle of a rewrite (the table itself is whole)
+            os.remove(path + ".tmp")
+        except OSError:
+            pass
         if resume and os.path.exists(path) and os.path.getsize(path) > 0:
             import pyarrow.parquet as pq
             try:
@@ -70,10 +137,17 @@ class ParquetResultWriter:
         import pyarrow.parquet as pq
         cols = {k: _column([r.get(k) for r in self.rows]) for k in self.header}
         tmp = self.path + ".tmp"
-        pq.write_table(pa.table(cols), tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
+        try:
+            pq.write_table(pa.table(cols), tmp)
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.path)   # the old table stays whole until this rename
+        except BaseException:
+            try:
+                os.remove(tmp)
+            except OSError:
+                pass
+            raise
         self._last = time.monotonic()
         self._dirty = False
 
@@ -97,4 +171,10 @@ def load_results(path: str):
     import pandas as pd
     if is_parquet(path):
         return pd.read_parquet(path)
-    return pd.read_csv(path)
+    header, _, text, dropped = read_csv_rows(path)
+    if dropped:
+        warnings.warn(f"{path}: {dropped} incomplete row(s) left out (a torn last line: the sweep was killed "
+                      "while writing it; resuming the sweep reruns its point)", RuntimeWarning, stacklevel=2)
+    if not header:
+        return pd.read_csv(path)   # empty or no complete header: pandas' own error
+    return pd.read_csv(io.StringIO(text))
