@@ -113,8 +113,9 @@ def advance(r: dict, ckpt: str | None, target: float, out_ckpt: str) -> list[dic
 
 
 # ------------------------------------------------------------------ the campaign's files
-def read_blocks(path: Path = BLOCKS_CSV) -> list[dict]:
+def read_blocks(path: Path | None = None) -> list[dict]:
     """The block rows; a torn last line (a write cut short) is dropped."""
+    path = Path(path) if path is not None else BLOCKS_CSV
     if not path.exists():
         return []
     with open(path, newline="") as fh:
@@ -122,7 +123,7 @@ def read_blocks(path: Path = BLOCKS_CSV) -> list[dict]:
     return [r for r in rows if r.get("wall_s") not in (None, "")]
 
 
-def _write_all(rows, path: Path = BLOCKS_CSV):
+def _write_all(rows, path: Path):
     tmp = path.with_suffix(".tmp")
     with open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
@@ -133,7 +134,7 @@ def _write_all(rows, path: Path = BLOCKS_CSV):
     os.replace(tmp, path)
 
 
-def _append(rows, path: Path = BLOCKS_CSV):
+def _append(rows, path: Path):
     new = not path.exists()
     with open(path, "a", newline="") as fh:
         w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
@@ -144,15 +145,21 @@ def _append(rows, path: Path = BLOCKS_CSV):
         os.fsync(fh.fileno())
 
 
-def ages(path: Path = BLOCKS_CSV, ckdir: Path = CHECKPOINTS) -> dict[str, float]:
-    """Age [time units] of every run's checkpoint; block rows beyond it (a chunk whose rows were
-    written but whose checkpoint was not) are removed, so rows and checkpoints agree."""
+def ages(path: Path | None = None, ckdir: Path | None = None, repair: bool = True) -> dict[str, float]:
+    """Age [time units] of every run's checkpoint; with ``repair``, block rows beyond it (a chunk
+    whose rows were written but whose checkpoint was not) and a torn last line are removed, so
+    rows and checkpoints agree (only while no campaign runs: the campaign calls it at its start)."""
+    path = Path(path) if path is not None else BLOCKS_CSV
+    ckdir = Path(ckdir) if ckdir is not None else CHECKPOINTS
     out = {}
     for r in runs():
         ck = ckdir / f"{r['run']}.npz"
         out[r["run"]] = _ck_time(ck) if ck.exists() else 0.0
+    if not repair:
+        return out
     rows = read_blocks(path)
-    keep = [b for b in rows if float(b["t_end"]) <= out.get(b["run"], 0.0) + 1e-6]
+    # rows of runs this study does not list (a narrower study over the same file) are kept
+    keep = [b for b in rows if b["run"] not in out or float(b["t_end"]) <= out[b["run"]] + 1e-6]
     if len(keep) != len(rows) or (rows and path.exists() and _torn(path)):
         _write_all(keep, path)
     return out
@@ -204,7 +211,7 @@ def campaign(workers: int = 2, until: float = AGE_MAX, hours: float | None = Non
             for fut in done:
                 job = busy.pop(fut)
                 rows = fut.result()
-                _append(rows)
+                _append(rows, BLOCKS_CSV)
                 os.replace(job["tmp"], job["ck"])
                 age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
                 print(f"s0_age: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
@@ -218,7 +225,7 @@ def main(argv=None) -> int:
     ap.add_argument("--status", action="store_true", help="print each run's age and exit")
     a = ap.parse_args(argv)
     if a.status:
-        for k, v in ages().items():
+        for k, v in ages(repair=False).items():
             print(f"{k:28s} {v:8.1f}")
         return 0
     campaign(a.workers, a.until, a.hours)
