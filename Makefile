@@ -13,7 +13,7 @@ ADDRESS ?= 127.0.0.1
 ORIGIN  ?= localhost:$(PORT),127.0.0.1:$(PORT)
 comma  := ,
 
-.PHONY: setup chromium serve test reproduce bench validate clean
+.PHONY: setup chromium serve check test reproduce bench validate clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -34,12 +34,25 @@ serve: $(STAMP)
 reproduce: $(STAMP)
 	$(BIN)/python -m wetgran reproduce
 
+# The fast loop, under 3 min on 2 cores: every test but the long MD runs (marker `slow`) and
+# the browser tests (`ui`), with Hypothesis' "dev" profile (fewer examples, tests/conftest.py),
+# then the NUMBA_DISABLE_JIT=1 kernel pass without its slow tests.  `make test` runs them all.
 # pytest exit code 5 (no tests collected) is a failure, never a pass.
-test: $(STAMP) chromium
-	@$(BIN)/python -m pytest -q; rc=$$?; \
+check: $(STAMP)
+	@HYPOTHESIS_PROFILE=dev $(BIN)/python -m pytest -q -m "not slow and not ui"; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests"; exit 1; fi; \
 	[ $$rc -eq 0 ] || exit $$rc; \
-	NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -m kernels -p no:cacheprovider; rc=$$?; \
+	HYPOTHESIS_PROFILE=dev NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -m "kernels and not slow" -p no:cacheprovider; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
+	exit $$rc
+
+# Every test, with Hypothesis' "ci" profile (the full example counts); prints the 30 slowest.
+# pytest exit code 5 (no tests collected) is a failure, never a pass.
+test: $(STAMP) chromium
+	@HYPOTHESIS_PROFILE=ci $(BIN)/python -m pytest -q --durations=30; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests"; exit 1; fi; \
+	[ $$rc -eq 0 ] || exit $$rc; \
+	HYPOTHESIS_PROFILE=ci NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -m kernels -p no:cacheprovider; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
 	exit $$rc
 

@@ -9,8 +9,17 @@ import os
 import shutil
 
 import pytest
+from hypothesis import settings
 
 CHROMIUM = os.environ.get("WETGRAN_CHROMIUM", "/usr/bin/chromium")
+
+# Hypothesis profiles, chosen by HYPOTHESIS_PROFILE: "ci" (`make test`, and the default) runs
+# each property test's own example count; "dev" (`make check`, the fast loop) a fifth of it
+# (the tests take their counts through hypothesis_counts.examples).  Tests without a count of
+# their own: 100 (Hypothesis' default) and 20.
+settings.register_profile("ci", max_examples=100)
+settings.register_profile("dev", max_examples=20)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 @pytest.fixture(scope="session")

@@ -26,6 +26,7 @@ def _p_of_v(v, T, conv="per-dof"):
     return float(wg.pressure(np.pi / (4.0 * v), T, S, conv))  # phi = pi n / 4, n = 1/v
 
 
+@pytest.mark.slow
 def test_equal_areas_by_independent_quadrature(bn):
     # Reference: the equal-area rule int_{v_d}^{v_g} P dv = P_coex (v_g - v_d), integrated here in v
     # directly with adaptive scipy.quad (the implementation uses Gauss-Legendre in phi).
@@ -59,6 +60,7 @@ def test_ends_outside_the_spinodal_and_stable(bn, cp):
             assert wg.pressure(x + h, T, S, "per-dof") > wg.pressure(x - h, T, S, "per-dof")
 
 
+@pytest.mark.slow
 def test_merges_at_the_critical_point_with_mean_field_exponent(cp):
     # Reference: wg.critical_point (dP/dphi = d2P/dphi2 = 0); an analytic EOS closes its binodal with
     # the mean-field exponent 1/2: (phi_d - phi_g)^2 / (T_c - T) -> const.

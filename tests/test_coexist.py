@@ -75,6 +75,7 @@ def test_cold_slab_is_separated():
     assert r.n_steps >= 8 and r.bridge == "constant-force"
 
 
+@pytest.mark.slow
 def test_cli_keys_and_bad_input(tmp_path):
     prof = tmp_path / "p.csv"
     out = subprocess.run([sys.executable, "-m", "wetgran", "coexist", "--temperature", "0.08", "--n", "300",

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as hst
+from hypothesis_counts import examples
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -34,7 +35,7 @@ def _table(n, edges, slots=6):
 
 
 @pytest.mark.kernels
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(hst.integers(1, 60).flatmap(
     lambda n: hst.tuples(hst.just(n), hst.lists(hst.tuples(hst.integers(0, n - 1), hst.integers(0, n - 1)),
                                                  max_size=3 * n))))

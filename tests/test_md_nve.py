@@ -22,7 +22,7 @@ def _nve(n, phi, seed=1, **kw):
     (500, 300_000, 1, 1e-10, 100_000),
     # a state beyond a core's L2 cache, where the event loop's prefetch of the next event's
     # data matters (tests/test_md_prefetch.py); momentum: a sum over 40 times as many discs
-    (20_000, 400_000, 4, 1e-9, 150_000),
+    pytest.param(20_000, 400_000, 4, 1e-9, 150_000, marks=pytest.mark.slow),
 ])
 def test_dry_nve_conserves_energy_and_momentum(n, events, seed, p_atol, min_collisions):
     sim = _nve(n, 0.5, seed=seed)
@@ -38,7 +38,7 @@ def test_dry_nve_conserves_energy_and_momentum(n, events, seed, p_atol, min_coll
     assert o["temperature"] == pytest.approx(1.0, rel=1e-10)
 
 
-@pytest.mark.parametrize("phi", [0.05, 0.75, 0.89])
+@pytest.mark.parametrize("phi", [0.05, 0.75, pytest.param(0.89, marks=pytest.mark.slow)])
 def test_initial_states_have_no_overlap(phi):
     sim = Simulation(n=1000, phi=phi, seed=2)
     assert sim.phi == pytest.approx(phi, rel=1e-12)
@@ -117,6 +117,7 @@ def test_unreachable_density_is_a_clear_value_error():
     assert issubclass(CompressionError, ValueError)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [300, 500])
 def test_dense_initialisation_for_app_sizes(n):
     sim = Simulation(n=n, phi=0.89, seed=0)

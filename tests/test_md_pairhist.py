@@ -92,6 +92,7 @@ def test_trajectory_bitwise_identical_with_histogram_on():
     assert b.pair_histogram()["segments"] > 0
 
 
+@pytest.mark.slow
 def test_time_average_agrees_with_snapshots_of_the_same_run():
     # Reference: a time average equals the average over snapshots of the same trajectory; the snapshot
     # g(s) (Simulation.advance_sampling_g_of_s, KD-tree) is sampled every 0.2 while the kernel integrates; blocks give
@@ -115,6 +116,7 @@ def test_time_average_agrees_with_snapshots_of_the_same_run():
     assert np.all(np.abs(ge[1:] - h["g"][1:]) < 0.03 * h["g"][1:])
 
 
+@pytest.mark.slow
 def test_ideal_gas_limit_low_density():
     # Reference: g(s) -> 1 as phi -> 0; at phi = 0.004 the dilute contact value is 1 + 0.78 phi ... = 1.003
     # (Henderson, DilutePP), below the statistical error of this run (~1 %).

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from hypothesis_counts import examples
 
 from wetgran.md import Simulation
 
@@ -36,7 +37,7 @@ def _random_system(seed, n, n_steps, s_crit, thermostat):
                                   free_cooling=not thermostat, thermostat_rate=1.0, seed=seed)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(12), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 10_000), n=st.integers(2, 6), n_steps=st.integers(1, 4),
        s_crit=st.floats(0.01, 0.2), thermostat=st.booleans())
 def test_random_few_body_systems_keep_the_invariants(seed, n, n_steps, s_crit, thermostat):

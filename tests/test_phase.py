@@ -102,7 +102,7 @@ def test_critical_point_validates():
 
 
 @pytest.mark.parametrize("conv", wg.CONVENTIONS)
-@pytest.mark.parametrize("sc", [False, True])
+@pytest.mark.parametrize("sc", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_critical_line_never_raises_over_capillary_regime(conv, sc):
     # Robustness: every s_crit of the app's slider range (0.005-0.15) and beyond gives a verdict,
     # with phi_c inside the theory's domain when found.

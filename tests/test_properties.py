@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
+from hypothesis_counts import examples
 
 import wetgran as wg
 
@@ -16,7 +17,7 @@ def _phi(s, u):
     return lo + (hi - lo) * u
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(s=S, u=U, T=T, conv=CONV, sc=st.booleans())
 def test_state_finite_and_bounded(s, u, T, conv, sc):
     phi = _phi(s, u)
@@ -31,7 +32,7 @@ def test_state_finite_and_bounded(s, u, T, conv, sc):
         assert x.g_c_wet >= x.g_c * (1 - 1e-12)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(s=S, u=U)
 def test_ksites_at_least_four_below_six(s, u):
     # Fig. chpEqStKsites A: K_sites >= 4 (isostatic) and < 6 (Voronoi neighbours) across the domain.
@@ -39,7 +40,7 @@ def test_ksites_at_least_four_below_six(s, u):
     assert 4 - 1e-9 <= k < 6
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(s=st.floats(1e-3, 0.2), frac=st.floats(0.0, 0.999))
 def test_below_domain_is_rejected(s, frac):
     with pytest.raises(ValueError, match="phi must be in"):

@@ -62,6 +62,7 @@ def test_no_loop_without_a_critical_point():
     assert p.fig.x_range.start == pytest.approx(d_win := cu.closeup(0.07, "per-dof", False)["phi_win"][0]) and d_win > 0.5
 
 
+@pytest.mark.slow
 def test_dashboard_switches_between_the_views():
     from wgdash import create_app
 

@@ -75,6 +75,7 @@ def session():
     return create_app()
 
 
+@pytest.mark.slow
 def test_session_updates_and_csv(session):
     d = session.dash
     p0 = d.state_dict["pressure"]
@@ -91,6 +92,7 @@ def test_session_updates_and_csv(session):
     assert "P/P_dry vs T" in text and "g near contact" in text
 
 
+@pytest.mark.slow
 def test_tick_guard_and_stop(session):
     live = session.live
     if live.sim is None:
@@ -113,6 +115,7 @@ def test_tick_guard_and_stop(session):
     assert live.frame == 2
 
 
+@pytest.mark.slow
 def test_a_live_frame_keeps_the_figure_pool_filler_waiting(session, monkeypatch):
     """A frame the live panel draws counts as session activity (prebuild.touch), so the pool's
     filler does not build figure sets on the GIL while a simulation plays; a tick that only
@@ -133,6 +136,7 @@ def test_a_live_frame_keeps_the_figure_pool_filler_waiting(session, monkeypatch)
     live.stop()
 
 
+@pytest.mark.slow
 def test_sessions_do_not_share_state():
     from wgdash import create_app
 
@@ -143,6 +147,7 @@ def test_sessions_do_not_share_state():
     assert a.dash.plots.sources["iso_selected"] is not b.dash.plots.sources["iso_selected"]
 
 
+@pytest.mark.slow
 def test_widget_values_from_outside_the_domain_are_clamped():
     # Panel's sliders accept any value (a URL parameter sets it): the dashboard clamps it to the
     # slider range (theory.S_RANGE, T_RANGE) and says so; an unknown reading becomes the default
@@ -193,6 +198,7 @@ def test_bridge_polyline_breaks_every_segment_with_nan():
     assert len(bridge_polyline(np.empty((0, 2)), np.empty((0, 2)))["x"]) == 0
 
 
+@pytest.mark.slow
 def test_live_frame_sends_positions_and_one_bridge_polyline(session):
     """The live figure: discs and bridges on the overlay level (a frame repaints only that layer),
     bridges one 1 px polyline; every bridge drawn joins two bonded discs (or wraps the box and is
@@ -214,6 +220,7 @@ def test_live_frame_sends_positions_and_one_bridge_polyline(session):
     live.stop()
 
 
+@pytest.mark.slow
 def test_prebuilt_figures_are_used_once_and_refilled(monkeypatch):
     from wgdash import prebuild
 
@@ -241,6 +248,7 @@ def test_prebuilt_figures_are_used_once_and_refilled(monkeypatch):
     assert prebuild.ready() == 0 and not prebuild._filling.is_set()
 
 
+@pytest.mark.slow
 def test_prebuild_filler_waits_for_an_idle_server(monkeypatch):
     from wgdash import prebuild
     import time
@@ -263,6 +271,7 @@ def test_prebuild_filler_waits_for_an_idle_server(monkeypatch):
     assert prebuild.join(60)             # no filler left for the tests after this one
 
 
+@pytest.mark.slow
 def test_closeup_figure_is_built_when_first_shown(session):
     """create_app leaves the close-up out of the first view (on a server it is built after the
     first paint, pn.state.onload); shown, it is built at once and filled."""
@@ -276,6 +285,7 @@ def test_closeup_figure_is_built_when_first_shown(session):
     assert not dash.closeup.fig.visible and dash.plots.figs["isotherms"].visible
 
 
+@pytest.mark.slow
 def test_prebuild_warm_up_fills_the_pool_once(monkeypatch):
     from wgdash import prebuild
 
@@ -290,6 +300,7 @@ def test_prebuild_warm_up_fills_the_pool_once(monkeypatch):
     assert prebuild.ready() == 1
 
 
+@pytest.mark.slow
 def test_the_app_document_passes_bokehs_validation(session):
     """The served app skips Bokeh's per-session validation (wgdash._compat.skip_session_validation,
     0.5 s per session), so its document is validated here: no error, and the only warning is
@@ -333,6 +344,7 @@ def _doc_json(doc):
     return json.dumps(_norm(doc.to_json()), sort_keys=True, default=repr)
 
 
+@pytest.mark.slow
 def test_memoized_property_defaults_leave_the_app_document_unchanged(session):
     """wgdash._compat.memoize_stable_defaults (the served app's: Bokeh's stable defaults built
     once per class) changes no byte of the document Bokeh sends, and no model of its graph.
@@ -421,6 +433,7 @@ def _events(doc, change):
     return events
 
 
+@pytest.mark.slow
 def test_lazy_serializer_references_leave_patch_messages_unchanged(session):
     """wgdash._compat.lazy_serializer_references (the served app's) makes the same PATCH-DOC
     messages as Bokeh's own serializer: for a dashboard slider step (data of many sources,

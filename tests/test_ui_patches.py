@@ -97,6 +97,7 @@ def _applied(doc_json, payloads, lazy):
     return states
 
 
+@pytest.mark.slow
 def test_incoming_patches_leave_the_same_document(app_json, monkeypatch):
     payloads = _browser_patches(app_json, list(CHANGES.values()))
     made = []
@@ -113,6 +114,7 @@ def test_incoming_patches_leave_the_same_document(app_json, monkeypatch):
     assert len(set(plain)) == len(plain)        # each patch changed the document
 
 
+@pytest.mark.slow
 def test_an_unknown_reference_is_refused_the_same_way(app_json):
     from bokeh.models import Plot
 

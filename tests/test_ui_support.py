@@ -107,7 +107,7 @@ def stop_server(proc):
 
 
 def open_app(page, url, query=""):
-    page.goto(url + query)
+    page.goto(url + query, timeout=LOAD_TIMEOUT_MS)   # (Playwright's default, 30 s, is not enough on 2 busy cores)
     page.wait_for_function(JS_READY, timeout=LOAD_TIMEOUT_MS)
 
 
