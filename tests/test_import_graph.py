@@ -1,9 +1,12 @@
-"""The package's modules import only downward: no import cycles.
+"""The package's modules import only downward: no import cycles, and the layers hold.
 
 Reference: the import statements themselves, read with :mod:`ast` (module level *and*
 function level, where cycles hide), resolved to files of this repository.  The test
-fails if any two modules of ``wetgran`` or ``validation`` reach each other through their
-imports, e.g. if ``wetgran/bridges.py`` imported ``wetgran.limits`` again inside a function.
+fails if any two modules of ``wetgran``, ``validation`` or the app (``app/wgdash``, the
+package ``wgdash``, and its entry point ``app/app.py``) reach each other through their
+imports, e.g. if ``wetgran/bridges.py`` imported ``wetgran.limits`` again inside a function;
+if ``wetgran`` imports the studies or the app; or if the app imports more of ``wetgran``
+than its public API (:data:`APP_MAY_IMPORT`) or anything of ``validation``.
 """
 from __future__ import annotations
 
@@ -11,17 +14,24 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("wetgran", "validation")
+#: package -> the folder that holds it (module names are relative to that folder)
+PACKAGES = {"wetgran": ROOT, "validation": ROOT, "wgdash": ROOT / "app"}
+#: single-file modules outside the packages: name -> file
+SCRIPTS = {"app_entry": ROOT / "app" / "app.py"}
+#: the modules of wetgran that the app may import: the package's public API (``import
+#: wetgran as wg``), the MD engine's package, the reproduction table and the tolerances
+APP_MAY_IMPORT = {"wetgran", "wetgran.md", "wetgran.reproduce", "wetgran.tolerances"}
 
 
 def _modules() -> dict[str, Path]:
     mods = {}
-    for pkg in PACKAGES:
-        for f in sorted((ROOT / pkg).rglob("*.py")):
-            parts = list(f.relative_to(ROOT).with_suffix("").parts)
+    for pkg, base in PACKAGES.items():
+        for f in sorted((base / pkg).rglob("*.py")):
+            parts = list(f.relative_to(base).with_suffix("").parts)
             if parts[-1] == "__init__":
                 parts = parts[:-1]
             mods[".".join(parts)] = f
+    mods.update(SCRIPTS)
     return mods
 
 
@@ -103,6 +113,29 @@ def test_graph_sees_the_imports():
 def test_detector_finds_a_planted_cycle():
     g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
     assert find_cycles(g) == [["a", "b", "c"]]
+
+
+def test_graph_sees_the_app():
+    g = import_graph()
+    assert "wgdash.measure" in g["wgdash.measurepanel"] and "wgdash.simparams" in g["wgdash.live"]
+    assert "wetgran" in g["wgdash.dashboard"] and "wetgran.md" in g["wgdash.live"]
+    assert "wgdash" in g["app_entry"]
+
+
+def test_layers():
+    g = import_graph()
+    bad = []
+    for mod, targets in sorted(g.items()):
+        top = mod.split(".")[0]
+        for t in sorted(targets):
+            if top == "wetgran" and not t.startswith("wetgran"):
+                bad.append(f"{mod} -> {t} (the library imports neither the studies nor the app)")
+            if top in ("wgdash", "app_entry"):
+                if t.startswith("validation"):
+                    bad.append(f"{mod} -> {t} (the app reads the studies' tables, not their code)")
+                elif t.startswith("wetgran") and t not in APP_MAY_IMPORT:
+                    bad.append(f"{mod} -> {t} (the app imports only wetgran's public API: {sorted(APP_MAY_IMPORT)})")
+    assert bad == [], "\n".join(bad)
 
 
 def test_no_import_cycles():

@@ -23,6 +23,7 @@ from . import capacity, prebuild
 from ._compat import LABEL, TextHTML, label
 from .measurepanel import MeasurePanel
 from .plots import add
+from .simparams import SIM_DELTA, SIM_RATE
 
 #: period of the live callback [ms].  Tornado skips the periods a callback overran, so the
 #: period must stay well below a frame's server time (27 ms at N = 2000): with 25 ms a
@@ -34,10 +35,7 @@ PERIOD_MS = 10
 #: client never makes the server queue frames, so memory stays bounded)
 MAX_IN_FLIGHT = 2
 MD_PHI_MAX = 0.89          # wetgran.md accepts phi <= 0.89
-#: the live (and measured) simulations' fixed parameters: polydispersity [d], Andersen rate
-#: [kicks per disc and time unit] (as in the validation studies), the live run's seed
-SIM_DELTA = 0.06
-SIM_RATE = 1.0
+#: the live run's seed (its polydispersity and Andersen rate: simparams)
 LIVE_SEED = 0
 TRACE_LEN = 400
 OBS_EVERY = 8              # frames per measurement window of the traces

@@ -5,7 +5,8 @@ column says "constant-force"; tables without that column are the old square-well
 are left out (they are shown, labelled, in the Validation tab only).  Every loader
 tolerates an absent file, absent columns and unparsable cells (that row or field is
 dropped), so the app never fails on a table that is being rewritten.  The results folder
-is ``$WGDASH_RESULTS`` or ``validation/results`` of the checkout (or an argument).
+is :func:`wgdash.paths.results_dir` (``$WGDASH_RESULTS`` or ``validation/results`` of the
+checkout, or an argument).
 
 Temperatures: the MD measures T_x = m<v_x^2>.  The theory's T is T_x under 'literal' and
 T_sum = m<v.v> = 2 T_x under 'per-dof' (a ``T_sum``/``temperature_sum`` column wins), by
@@ -16,13 +17,11 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-from pathlib import Path
 
 import wetgran as wg
 
-ROOT = Path(__file__).resolve().parents[2]
-RESULTS_ENV = "WGDASH_RESULTS"
+from .paths import RESULTS_ENV, results_dir  # noqa: F401  (RESULTS_ENV: for callers and tests)
+
 CONSTANT_FORCE = "constant-force"
 
 #: fixed parameters of a study that its table has no column for (from the study's module
@@ -38,10 +37,6 @@ STUDY_PARAMS = {
 #: the tables of driven isotherms (thermostat targets T_target): study 5 (N = 512, rate 1),
 #: its hotter isotherms (N = 512, rate 5) and its falling branch (N = 1024, rate 5)
 ISOTHERM_TABLES = ("s5_isotherms.csv", "s5_hot.csv", "s5_branch.csv")
-
-
-def results_dir(path=None):
-    return Path(path or os.environ.get(RESULTS_ENV) or ROOT / "validation" / "results")
 
 
 def num(x):

@@ -11,6 +11,7 @@ import panel as pn
 from . import capacity, prebuild
 from ._compat import TextHTML, label
 from .measure import Measurement, csv_text, table_html
+from .simparams import SIM_DELTA, SIM_RATE
 
 #: seconds between progress updates sent to the browser
 PROGRESS_EVERY_S = 0.25
@@ -59,8 +60,6 @@ class MeasurePanel:
     def params(self):
         kw, _ = self.live.params()
         n = min(max(int(kw["n"]), capacity.N_RANGE[0]), capacity.N_RANGE[1])
-        from .live import SIM_DELTA, SIM_RATE
-
         return dict(kw, n=n, seed=len(self.measurements) + 1, delta=SIM_DELTA, thermostat_rate=SIM_RATE)
 
     def start(self):

@@ -264,7 +264,7 @@ def reproduce_future():
             def run():
                 from wetgran.reproduce import reproduce
 
-                from .mdresults import results_dir
+                from .paths import results_dir
                 folder = results_dir()
                 return reproduce(folder if folder.is_dir() else None)
             fut = _REPRO["f"] = _EXEC.submit(run)

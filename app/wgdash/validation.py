@@ -1,18 +1,18 @@
 """The "Validation" tab: the theory against direct simulation, from the result tables that
-`validation/` ships in `validation/results/` (no simulation is rerun here; see docs/validation.md)."""
+`validation/` ships in `validation/results/` (found by :func:`wgdash.paths.results_dir`, which
+honours ``$WGDASH_RESULTS``; no simulation is rerun here; see docs/validation.md)."""
 from __future__ import annotations
 
 import csv
 import html
 import math
-from pathlib import Path
 
 import panel as pn
 
-ROOT = Path(__file__).resolve().parents[2]
-RESULTS = ROOT / "validation" / "results"
-IMG = ROOT / "docs" / "img"
-DOC = ROOT / "docs" / "validation.md"
+from .paths import DOCS, results_dir
+
+IMG = DOCS / "img"
+DOC = DOCS / "validation.md"
 
 #: the columns of the rate-5 isotherm tables (s5_hot, s5_branch)
 _S5_RATE5 = [("T_target", "T target", None), ("phi", "φ", None), ("T_sim", "T MD [E_cb]", "T_sim_err"),
@@ -100,11 +100,12 @@ def summary_markdown():
 
 
 def table_path(fname):
-    """(path, label) of a study's table: the current one, else the old square-well table
-    (``*_square_well.csv``, labelled as such), else (None, "")."""
-    if (RESULTS / fname).exists():
-        return RESULTS / fname, ""
-    old = RESULTS / fname.replace(".csv", "_square_well.csv")
+    """(path, label) of a study's table in :func:`wgdash.paths.results_dir`: the current one,
+    else the old square-well table (``*_square_well.csv``, labelled as such), else (None, "")."""
+    results = results_dir()
+    if (results / fname).exists():
+        return results / fname, ""
+    old = results / fname.replace(".csv", "_square_well.csv")
     if old.exists():
         return old, ("From the old square-well bridge model (the constant-force runs are being redone): "
                      f"{old.name}.")
