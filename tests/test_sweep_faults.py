@@ -117,8 +117,8 @@ def n_rows(path):
     if not os.path.exists(path):
         return 0
     if path.endswith(".parquet"):
-        import pyarrow.parquet as pq
-        return pq.read_table(path).num_rows   # must always be a valid table
+        from wetgran.sweep.results import _read_parquet_table
+        return _read_parquet_table(path).num_rows   # must always be a valid table
     return len(read_csv_rows(path)[1])
 
 
@@ -218,6 +218,34 @@ def test_failed_append_leaves_no_torn_row(tmp_path, monkeypatch):
     assert p.read_bytes() == before
 
 
+def test_parquet_read_while_a_sweep_rewrites_it(tmp_path):
+    """A reader (a dashboard, a polling test) never sees a mix of two versions of the table."""
+    from wetgran.sweep.results import ParquetResultWriter
+    p = str(tmp_path / "live.parquet")
+    w = ParquetResultWriter(p)
+    w.add({"key": "k0", "status": "ok", "x": 0.0})
+    stop = threading.Event()
+
+    def rewrite():
+        i = 1
+        while not stop.is_set():
+            w.add({"key": f"k{i}", "status": "ok", "x": float(i), "s": "a" * (i % 50)})
+            i += 1
+
+    t = threading.Thread(target=rewrite, daemon=True)
+    t.start()
+    try:
+        reads, t_end = 0, time.monotonic() + 2.0
+        while time.monotonic() < t_end:
+            df = load_results(p)
+            assert list(df["key"]) == [f"k{i}" for i in range(len(df))]
+            reads += 1
+    finally:
+        stop.set()
+        t.join(60)
+    assert reads > 5 and len(w.rows) > 5
+
+
 # ---------------------------------------------------------------- a worker killed mid-run
 
 @pytest.mark.slow
@@ -235,8 +263,9 @@ def test_worker_killed_mid_run_is_rerun_elsewhere(tmp_path):
                                                                       progress=False)), daemon=True)
         t.start()
 
-        def running_slow():
-            ex = client.run(lambda dask_worker: [str(ts.key) for ts in dask_worker.state.executing])
+        def running_slow():   # a worker busy importing may not answer at once: ask again
+            ex = client.run(lambda dask_worker: [str(ts.key) for ts in dask_worker.state.executing],
+                            on_error="ignore")
             return next((addr for addr, keys in ex.items() if slow_key in keys), None)
 
         addr = wait_for(running_slow, WAIT, "the slow point to start")
@@ -251,6 +280,32 @@ def test_worker_killed_mid_run_is_rerun_elsewhere(tmp_path):
     df = load_results(out)
     row = df[df["key"] == point_key(slow, "_echo")].iloc[0]
     assert row["status"] == "ok" and int(row["pid"]) != pid and row["x"] == 0.5
+
+
+def test_run_that_kills_its_workers_becomes_an_error_row():
+    from distributed.scheduler import KilledWorker
+
+    from wetgran.sweep.engine import SweepAborted, _row_of
+
+    class Fut:
+        def __init__(self, exc):
+            self.exc = exc
+
+        def result(self):
+            raise self.exc
+
+    from types import SimpleNamespace
+    row = _row_of(Fut(KilledWorker("sweep-md-k", SimpleNamespace(address="tcp://127.0.0.1:1"), 3)), "md", "k",
+                  {"phi": 0.3},
+                  client=None, scheduler=None, written=0, todo=1, out="o.csv")
+    assert row["key"] == "k" and row["status"] == "error" and row["error"].startswith("KilledWorker: ")
+    assert "tcp://127.0.0.1:1" in row["error"] and row["phi"] == 0.3
+    row = _row_of(Fut(KilledWorker("sweep-md-k", "no address", 3)), "md", "k", {}, client=None, scheduler=None,
+                  written=0, todo=1, out="o.csv")   # an exception whose text cannot be made
+    assert row["status"] == "error" and row["error"].startswith("KilledWorker")
+    with pytest.raises(SweepAborted, match="lost the scheduler tcp://x after 2 of 5 runs"):
+        _row_of(Fut(OSError("gone")), "md", "k", {}, client=None, scheduler="tcp://x", written=2, todo=5,
+                out="o.csv")
 
 
 # ---------------------------------------------------------------- the coordinator killed
@@ -329,6 +384,7 @@ def _limit_fsize(n):
     return pre
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
 def test_file_size_limit_at_start_exits_2(tmp_path, suffix):
     out = tmp_path / f"f{suffix}"

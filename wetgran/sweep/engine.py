@@ -17,7 +17,7 @@ sweep``) writes the results file; workers return rows to it.  What each fault co
   run on another worker (or the restarted one); its row is written once, when it finishes.
   A point whose run kills three workers in turn (dask's ``allowed-failures``) gets a row with
   status ``error`` (``KilledWorker``) and the sweep goes on; the next resume reruns it.
-* **The coordinator dies** (SIGKILL, power cut) while rows are being written: every row
+* **The coordinator dies** (SIGKILL, a crash) while rows are being written: every row
   already written is kept.  A CSV row is appended with one ``write`` and is complete only
   with its newline; a torn last line (or any record with the wrong number of fields) is never
   read as data: resuming drops it, rewrites the file without it and reruns its point, and
@@ -26,7 +26,9 @@ sweep``) writes the results file; workers return rows to it.  What each fault co
   :data:`~wetgran.sweep.results.REWRITE_INTERVAL` seconds of rows behind above
   :data:`~wetgran.sweep.results.REWRITE_ALL_ROWS` rows).  Running the same command again
   finishes the table; with fixed seeds it equals an uninterrupted run's (apart from the
-  ``wall_time``, ``worker`` and ``finished_at`` columns).
+  ``wall_time``, ``worker`` and ``finished_at`` columns and the md task's own timings
+  ``wall_init`` and ``events_per_second``).  CSV appends are not fsynced: after a power cut
+  the last rows may be missing (and are rerun), the file is still read as above.
 * **The scheduler goes away** (``--scheduler``): once the client gives up reconnecting
   (``connect_timeout``), :func:`run_sweep` raises :class:`SweepAborted` (the CLI prints one
   line and exits 3); the rows written so far are kept and a rerun with a new scheduler
@@ -382,8 +384,11 @@ def _row_of(fut, task, key, params, *, client, scheduler, written, todo, out) ->
     try:
         return fut.result()
     except KilledWorker as exc:
-        return {"key": key, "task": task, "status": "error",
-                "error": " ".join(f"KilledWorker: {exc}".split()), "wall_time": None, "worker": "",
+        try:
+            text = " ".join(f"KilledWorker: {exc}".split())
+        except Exception:  # noqa: BLE001 - its message needs a scheduler-side object
+            text = f"KilledWorker: the run killed the workers it was given ({exc.args[:1]})"
+        return {"key": key, "task": task, "status": "error", "error": text, "wall_time": None, "worker": "",
                 "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **params}
     except BaseException as exc:
         if isinstance(exc, (KeyboardInterrupt, SystemExit)):

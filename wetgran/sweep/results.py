@@ -101,6 +101,15 @@ def _column(values):
                         type=pa.string())
 
 
+def _read_parquet_table(path: str):
+    """The Parquet table at ``path`` read through one open file: a sweep may rename a new
+    version over it meanwhile, and a reader that opens the path twice (its size, then its
+    pages) could mix two versions."""
+    import pyarrow.parquet as pq
+    with open(path, "rb") as fh:
+        return pq.read_table(fh)
+
+
 class ParquetResultWriter:
     """Parquet results file with the interface of :class:`wetgran.sweep.engine.ResultWriter`."""
 
@@ -117,7 +126,7 @@ class ParquetResultWriter:
         if resume and os.path.exists(path) and os.path.getsize(path) > 0:
             import pyarrow.parquet as pq
             try:
-                table = pq.read_table(path)
+                table = _read_parquet_table(path)
             except Exception as exc:  # noqa: BLE001 - any unreadable file
                 raise ValueError(f"{path} exists but is not a Parquet file ({type(exc).__name__}); "
                                  "use another --out or --no-resume") from None
@@ -170,7 +179,7 @@ def load_results(path: str):
     """A results file (CSV or Parquet, by its name) as a pandas DataFrame (status column included)."""
     import pandas as pd
     if is_parquet(path):
-        return pd.read_parquet(path)
+        return _read_parquet_table(path).to_pandas()
     header, _, text, dropped = read_csv_rows(path)
     if dropped:
         warnings.warn(f"{path}: {dropped} incomplete row(s) left out (a torn last line: the sweep was killed "
