@@ -26,10 +26,11 @@ from wetgran.sweep.results import load_results, read_csv_rows
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DASK = os.path.join(os.path.dirname(sys.executable), "dask")
 VOLATILE = {"wall_time", "worker", "finished_at", "wall_init", "events_per_second"}
-# eight tiny MD points of ~0.1-1 s each: enough rows to kill the coordinator between two of them
-GRID = ["--phi", "0.3", "--temperature", "1", "--n", "64", "--events", "20000", "--blocks", "2",
-        "--equilibrate", "100", "--seeds", "0-7", "--no-progress"]
-N_POINTS = 8
+# ten tiny MD points of ~0.06 s each on an idle machine (~1 s loaded): the coordinator is
+# killed within a poll (0.05 s) of its first row, well before the last
+GRID = ["--phi", "0.3", "--temperature", "1", "--n", "64", "--events", "60000", "--blocks", "2",
+        "--equilibrate", "100", "--seeds", "0-9", "--no-progress"]
+N_POINTS = 10
 WAIT = 600.0   # a loaded 2-core machine: worker start-up and the numba cache take long
 
 
@@ -315,11 +316,11 @@ def test_run_that_kills_its_workers_becomes_an_error_row():
 def test_coordinator_killed_then_rerun_equals_uninterrupted(tmp_path, procs, reference, suffix):
     out = tmp_path / f"k{suffix}"
     p = procs.sweep(out, "--workers", "1", name="killed")
-    wait_for(lambda: n_rows(out) >= 2, WAIT, "two rows", p)
+    wait_for(lambda: n_rows(out) >= 1, WAIT, "a row", p)
     os.kill(p.pid, signal.SIGKILL)   # the coordinator first, then what it had started
     procs.kill(p)
     k = n_rows(out)                 # a Parquet file read back whole here
-    assert 2 <= k < N_POINTS, "the sweep ended before it was killed; make its points longer"
+    assert 1 <= k < N_POINTS, "the sweep ended before it was killed; make its points longer"
     if suffix == ".csv":            # and a torn last line, as a kill in the middle of a write leaves
         data = out.read_bytes()
         last = data.rindex(b"\n", 0, len(data) - 1) + 1
