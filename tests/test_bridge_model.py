@@ -19,7 +19,6 @@ from wetgran.sweep.tasks import md_run
 from wetgran.tolerances import MD_N_STEPS
 
 
-@pytest.mark.slow
 def test_default_is_constant_force_with_the_converged_staircase():
     sim = Simulation(n=64, phi=0.4, temperature=0.5, seed=1)
     assert sim.bridge == "constant-force"
