@@ -85,6 +85,18 @@ def sections(root=None) -> dict:
         p = root / f"{n}.csv"
         return pd.read_csv(p) if p.exists() else None
 
+    t = rd("s0_age")
+    if t is not None:
+        out["s0a"] = (md_table(t, [
+            ("phi", lambda r: f"{r.phi:g}"), ("T target", lambda r: f"{r.T_target:g}"),
+            ("start", lambda r: "amorphous" if r.init == "random" else "lattice"), ("seed", lambda r: f"{int(r.seed)}"),
+            ("age reached", lambda r: f"{r.age:.0f}"), ("verdict", lambda r: str(r.verdict)),
+            ("K, ages 15-45", lambda r: f"{r.K_15_45:.3f}"), ("K, last 10 %", lambda r: f"{r.K_last:.3f}"),
+            ("dK/d ln t, last decade", lambda r: _pm(r.dK_dlnt, r.dK_dlnt_err)),
+            ("T_x, ages 15-45", lambda r: f"{r.T_x_15_45:.4f}"), ("T_x, last 10 %", lambda r: f"{r.T_x_last:.4f}"),
+            ("P steady window", lambda r: _pm(r.P_steady, r.P_steady_err)),
+            ("P_xy steady window", lambda r: _pm(r.P_xy_steady, r.P_xy_steady_err)),
+            ("psi6 at the end", lambda r: f"{r.psi6_last:.2f}")]))
     t = rd("s1_dry_eos")
     if t is not None:
         out["s1"] = (md_table(t.sort_values("phi"), [
@@ -112,7 +124,8 @@ def sections(root=None) -> dict:
             ("T target", lambda r: f"{r.T_target:g}"), ("T_x MD", lambda r: _pm(r.T_sim, r.T_sim_err, 4)),
             ("T_sum MD", lambda r: f"{2 * r.T_sim:.4f}"),
             ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)), ("K theory", lambda r: f"{r.K_literal:.3f}"),
-            ("(MD - theory)/err", lambda r: f"{r.diff_sigma:+.1f}")]))
+            ("(MD - theory)/err", lambda r: f"{r.diff_sigma:+.1f}"), ("age", lambda r: f"{r.age:.0f}"),
+            ("K_net", lambda r: f"{r.K_net:+.3f}"), ("stationary", lambda r: str(r.stationary))]))
     t = rd("s5_isotherms")
     if t is not None:
         out["s5"] = (md_table(t.sort_values(["T_target", "phi"]), [
@@ -122,7 +135,9 @@ def sections(root=None) -> dict:
             ("P literal", lambda r: f"{r.P_literal:.3f}"), ("P per-dof", lambda r: f"{r.P_perdof:.3f}"),
             ("P dry", lambda r: f"{r.P_dry:.3f}"), ("K MD", lambda r: _pm(r.K_sim, r.K_sim_err)),
             ("K theory", lambda r: f"{r.K_literal:.3f}"), ("largest cluster", lambda r: f"{r.largest_cluster_fraction:.2f}"),
-            ("phi spread", lambda r: f"{r.phi_local_std:.3f}")]))
+            ("phi spread", lambda r: f"{r.phi_local_std:.3f}"), ("abs(P_xy)", lambda r: f"{r.P_xy_abs:.3f}"),
+            ("age", lambda r: f"{r.age:.0f}"), ("K_net", lambda r: f"{r.K_net:+.3f}"),
+            ("stationary", lambda r: str(r.stationary))]))
     t = rd("s5_checks")
     if t is not None:
         out["s5c"] = (md_table(t, [

@@ -9,7 +9,9 @@ Columns of results/s4_k_vs_t.csv: T_target; T_sim, T_sim_err (measured m<v_x^2>)
 K_sim_err (time-averaged bridges per particle); K_literal (theory K at T = T_sim, literal),
 K_perdof (theory at T = 2 T_sim, per-dof; identical bond factors, hence equal), K_sites,
 K_frozen_literal; K_bonds_at_Tsum (literal theory at T = 2 T_sim, i.e. bond Boltzmann
-factors exp(-V/T_sum): the reading in which the bridges would feel the summed temperature); diff_sigma = (K_sim - K_literal)/K_sim_err; runs, events, run_wall_s.
+factors exp(-V/T_sum): the reading in which the bridges would feel the summed temperature); diff_sigma = (K_sim - K_literal)/K_sim_err;
+age, window, K_net, stationary (validation.common.run_length: the age at the window's end,
+its length, the window's exact bridge balance and the runs' stationarity verdict); runs, events, run_wall_s.
 """
 import numpy as np
 import pandas as pd
@@ -52,4 +54,5 @@ def analyze(raw: pd.DataFrame) -> pd.DataFrame:
     t["diff_sigma"] = (t["K_sim"] - t["K_literal"]) / t["K_sim_err"]
     t["T_sum"] = 2 * t["T_sim"]
     return t[["T_target", "bridge", "n_steps", "T_sim", "T_sim_err", "T_sum", "K_sim", "K_sim_err", "K_literal", "K_perdof", "K_sites",
-              "K_frozen_literal", "K_bonds_at_Tsum", "diff_sigma", "runs", "events", "run_wall_s"]]
+              "K_frozen_literal", "K_bonds_at_Tsum", "diff_sigma", "age", "window", "K_net", "stationary", "runs",
+              "events", "run_wall_s"]]

@@ -15,7 +15,10 @@ out of the comparison: R_sim = P_sim/(n T_sim Z_dry_md), R_sim_err, R_literal =
 P_literal/P_dry, R_perdof = P_perdof/P_dry (P_dry = theory dry pressure at T_sim, i.e. the
 true kinetic temperature); largest_cluster_fraction, n_clusters (bridge network at the end, seed mean); phi_local_std
 (coarse-grained packing spread, 4 d cells; seed mean) and phi_local_std_dry (the same for
-the dry fluid of study 1, interpolated: the homogeneous reference); runs, events, run_wall_s.
+the dry fluid of study 1, interpolated: the homogeneous reference); P_xy_abs (seed mean of the
+window's |shear stress| off-diagonal P_xy: a fluid's is noise, a solid's a static
+stress); psi6 (global hexatic order at the end, where the rows carry it); age, window, K_net,
+stationary (validation.common.run_length); runs, events, run_wall_s.
 results/s5_checks.csv (same columns plus n, thermostat_rate): the dependence on thermostat
 rate and system size at phi = 0.8, T_target = 0.12 and phi = 0.5, T_target = 0.25, and the
 falling branch at N = 1024 (phi = 0.75, 0.83 at T_target = 0.12; 0.75, 0.8 at 0.4, rate 5).
@@ -106,7 +109,12 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
     t = t.rename(columns={"temperature": "T_target", "measured_temperature": "T_sim",
                           "measured_temperature_err": "T_sim_err", "pressure": "P_sim", "pressure_err": "P_sim_err",
                           "bridges_per_particle": "K_sim", "bridges_per_particle_err": "K_sim_err"})
-    extra = raw.groupby(list(by))[["largest_cluster_fraction", "n_clusters", "phi_local_std"]].mean().reset_index()
+    raw["abs_pressure_xy"] = raw["pressure_xy"].abs()   # static shear stress of either sign
+    ecols = ["largest_cluster_fraction", "n_clusters", "phi_local_std", "abs_pressure_xy"] + \
+        (["psi6"] if "psi6" in raw else [])
+    extra = raw.groupby(list(by))[ecols].mean().reset_index().rename(columns={"abs_pressure_xy": "P_xy_abs"})
+    if "psi6" not in extra:
+        extra["psi6"] = float("nan")
     extra = extra.rename(columns={"temperature": "T_target"})
     t = t.merge(extra, on=[c if c != "temperature" else "T_target" for c in by])
     t = _theory(t)
@@ -115,7 +123,8 @@ def analyze(raw: pd.DataFrame, by=("temperature", "phi")) -> pd.DataFrame:
     cols = lead + ["bridge", "n_steps", "T_sim", "T_sim_err", "T_sum", "P_sim", "P_sim_err", "K_sim", "K_sim_err", "P_literal", "P_perdof", "P_dry",
                    "K_literal", "dev_literal_sigma", "dev_perdof_sigma", "Z_dry_md", "R_sim", "R_sim_err", "R_literal",
                    "R_perdof", "largest_cluster_fraction", "n_clusters",
-                   "phi_local_std", "phi_local_std_dry", "runs", "events", "run_wall_s"]
+                   "phi_local_std", "phi_local_std_dry", "P_xy_abs", "psi6", "age", "window", "K_net", "stationary",
+                   "runs", "events", "run_wall_s"]
     return t[cols]
 
 

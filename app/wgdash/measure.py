@@ -127,7 +127,8 @@ class Measurement:
                "K_drift_sigma": num("K_drift_sigma"), "T_x_drift_sigma": num("T_x_drift_sigma"),
                "P_drift_sigma": num("P_drift_sigma"), "stationary": stationarity_word(st["stationary"]),
                "wall_s": round(wall, 2), "status": "done"}
-        out["P_dry"] = float(wg.pressure_dry(out["phi"], out["T_sum"] if self.convention == "per-dof" else out["T_x"]))
+        out["P_dry"] = float(wg.pressure_dry(out["phi"], wg.reading(self.convention).theory_temperature(
+            out["T_x"], out["T_sum"])))
         return out
 
 
@@ -139,8 +140,8 @@ def stationarity_word(verdict) -> str:
 def plot_row(m, convention):
     """A measurement as a plotted point under ``convention`` (the theory's T: T_x for
     'literal', T_sum for 'per-dof'); None for a missing value."""
-    per = convention == "per-dof"
-    T, Te = (m["T_sum"], m["T_sum_err"]) if per else (m["T_x"], m["T_x_err"])
+    rd = wg.reading(convention)
+    T, Te = rd.theory_temperature(m["T_x"], m["T_sum"]), rd.theory_temperature(m["T_x_err"], m["T_sum_err"])
     pdry = float(wg.pressure_dry(m["phi"], T))
     fin = lambda v: v if v is not None and math.isfinite(v) else 0.0  # noqa: E731
     return {"phi": m["phi"], "P": m["P"], "P_err": fin(m["P_err"]), "T": T, "T_err": fin(Te), "K": m["K"],

@@ -83,7 +83,7 @@ class StickyRange:
         return True
 
 
-def add(f, method, x, y, legend_label=None, **kw):
+def add(f, method, x, y, legend_label=None, legend_kw=None, **kw):
     """``f.<method>(x, y, **kw)`` with its legend entry drawn by a proxy renderer.
 
     A BokehJS legend re-renders its items (DOM) whenever anything its renderers reference
@@ -93,7 +93,8 @@ def add(f, method, x, y, legend_label=None, **kw):
     clicking the entry still hides the curve."""
     r = getattr(f, method)(x, y, **kw)
     if legend_label is not None:
-        style = {k: v for k, v in kw.items() if k not in ("source", "level")}
+        # ``legend_kw`` replaces styles the proxy cannot take from a field of the real source
+        style = {**{k: v for k, v in kw.items() if k not in ("source", "level")}, **(legend_kw or {})}
         # one NaN point: nothing is drawn in the frame, but the legend has a row to style its icon
         proxy = getattr(f, method)([math.nan], [math.nan], legend_label=legend_label, **style)
         link_visible(proxy, r, f"{f.name}:{legend_label}")

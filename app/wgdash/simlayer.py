@@ -16,7 +16,7 @@ from .plots import add, src
 
 MD_COLOR = "#e6550d"
 MEAS_COLOR = "#17becf"
-HOVER_MD = [("N", "@N"), ("n_steps", "@n_steps"), ("thermostat rate", "@rate"), ("seeds", "@seeds"),
+HOVER_MD = [("model", "constant force"), ("N", "@N"), ("n_steps", "@n_steps"), ("thermostat rate", "@rate"), ("seeds", "@seeds"),
             ("events", "@events"), ("age", "@age"), ("stationary", "@stationarity")]
 COLS = ("x", "y", "x_lo", "x_hi", "y_lo", "y_hi", "T", "N", "n_steps", "rate", "seeds", "events", "method", "age",
         "stationarity", "fill")
@@ -66,7 +66,7 @@ def _points(f, source, color, marker, legend, size=8, fill="fill"):
     f.segment("x", "y_lo", "x", "y_hi", source=source, line_color=color, line_width=1.5)
     f.segment("x_lo", "y", "x_hi", "y", source=source, line_color=color, line_width=1.5)
     pts = add(f, "scatter", "x", "y", source=source, marker=marker, size=size, fill_color=fill, line_color=color,
-              line_width=2, legend_label=legend)
+              line_width=2, legend_label=legend, legend_kw={"fill_color": color})
     return [r for r in f.renderers if r not in before], pts
 
 
@@ -79,15 +79,15 @@ class SimLayer:
         self.renderers = {}     # source name -> its renderers (bars, points, legend proxy)
         self._keys = {}
         F = self.figs
-        # the legend says what a hollow point is (each point's own verdict and age are in its hover)
-        spec = [("md_iso", "isotherms", "circle", "MD isotherm (constant force; hollow: not shown stationary)",
+        # the legend says what a filled point is (each point's own verdict and age are in its hover)
+        spec = [("md_iso", "isotherms", "circle", "MD constant force (filled: stationary)",
                  [("φ", "@x{0.000}"),
                  ("P", "@y{0.000e}"), ("T", "@T{0.0000}")]),
                 ("md_binodal", "phase", "diamond", "MD coexistence (constant force)", [("φ", "@x{0.000}"),
                  ("T", "@y{0.0000}")]),
                 ("md_cp", "phase", "star", "MD critical-point estimate", [("φ_c", "@x{0.000}"), ("T_c", "@y{0.0000}"),
                                                                        ("method", "@method")]),
-                ("md_ks", "ks_T", "circle", "MD K (constant force; hollow: not shown stationary)", [("T", "@x{0.000}"), ("K", "@y{0.000}")]),
+                ("md_ks", "ks_T", "circle", "MD K, constant force (filled: stationary)", [("T", "@x{0.000}"), ("K", "@y{0.000}")]),
                 ("md_ratio", "ratio", "circle", "MD P/P_dry (constant force)", [("T", "@x{0.000}"),
                  ("P/P_dry", "@y{0.000}")])]
         for name, fig, marker, legend, tips in spec:
@@ -101,7 +101,7 @@ class SimLayer:
                 self.iso_note = Title(text="", name="md_iso_note", text_font_size="9pt", text_color=MD_COLOR)
                 F[fig].add_layout(self.iso_note, "above")
         for name, fig in (("meas_iso", "isotherms"), ("meas_ks", "ks_T"), ("meas_ratio", "ratio")):
-            rs, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured in this session (hollow: ageing)",
+            rs, pts = _points(F[fig], S[name], MEAS_COLOR, "square", "measured here (filled: stationary)",
                               size=9)
             self.renderers[name] = rs
             F[fig].add_tools(HoverTool(renderers=[pts], tooltips=[("x", "@x{0.000}"), ("y", "@y{0.000}"),
