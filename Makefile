@@ -12,16 +12,38 @@ PORT   ?= 5006
 ADDRESS ?= 127.0.0.1
 ORIGIN  ?= localhost:$(PORT),127.0.0.1:$(PORT)
 comma  := ,
+PIP_VERSION := 26.3.1
 
-.PHONY: setup chromium serve check test reproduce bench validate clean
+.PHONY: setup lock test-latest chromium serve check test reproduce bench validate clean
 
-$(STAMP): pyproject.toml
+# Everything is installed at the versions of requirements.lock (pip constraints; pyproject.toml
+# keeps the ranges), so a new Panel or Bokeh release changes nothing until `make lock` takes it.
+$(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,dev]'
+	$(BIN)/pip install --quiet 'pip==$(PIP_VERSION)'
+	$(BIN)/pip install --quiet -c requirements.lock -e '.[test,dev]'
 	touch $(STAMP)
 
 setup: $(STAMP)
+
+# Refresh the lock: resolve pyproject.toml's ranges anew in a scratch venv, write
+# requirements.lock from it, reinstall .venv from the new lock and run every test against it.
+lock:
+	rm -rf .venv-lock && $(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/pip install --quiet 'pip==$(PIP_VERSION)'
+	.venv-lock/bin/pip install --quiet -e '.[test,dev]'
+	{ sed -n '1,3p' requirements.lock; .venv-lock/bin/pip freeze --exclude-editable; } > requirements.lock.new
+	mv requirements.lock.new requirements.lock && rm -rf .venv-lock
+	$(MAKE) test
+
+# The browser tests against the newest Panel and Bokeh releases (not part of .ci/run): an
+# upgrade is a decision, taken with `make lock` once this passes.
+test-latest: chromium
+	rm -rf .venv-latest && $(PYTHON) -m venv .venv-latest
+	.venv-latest/bin/pip install --quiet -c requirements.lock -e '.[test,dev]'
+	.venv-latest/bin/pip install --quiet --upgrade panel bokeh
+	.venv-latest/bin/pip list 2>/dev/null | grep -iE '^(panel|bokeh) '
+	.venv-latest/bin/python -m pytest -q -m ui -p no:cacheprovider
 
 # Debian's chromium for the Playwright UI tests (Playwright cannot download its own browser here).
 chromium:
@@ -66,4 +88,4 @@ validate: $(STAMP)
 	$(BIN)/python -m validation.plots
 
 clean:
-	rm -rf $(VENV) .pytest_cache build dist *.egg-info
+	rm -rf $(VENV) .venv-lock .venv-latest .pytest_cache build dist *.egg-info

@@ -184,7 +184,8 @@ def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
     per = reading.simulation_verdict("per-dof", tmp_path)
     times = 2 * 0.2 / wg.critical_point(0.07, "per-dof").T_c
     assert f"P 2-41 × the dry pressure where the MD's is at most 0.31 of it" in per and f"{times:.1f} × this" in per
-    assert "while the MD coexists up to T_x = 0.200-0.210" in reading.simulation_verdict("literal", tmp_path)
+    assert "while the MD coexists up to T_x = 0.200-0.210 (slabs not yet shown stationary)" in \
+        reading.simulation_verdict("literal", tmp_path)
     empty = tmp_path / "none"
     empty.mkdir()
     assert not any(ch.isdigit() for ch in reading.simulation_verdict("per-dof", empty).replace("T_c", ""))

@@ -29,8 +29,10 @@ def simulation_verdict(convention, folder=None):
         loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
                 else f"it has no loop at s_crit = {STUDY_S_CRIT:g}")
         return ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
-                f"but its P is too high where the MD's turns negative, and {loop}"
-                + (f", while the MD coexists up to T_x = {coexist}" if coexist else "") + " (docs/validation.md).")
+                f"but its P is too high where the MD's turns negative (dense states still ageing at the ages "
+                f"measured), and {loop}"
+                + (f", while the MD coexists up to T_x = {coexist} (slabs not yet shown stationary)" if coexist
+                   else "") + " (docs/validation.md).")
     pr, mx = f.get("perdof_ratio"), f.get("md_ratio_max")
     ratio = (f"P {pr[0]:.0f}-{pr[1]:.0f} × the dry pressure" if pr else "P far above the dry pressure")
     ratio += f" where the MD's is at most {mx:.2f} of it" if mx is not None else ""
