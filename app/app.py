@@ -5,6 +5,7 @@ periodic callback; the only things shared are the read-only theory cache and the
 session and simulation counters of ``wgdash.capacity`` (beyond their caps a new session
 gets a "busy, try again" page).
 """
+import functools
 import os
 import sys
 
@@ -34,6 +35,8 @@ if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":
     lazy_serializer_references()  # a message's model references made on demand (wgdash/_compat.py)
 if os.environ.get("WGDASH_LAZY_PATCH_REFS", "1") != "0":
     lazy_patch_references()  # an incoming patch's models looked up in the document's own table (same)
+capacity.quiet_refusals()         # one log line per kind of refused message (wgdash/capacity.py)
+capacity.cap_websocket_messages()  # incoming websocket messages capped (capacity.MAX_MESSAGE_BYTES)
 theory.warm_up()
 prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
 _slot = capacity.admit_session()
@@ -61,6 +64,12 @@ else:
     else:
         with _freeze():
             _app.servable(title="wetgran dashboard")
+    # every widget value a websocket message brings is checked on the server against the
+    # widget's own bounds and options (wgdash/capacity.py); the live panel's widgets exist
+    # once its onload callback (registered by create_app, so run before this one) built it
+    # (a partial: Bokeh clears this script's globals after it ran)
+    capacity.guard_widgets(_app.sidebar, _app.main)
+    pn.state.onload(functools.partial(capacity.guard_widgets, _app.sidebar, _app.main))
     # the server's own stylesheet URLs also for a session built when its websocket connected
     # (its page's session already discarded as unused), which no page handler rewrites:
     # wgdash/_compat.py

@@ -232,6 +232,8 @@ class Dashboard:
 
     def _keep_in_domain(self, event):
         w = event.obj
+        if w.value is not event.new and not w.value == event.new:
+            return   # already set back to its last good value (capacity.guard_widgets: a forged value)
         if w is self.conv_w:
             conv = reading.convention_or_default(event.new)
             if conv != event.new:
