@@ -11,6 +11,9 @@ PORT   ?= 5006
 # (ORIGIN: comma-separated host[:port] list, as the browser's address bar shows it).
 ADDRESS ?= 127.0.0.1
 ORIGIN  ?= localhost:$(PORT),127.0.0.1:$(PORT)
+# incoming websocket messages above this are refused (the app's largest honest message is a
+# few kB; docs/app.md, "Forged messages")
+MAX_MESSAGE_BYTES ?= 1048576
 comma  := ,
 PIP_VERSION := 26.3.1
 
@@ -51,6 +54,7 @@ chromium:
 
 serve: $(STAMP)
 	$(BIN)/panel serve app/app.py --address $(ADDRESS) --port $(PORT) --num-procs 1 \
+	  --websocket-max-message-size $(MAX_MESSAGE_BYTES) \
 	  $(foreach o,$(subst $(comma), ,$(ORIGIN)),--allow-websocket-origin='$(o)')
 
 reproduce: $(STAMP)

@@ -36,7 +36,6 @@ if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":
 if os.environ.get("WGDASH_LAZY_PATCH_REFS", "1") != "0":
     lazy_patch_references()  # an incoming patch's models looked up in the document's own table (same)
 capacity.quiet_refusals()         # one log line per kind of refused message (wgdash/capacity.py)
-capacity.cap_websocket_messages()  # incoming websocket messages capped (capacity.MAX_MESSAGE_BYTES)
 theory.warm_up()
 prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
 _slot = capacity.admit_session()

@@ -351,6 +351,9 @@ def test_forged_patch_to_an_unknown_model_is_refused(server, forged):
 
 
 def test_forged_message_of_megabytes_is_refused(server, forged):
+    argv = _serve_argv(server.port)
+    cap = int(argv[argv.index("--websocket-max-message-size") + 1])   # what make serve passes
+    assert cap == capacity.MAX_MESSAGE_BYTES
     assert BIG_BYTES > capacity.MAX_MESSAGE_BYTES
     rss0 = server.rss_kb()
     for _ in range(3):

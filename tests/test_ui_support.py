@@ -197,7 +197,8 @@ def wait_true(page, fn, timeout=20.0, poll=0.1, what=None):
 def write_synthetic_results(folder):
     """Small constant-force result tables in ``folder`` (for WGDASH_RESULTS), shaped like the
     ones validation/ writes, with one square-well row and one unlabelled row that must be
-    left out.  The values are made up; tests compare what is shown with these rows."""
+    left out.  The values are made up; tests compare what is shown with these rows.  The
+    tables that only the Validation tab reads (studies 0-3) are copied from the shipped ones."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "s5_isotherms.csv").write_text(
@@ -217,6 +218,11 @@ def write_synthetic_results(folder):
         "psi6_dense,n,aspect,seeds,bridge,n_steps,events\n"
         "0.10,0.001,0.20,0.10,0.01,0.82,0.01,0.01,0.001,0.6,4096,3,4,constant-force,8,80000000\n"
         "0.12,0.001,0.24,0.18,0.02,0.78,0.02,0.02,0.001,0.5,4096,3,4,constant-force,8,80000000\n")
+    # the tables only the Validation tab reads are the shipped ones (the main views never read them)
+    shipped = Path(__file__).resolve().parents[1] / "validation" / "results"
+    for name in ("s0_staircase.csv", "s1_dry_eos.csv", "s2_contact_slope.csv", "s3_sticky.csv"):
+        if (shipped / name).exists():
+            (folder / name).write_bytes((shipped / name).read_bytes())
     (folder / "critical_point_md.json").write_text(
         '{"s_crit": 0.07, "bridge": "constant-force", "n_steps": 8, "reached": true, "methods": '
         '[{"method": "rectilinear diameter", "T_c": 0.13, "T_c_err": 0.005, "phi_c": 0.5, "phi_c_err": 0.03}]}')

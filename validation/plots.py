@@ -104,12 +104,17 @@ def k_vs_t(t, out):
     a.semilogx(T, wg.state(0.75, 2 * T, 0.07, "literal").K, "C1:", lw=1,
                label="theory K if bonds felt T_sum = 2T (excluded)")
     a.axhline(float(wg.k_sites(0.75, 0.07)), color="0.5", ls=":", label="K_sites(0.75, 0.07)")
-    a.errorbar(t["T_sim"], t["K_sim"], t["K_sim_err"], xerr=t["T_sim_err"], fmt="o", color="C3", capsize=2,
-               label=f"MD (N=512, thermostat rate 1, 2 seeds; {_model(t)})")
+    steady = t["stationary"].astype(str).eq("yes") if "stationary" in t else np.zeros(len(t), bool)
+    age = f"age {t['age'].max():.0f}" if "age" in t else "age unknown"
+    for sel, face, what in ((steady, "C3", "stationary"), (~steady, "white", "still ageing")):
+        if sel.any():
+            a.errorbar(t["T_sim"][sel], t["K_sim"][sel], t["K_sim_err"][sel], xerr=t["T_sim_err"][sel], fmt="o",
+                       color="C3", mfc=face, capsize=2,
+                       label=f"MD, {what} (N=512, rate 1, 2 seeds, {age}; {_model(t)})")
     a.set_xlabel("T = m<v_x^2> [E_cb]")
     a.set_ylabel("K (bridges per particle)")
     a.set_title("Study 4: K(T) at phi = 0.75, s_crit = 0.07")
-    a.legend(fontsize=8)
+    a.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)

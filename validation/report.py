@@ -94,8 +94,8 @@ def sections(root=None) -> dict:
             ("K, ages 15-45", lambda r: f"{r.K_15_45:.3f}"), ("K, last 10 %", lambda r: f"{r.K_last:.3f}"),
             ("dK/d ln t, last decade", lambda r: _pm(r.dK_dlnt, r.dK_dlnt_err)),
             ("T_x, ages 15-45", lambda r: f"{r.T_x_15_45:.4f}"), ("T_x, last 10 %", lambda r: f"{r.T_x_last:.4f}"),
-            ("P steady window", lambda r: _pm(r.P_steady, r.P_steady_err)),
-            ("P_xy steady window", lambda r: _pm(r.P_xy_steady, r.P_xy_steady_err)),
+            ("P, ages 15-45", lambda r: f"{r.P_15_45:.3f}"), ("P, last 10 %", lambda r: f"{r.P_last:.3f}"),
+            ("P_xy, last 10 %", lambda r: f"{r.P_xy_last:+.3f}"),
             ("psi6 at the end", lambda r: f"{r.psi6_last:.2f}")]))
     t = rd("s1_dry_eos")
     if t is not None:

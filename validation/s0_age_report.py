@@ -10,8 +10,9 @@ For each run the 10-unit blocks from age 10 on are analysed with :mod:`wetgran.s
   has a slope against ln t over the last decade of ages beyond that many errors;
 * otherwise it **ages**, and its law is the slope of K against ln t over the last decade of
   ages [age/10, age] (``dK_dlnt`` with its error, correlated residuals accounted for);
-* ``K_15_45`` and ``T_x_15_45`` are the means over ages 15-45, the window of the isotherm
-  tables, for comparison with them; ``K_last`` and ``T_x_last`` the last 10 % of the run.
+* ``K_15_45``, ``T_x_15_45``, ``P_15_45`` are the means over ages 15-45, the window of the
+  isotherm tables, for comparison with them; ``K_last``, ``T_x_last``, ``P_last``, ``P_xy_last``
+  the means over the last 10 % of the run.
 
     python -m validation.s0_age_report          # writes results/s0_age.csv and docs/img/val-age.png
 """
@@ -55,6 +56,8 @@ def analyze_run(b: pd.DataFrame) -> dict:
     out["K_15_45"], out["T_x_15_45"] = _window_mean(b, 15, 45, "K"), _window_mean(b, 15, 45, "T_x")
     out["K_last"] = _window_mean(b, 0.9 * age, age, "K")
     out["T_x_last"] = _window_mean(b, 0.9 * age, age, "T_x")
+    out["P_15_45"], out["P_last"] = _window_mean(b, 15, 45, "P"), _window_mean(b, 0.9 * age, age, "P")
+    out["P_xy_last"] = _window_mean(b, 0.9 * age, age, "P_xy")
     out["psi6_last"] = float(b["psi6_end"].iloc[-1])
     out["lcf_last"] = float(b["lcf_end"].iloc[-1])
     if len(late) < 6:

@@ -169,12 +169,14 @@ class Branch:
 def size_points(size="full"):
     if size == "tiny":
         return [_pt(64, 0.8, 0.7, 0, rate=5.0, tm=1.0)]
-    return [_pt(2048, p, t, s, rate=5.0) for p in (0.75, 0.8) for t in (0.7, 0.85) for s in (0, 1)]
+    return ([_pt(2048, p, t, s, rate=5.0) for p in (0.75, 0.8) for t in (0.7, 0.85) for s in (0, 1)]
+            + [_pt(8192, p, 0.7, s, rate=5.0) for p in (0.75, 0.8) for s in (0, 1)])
 
 
 class Size:
     """The end of the falling branch (study 5h, N = 512) at N = 2048: targets 0.7 (falling at
-    N = 512) and 0.85 (rising there), phi 0.75 and 0.80, two seeds, rate 5."""
+    N = 512) and 0.85 (rising there), phi 0.75 and 0.80, two seeds, rate 5; and at N = 8192 at
+    target 0.7 (same phi and seeds)."""
 
     NAME = "s5_size"
     TASK = "md"

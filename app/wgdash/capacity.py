@@ -9,7 +9,7 @@ from one place.  Each cap can be set with an environment variable when serving.
 
 A forged websocket message (one no browser page of the app sends) is refused here too:
 ``guard_widgets`` sets a widget value outside the widget's own bounds or options back to
-its last good value, ``cap_websocket_messages`` caps the size of an incoming message,
+its last good value, the server's ``--websocket-max-message-size`` (the Makefile's MAX_MESSAGE_BYTES) caps the size of an incoming message,
 ``SIMULATIONS`` limits how often one session may start a simulation, and ``refuse`` logs
 the first refusal of each kind (one stderr line) and counts the rest.
 """
@@ -51,9 +51,10 @@ MAX_MEASUREMENTS = 50
 #: simulation starts (play or "measure this state") per session within START_WINDOW_S seconds
 MAX_STARTS = 6
 START_WINDOW_S = 30.0
-#: the largest incoming websocket message [bytes] (WGDASH_MAX_MESSAGE_BYTES); the browser's
-#: largest is a slider change or a frame acknowledgement, well under 1 kB
-MAX_MESSAGE_BYTES = _env_int("WGDASH_MAX_MESSAGE_BYTES", 1 << 20, lo=64 << 10, hi=20 << 20)
+#: the largest incoming websocket message [bytes] that ``make serve`` lets through (its
+#: MAX_MESSAGE_BYTES, passed as --websocket-max-message-size); the browser's largest is a
+#: slider change or a frame acknowledgement, well under 1 kB
+MAX_MESSAGE_BYTES = 1 << 20
 
 #: refusals of forged requests by kind, in this server process (``refuse``)
 REFUSED = collections.Counter()
@@ -275,32 +276,6 @@ def guard_widgets(*objs):
             w._wg_guarded = True
             n += 1
     return n
-
-
-_CAPPED = []
-
-
-def cap_websocket_messages(max_bytes=None):
-    """Cap the size of an incoming websocket message of this server process at ``max_bytes``
-    (default MAX_MESSAGE_BYTES): what Bokeh's ``--websocket-max-message-size`` sets (its
-    default 20 MB); a bigger message closes its connection (code 1009) before it is read.
-    Tornado reads the value from the application's settings for each new connection.  Called
-    once per session (idempotent; the first session of the process sets it); returns whether
-    the cap is set."""
-    if _CAPPED:
-        return True
-    import gc
-
-    try:
-        from bokeh.server.tornado import BokehTornado
-    except ImportError:  # pragma: no cover - no Bokeh server
-        return False
-    apps = [o for o in gc.get_objects() if isinstance(o, BokehTornado)]
-    for app in apps:
-        app.settings["websocket_max_message_size"] = int(max_bytes or MAX_MESSAGE_BYTES)
-    if apps:
-        _CAPPED.append(True)
-    return bool(apps)
 
 
 #: Bokeh's and Panel's log lines about a refused websocket message, and the kind each is

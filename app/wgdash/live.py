@@ -330,7 +330,9 @@ class LivePanel:
 
     def _on_ack(self, attr, old, new):
         try:
-            self.acked = int(new["n"][0])
+            # an acknowledgement never counts frames that were not sent (a forged one cannot
+            # switch the backpressure off)
+            self.acked = max(0, min(int(new["n"][0]), self.sent))
         except (KeyError, IndexError, TypeError, ValueError):
             pass
 
