@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wetgran.sweep.results import replace_atomically
 from wetgran.tolerances import MD_N_STEPS
 
 HERE = Path(__file__).resolve().parent
@@ -124,14 +125,12 @@ def read_blocks(path: Path | None = None) -> list[dict]:
 
 
 def _write_all(rows, path: Path):
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as fh:
-        w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    def write(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
+            w.writeheader()
+            w.writerows(rows)
+    replace_atomically(str(path), write)
 
 
 def _append(rows, path: Path):

@@ -44,7 +44,7 @@ STUDIES = [
      "seeds; the figure also shows 5b)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
     ("5b. The falling branch at N = 1024 (constant force, n_steps = 16, thermostat rate 5, two seeds)", "s5_branch.csv",
      None, _S5_RATE5),
-    ("5s. The falling branch's end at N = 2048 (constant force, n_steps = 16, thermostat rate 5, two seeds)",
+    ("5s. The falling branch at N = 2048 and 8192 (constant force, n_steps = 16, thermostat rate 5, two seeds)",
      "s5_size.csv", None, [("n", "N", None)] + _S5_RATE5),
     ("6. Coexistence by slab runs at s_crit = 0.07 (constant force, n_steps = 16, N = 1024, rate 1)",
      "coexistence.csv", "val-phase-diagram.png",

@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 
 from ..domain import in_interval
 from . import budget
-from .results import ParquetResultWriter, is_parquet, read_csv_rows
+from .results import ParquetResultWriter, is_parquet, read_csv_rows, replace_atomically
 from .results import load_results as _load_results
 from .tasks import MD_DEFAULTS, RUN_DEFAULTS, TASKS, model_params
 
@@ -303,22 +303,13 @@ class ResultWriter:
         return {r["key"] for r in self.rows if r.get("status") == "ok"}
 
     def _rewrite(self):
-        tmp = self.path + ".tmp"
-        try:
+        def write(tmp):
             with open(tmp, "w", newline="") as fh:
                 w = csv.writer(fh, lineterminator="\n")
                 w.writerow(self.header)
                 for r in self.rows:
                     w.writerow([r.get(k, "") for k in self.header])
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path)   # the old file stays whole until this rename
-        except BaseException:
-            try:
-                os.remove(tmp)
-            except OSError:
-                pass
-            raise
+        replace_atomically(self.path, write)   # the old file stays whole until the rename
 
     def _append(self, srow: dict) -> None:
         buf = io.StringIO()

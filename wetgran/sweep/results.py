@@ -34,6 +34,24 @@ REWRITE_ALL_ROWS: int = 2000
 REWRITE_INTERVAL: float = 5.0
 
 
+def replace_atomically(path: str, write) -> None:
+    """Write a new version of ``path`` with ``write(tmp_path)`` into ``path + ".tmp"``, fsync it
+    and rename it over ``path``: the old file stays whole until the rename, and a failed write
+    leaves no temporary file behind."""
+    tmp = path + ".tmp"
+    try:
+        write(tmp)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
+        raise
+
+
 def is_parquet(path) -> bool:
     return str(path).lower().endswith(".parquet")
 
@@ -145,18 +163,7 @@ class ParquetResultWriter:
         import pyarrow as pa
         import pyarrow.parquet as pq
         cols = {k: _column([r.get(k) for r in self.rows]) for k in self.header}
-        tmp = self.path + ".tmp"
-        try:
-            pq.write_table(pa.table(cols), tmp)
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, self.path)   # the old table stays whole until this rename
-        except BaseException:
-            try:
-                os.remove(tmp)
-            except OSError:
-                pass
-            raise
+        replace_atomically(self.path, lambda tmp: pq.write_table(pa.table(cols), tmp))
         self._last = time.monotonic()
         self._dirty = False
 
