@@ -198,7 +198,7 @@ def write_synthetic_results(folder):
     """Small constant-force result tables in ``folder`` (for WGDASH_RESULTS), shaped like the
     ones validation/ writes, with one square-well row and one unlabelled row that must be
     left out.  The values are made up; tests compare what is shown with these rows.  The
-    tables that only the Validation tab reads (studies 0-3) are copied from the shipped ones."""
+    tables that only the Validation tab reads (studies 0a-3) are copied from the shipped ones."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "s5_isotherms.csv").write_text(
@@ -220,7 +220,7 @@ def write_synthetic_results(folder):
         "0.12,0.001,0.24,0.18,0.02,0.78,0.02,0.02,0.001,0.5,4096,3,4,constant-force,8,80000000\n")
     # the tables only the Validation tab reads are the shipped ones (the main views never read them)
     shipped = Path(__file__).resolve().parents[1] / "validation" / "results"
-    for name in ("s0_staircase.csv", "s1_dry_eos.csv", "s2_contact_slope.csv", "s3_sticky.csv"):
+    for name in ("s0_age.csv", "s0_staircase.csv", "s1_dry_eos.csv", "s2_contact_slope.csv", "s3_sticky.csv"):
         if (shipped / name).exists():
             (folder / name).write_bytes((shipped / name).read_bytes())
     (folder / "critical_point_md.json").write_text(

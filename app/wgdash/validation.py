@@ -21,6 +21,13 @@ _S5_RATE5 = [("T_target", "T target", None), ("phi", "φ", None), ("T_sim", "T M
 
 #: (title, csv file, figure or None, [(column, header, error column or None)]) of each study.
 STUDIES = [
+    ("0a. Run-length chart: K, T_x, P and |Ψ6| against the age of a run (constant force, n_steps = 16, N = 512, "
+     "thermostat rate 1; start auto = lattice-born, random = amorphous; 'ageing' = no steady value at the age "
+     "reached)", "s0_age.csv", "val-age.png",
+     [("phi", "φ", None), ("T_target", "T target", None), ("init", "start", None), ("seed", "seed", None),
+      ("age", "age reached", None), ("verdict", "verdict", None), ("K_15_45", "K, ages 15–45", None),
+      ("K_last", "K, last 10 %", None), ("dK_dlnt", "dK/d ln t", "dK_dlnt_err"), ("P_last", "P, last 10 %", None),
+      ("psi6_last", "|Ψ6| at the end", None)]),
     ("0. Which staircase is the paper's constant-force bridge (K, P, T against n_steps)", "s0_staircase.csv",
      "md-staircase-dense.png",
      [("phi", "φ", None), ("T_target", "T target", None), ("n_steps", "n_steps", None), ("T_sim", "T_x MD", "T_sim_err"),
