@@ -12,6 +12,7 @@ One server (the Makefile's serve line with a free port) serves the whole module.
 from __future__ import annotations
 
 import asyncio
+from concurrent.futures import ThreadPoolExecutor
 import html
 import json
 import re
@@ -115,6 +116,20 @@ class Server:
         self._log.close()
 
 
+#: one thread for every event loop of these clients: in the full suite Playwright's loop runs
+#: in the main thread, where no other loop may run
+_IO = ThreadPoolExecutor(max_workers=1, thread_name_prefix="forged-io")
+
+
+def _io(fn):
+    """``fn()`` in the clients' own thread (see _IO), its result or exception here."""
+    return _IO.submit(fn).result()
+
+
+def _run(loop, coro):
+    return _io(lambda: loop.run_until_complete(coro))
+
+
 class Raw:
     """A Bokeh websocket spoken by hand: whole messages as (header, metadata, content); the
     model changes the server sends are kept in ``changes`` ((model id, attr, new) triples)."""
@@ -124,7 +139,7 @@ class Raw:
         from tornado.httpclient import HTTPRequest
         from tornado.websocket import websocket_connect
 
-        self.loop = asyncio.new_event_loop()
+        self.loop = _io(asyncio.new_event_loop)
         req = HTTPRequest(f"ws://127.0.0.1:{port}/app/ws", headers={"Origin": origin} if origin else {},
                           connect_timeout=60, request_timeout=BUILD_S)
 
@@ -133,9 +148,9 @@ class Raw:
                                            max_message_size=64 * 2**20)
         self.n, self.changes = 0, []
         try:
-            self.ws = self.loop.run_until_complete(connect())
+            self.ws = _run(self.loop, connect())
         except BaseException:
-            self.loop.close()
+            _io(self.loop.close)
             raise
         assert self.recv(BUILD_S)[0]["msgtype"] == "ACK"
 
@@ -147,7 +162,7 @@ class Raw:
             for frag in (json.dumps(head), json.dumps(metadata or {}), json.dumps(content)):
                 await self.ws.write_message(frag)
         try:
-            self.loop.run_until_complete(asyncio.wait_for(go(), BUILD_S))
+            _run(self.loop, asyncio.wait_for(go(), BUILD_S))
         except Exception:  # noqa: BLE001 - the server closed the socket: seen by recv
             pass
         return head["msgid"]
@@ -167,7 +182,7 @@ class Raw:
                 await self.ws.read_message()
             return head, json.loads(frags[1]), json.loads(frags[2])
         try:
-            m = self.loop.run_until_complete(asyncio.wait_for(go(), timeout))
+            m = _run(self.loop, asyncio.wait_for(go(), timeout))
         except asyncio.TimeoutError:
             return "timeout"
         if m is not None and m[0]["msgtype"] == "PATCH-DOC":
@@ -214,10 +229,10 @@ class Raw:
 
     def close(self):
         try:
-            self.ws.close()
-            self.loop.run_until_complete(asyncio.sleep(0.05))
+            _io(self.ws.close)
+            _run(self.loop, asyncio.sleep(0.05))
         finally:
-            self.loop.close()
+            _io(self.loop.close)
 
 
 class Doc:
@@ -227,11 +242,13 @@ class Doc:
         import panel  # noqa: F401 - Panel's models, for the pulled document
         from bokeh.client import pull_session
 
-        session = pull_session(session_id=session_id, url=server.url)
-        try:
-            self.models = list(session.document.models)
-        finally:
-            session.close()
+        def pull():
+            session = pull_session(session_id=session_id, url=server.url)
+            try:
+                return list(session.document.models)
+            finally:
+                session.close()
+        self.models = _io(pull)
 
     def find(self, title=None, label=None, css=None, name=None):
         for m in self.models:

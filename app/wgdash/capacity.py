@@ -48,7 +48,8 @@ N_STEP = 100
 BUDGET_RANGE = (10, 120)
 #: measurements kept per session (the oldest is dropped beyond)
 MAX_MEASUREMENTS = 50
-#: simulation starts (play or "measure this state") per session within START_WINDOW_S seconds
+#: new simulations (a play that builds one, or "measure this state") per session within
+#: START_WINDOW_S seconds; resuming a paused simulation does not count
 MAX_STARTS = 6
 START_WINDOW_S = 30.0
 #: the largest incoming websocket message [bytes] that ``make serve`` lets through (its
@@ -89,8 +90,8 @@ def _session_doc():
 class Slots:
     """A counting cap: ``acquire()`` gives a token (or None when full), ``release(token)``
     gives it back; releasing a token twice, or None, does nothing.  With ``starts`` =
-    (n, seconds) one served session gets at most n tokens within any ``seconds``; its
-    further requests are refused (``rate_limited()`` then says so)."""
+    (n, seconds) one served session gets at most n counted tokens (new simulations) within
+    any ``seconds``; its further requests are refused (``rate_limited()`` then says so)."""
 
     def __init__(self, name, cap, starts=None):
         self.name, self.cap = name, int(cap)
@@ -107,8 +108,10 @@ class Slots:
         doc = _session_doc()
         return bool(doc is not None and self._limited.get(doc))
 
-    def acquire(self):
-        doc = _session_doc() if self.starts else None
+    def acquire(self, counts=True):
+        """A token, or None.  ``counts``: the request starts a new simulation and so counts
+        against the session's start rate (resuming a paused one does not)."""
+        doc = _session_doc() if (self.starts and counts) else None
         with self._lock:
             if doc is not None:
                 n, window = self.starts

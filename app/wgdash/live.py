@@ -396,7 +396,8 @@ class LivePanel:
 
     def _on_play(self, event):
         if event.new and self.slot is None:
-            self.slot = capacity.SIMULATIONS.acquire()
+            # only a play that builds a new simulation counts against the session's start rate
+            self.slot = capacity.SIMULATIONS.acquire(counts=self._dirty or self.sim is None)
             if self.slot is None:            # every simulation slot of the server is taken
                 self.play.value = False      # (runs this watcher again with new=False)
                 self.busy_note = capacity.busy_simulation_text()
