@@ -43,13 +43,6 @@ MD_DEFAULTS = dict(n=256, phi=0.5, temperature=1.0, s_crit=0.07, seed=0, dry=Fal
 RUN_DEFAULTS = dict(events=200_000, blocks=10, equilibrate=50_000)
 
 
-def _block_stats(values, weights):
-    """(time-weighted mean, honest error SEM x sqrt(g)) of block means (:mod:`wetgran.stats`)."""
-    mean, _ = stats.mean_sem(values, weights)
-    v = np.asarray(values, float)
-    return mean, stats.honest_error(v[np.isfinite(v)])
-
-
 _ENGINE_HASH = None
 
 
@@ -174,10 +167,15 @@ def md_run(params: dict) -> dict:
     series = rec.series()
     t_meas = time.perf_counter() - t1
     whole = sim.observables()
-    w = np.diff(np.r_[series["t_start"][:1], series["t_end"]])
+    summary = rec.summary()
+
+    def err(k):
+        """The honest error of observable k's block means (the summary's; K of a dry run: 0)."""
+        key = f"{k}_honest_err"
+        return summary[key] if key in summary else stats.honest_error(series[k])
     out = {}
     for k, name in (("T_x", "temperature"), ("P", "pressure"), ("K", "bridges_per_particle")):
-        out[name], out[name + "_err"] = whole[name], _block_stats(series[k], w)[1]
+        out[name], out[name + "_err"] = whole[name], err(k)
     out["temperature_sum"], out["temperature_sum_err"] = 2 * out["temperature"], 2 * out["temperature_err"]
     out["compressibility"] = whole["compressibility"]
     out["compressibility_err"] = out["compressibility"] * out["pressure_err"] / abs(out["pressure"]) \
@@ -189,14 +187,16 @@ def md_run(params: dict) -> dict:
         out[k] = last[k]
     pt = np.asarray(whole["pressure_tensor"])
     out["pressure_xx"], out["pressure_yy"], out["pressure_xy"] = float(pt[0, 0]), float(pt[1, 1]), float(pt[0, 1])
-    out["pressure_xy_err"] = _block_stats(series["P_xy"], w)[1]
-    out.update(rec.summary())
+    out["pressure_xy_err"] = err("P_xy")
+    out.update(summary)
     out["box_x"], out["box_y"] = last["box"]
     out["phi_actual"] = last["phi"]
     out["init_method"] = getattr(sim, "init_method", "")
     if not p["dry"]:
         out.update(_cluster_stats(sim))
-        out["largest_cluster_fraction_mean"], out["largest_cluster_fraction_err"] = _block_stats(series["lcf"], w)
+        w = np.diff(np.r_[series["t_start"][:1], series["t_end"]])
+        out["largest_cluster_fraction_mean"] = stats.mean_sem(series["lcf"], w)[0]
+        out["largest_cluster_fraction_err"] = err("lcf")
         from wetgran.md.hexatic import global_psi6
         out["psi6"] = global_psi6(sim)
     out["phi_local_std"] = local_density_spread(sim)
