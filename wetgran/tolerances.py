@@ -43,6 +43,12 @@ LIVE_N_STEPS: int = 4
 #: candidates per prediction; chosen from the chart in docs/performance-md.md.
 MD_CELL_MARGIN_DRY: float = 0.0
 MD_CELL_MARGIN_WET: float = 0.0
+#: Storage in spatial order during long runs (wetgran.md.order): states of at least
+#: MD_RESORT_MIN_N discs are renumbered in Morton order of their cells every MD_RESORT_EVENTS
+#: events per disc of a call (and restored to the user's order at its end).  Exact either way
+#: (a performance knob); chosen from the chart in docs/performance-md.md.
+MD_RESORT_MIN_N: int = 2048
+MD_RESORT_EVENTS: float = 20.0
 #: Gauss-Legendre nodes per sub-interval of the equal-area integral int P dv of the
 #: Maxwell construction (:func:`wetgran.phase.binodal`); P(phi) is analytic on the tie line,
 #: 64 nodes integrate it to ~1e-13 relative (checked against scipy.quad in tests/test_binodal.py).

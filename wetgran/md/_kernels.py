@@ -748,14 +748,20 @@ def run_kernel(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, n
     ph = np.zeros(PH_HDR)
     return run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb, ecount,
                          heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar, acc, cnt,
-                         max_events, t_end, ph)
+                         max_events, t_end, ph, np.empty(0, dtype=np.int64))
 
 
 @jit
 def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb, ecount,
                   heap, hpos, etime, etype, epart, estamp, rng, fpar, ipar, acc, cnt,
-                  max_events, t_end, ph):
+                  max_events, t_end, ph, uinv):
     """Process events until ``max_events`` have been done or the next one is after ``t_end``.
+
+    ``uinv`` (int64, length N or 0): the storage index of each user disc while the discs are
+    stored in another order (:func:`permute_state`); length 0 means storage order is user
+    order.  The two places where the index order itself enters (the thermostat's choice of a
+    disc and the order of the kinetic sums) go through it, so a renumbered state runs the
+    user's trajectory bit for bit.
 
     With ``ph[PH_ON] = 1`` the exact time-integrated near-contact pair histogram is
     accumulated in ``ph`` (every pair's free flight between two events of either particle,
@@ -787,10 +793,12 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
     for p in range(nh):
         hkey[p] = etime[heap[p]]
 
+    nu = uinv.shape[0]
     kxx = 0.0
     kyy = 0.0
     kxy = 0.0
-    for i in range(n):
+    for k in range(n):
+        i = k if nu == 0 else uinv[k]
         m = mass[i]
         kxx += m * vel[i, 0] * vel[i, 0]
         kyy += m * vel[i, 1] * vel[i, 1]
@@ -845,6 +853,8 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
             i = int((1.0 - u) * n)
             if i >= n:
                 i = n - 1
+            if nu != 0:
+                i = uinv[i]
             dti = t - tloc[i]
             pos[i, 0] += vel[i, 0] * dti
             pos[i, 1] += vel[i, 1] * dti
@@ -1049,6 +1059,61 @@ def run_kernel_ph(pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep
         etime[h] -= tf
     fpar[F_LAM] += gam * tf
     return nev
+
+
+# ================================================================ storage order
+@jit
+def _gather_rows(a, perm, tmp):
+    for k in range(perm.shape[0]):
+        tmp[k] = a[perm[k]]
+    for k in range(perm.shape[0]):
+        a[k] = tmp[k]
+
+
+@jit
+def permute_state(perm, pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb,
+                  ecount, heap, hpos, etime, etype, epart, estamp, ipar):
+    """Renumber the discs in place: new index ``k`` holds the disc stored at ``perm[k]``.
+
+    Every per-disc array is gathered, bond partners and pair-event partners are renamed,
+    the cell lists are relinked from ``cell`` (kept: with a hysteresis margin a disc's cell
+    is not a function of its position) in ascending index within each cell, and the heap is
+    rebuilt from the event times (slot N, the thermostat, keeps its event).  Nothing
+    physical changes; only simultaneous events may be taken in another order.
+    """
+    n = ipar[I_N]
+    inv = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        inv[perm[k]] = k
+    t2 = np.empty((n, 2))
+    _gather_rows(pos, perm, t2)
+    _gather_rows(vel, perm, t2)
+    t1 = np.empty(n)
+    _gather_rows(tloc, perm, t1)
+    _gather_rows(diam, perm, t1)
+    _gather_rows(mass, perm, t1)
+    _gather_rows(etime[:n], perm, t1)
+    ti = np.empty(n, dtype=np.int64)
+    _gather_rows(cell, perm, ti)
+    _gather_rows(nb, perm, ti)
+    _gather_rows(ecount, perm, ti)
+    _gather_rows(etype[:n], perm, ti)
+    _gather_rows(epart[:n], perm, ti)
+    _gather_rows(estamp[:n], perm, ti)
+    tb = np.empty(bpart.shape, dtype=np.int64)
+    _gather_rows(bpart, perm, tb)
+    _gather_rows(bstep, perm, tb)
+    for k in range(n):
+        for m in range(nb[k]):
+            bpart[k, m] = inv[bpart[k, m]]
+        e = etype[k]
+        if (e == EV_CORE or e == EV_IN or e == EV_OUT) and epart[k] >= 0:
+            epart[k] = inv[epart[k]]
+    for c in range(head.shape[0]):
+        head[c] = -1
+    for k in range(n - 1, -1, -1):
+        cell_insert(k, cell[k], cell, head, nxt, prv)
+    heap_build(heap, hpos, etime)
 
 
 # ================================================================ initial states

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from . import _kernels as K
+from .order import morton_key
 from .state import _new_state, _seed_rng_state
 
 #: Random insertion directly up to this packing fraction; above, insertion at this
@@ -99,11 +100,7 @@ def morton_order(pos, Lx, Ly, width):
     """Permutation sorting particles along a Z-order curve of cells ``width`` wide."""
     cx = np.clip((np.mod(pos[:, 0], Lx) / width).astype(np.int64), 0, 2**15 - 1)
     cy = np.clip((np.mod(pos[:, 1], Ly) / width).astype(np.int64), 0, 2**15 - 1)
-    key = np.zeros(len(pos), dtype=np.int64)
-    for b in range(15):
-        key |= ((cx >> b) & 1) << (2 * b)
-        key |= ((cy >> b) & 1) << (2 * b + 1)
-    return np.argsort(key, kind="stable")
+    return np.argsort(morton_key(cx, cy), kind="stable")
 
 
 def maxwell(gen, mass, T):

@@ -12,6 +12,7 @@ from dataclasses import fields
 import numpy as np
 
 from . import _kernels as K
+from . import order as _order
 from . import pairhist as _pairhist
 from .bridge_model import bridge_of, resolve_bridge
 from .clusters import component_labels
@@ -308,9 +309,13 @@ class Simulation:
     # ------------------------------------------------------------------ pair histogram
     def _kernel(self, max_ev, t_end):
         ph = getattr(self, "_ph", None)
+        if _order.should_sort(self._st, max_ev, t_end):
+            nev, _ = _order.run_in_spatial_order(
+                self._st, np.zeros(K.PH_HDR) if ph is None else ph, max_ev, t_end)
+            return nev
         if ph is None:
             return K.run_kernel(*self._st.args(), max_ev, t_end)
-        return K.run_kernel_ph(*self._st.args(), max_ev, t_end, ph)
+        return K.run_kernel_ph(*self._st.args(), max_ev, t_end, ph, np.empty(0, dtype=np.int64))
 
     def start_pair_histogram(self, s_max: float = 0.3, bins: int = 60) -> None:
         """Accumulate the exact time-averaged near-contact pair histogram in the event loop
