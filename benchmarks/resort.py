@@ -7,8 +7,10 @@ Each workload (``bench_md.WORKLOADS``: dry phi 0.5 T 0.5, constant force phi 0.7
 warmed by 30 events per disc, and its discs renumbered by a random permutation: the user order of a
 state that has diffused for long (a run of thousands of time units).  Every window then runs
 ``max(2e6, 40 N)`` events from that state with the renumbering interval ``every`` events per disc
-(0: the event loop straight on the user order, as below ``MD_RESORT_MIN_N``), the variants in
-alternating windows so that the machine's load affects all alike.  Printed: physical events (all
+(0: the event loop straight on the user order, as below ``MD_RESORT_MIN_N``), in one call or, with
+``--call E``, in calls of E events per disc (each renumbering and restoring, as ``Simulation.run``
+does: the charge of short calls), the variants in alternating windows so that the machine's load
+affects all alike.  Printed: physical events (all
 but cell crossings) per CPU second, median over windows, and the median of the per-round ratios
 to ``every = 0``; ``--fresh`` adds the un-shuffled (Morton-ordered) state without renumbering.
 """
@@ -39,34 +41,44 @@ def state(n, model, seed=1, shuffle=True):
     return sim
 
 
-def window(sim, events, every):
+def window(sim, events, every, call=None):
+    """One window of ``events`` events: in one call, or in calls of ``call`` events per disc
+    (each renumbering and restoring when ``every`` > 0, as ``Simulation.run`` does)."""
     st = sim._st
+    n = sim.n
+    per_call = events if call is None else max(1, int(call * n))
     c = st.cnt.copy()
     c0 = time.process_time()
-    if every == 0:
-        K.run_kernel(*st.args(), events, np.inf)
-    else:
-        order.run_in_spatial_order(st, np.zeros(K.PH_HDR), events, np.inf, every=every)
+    done = 0
+    while done < events:
+        m = min(per_call, events - done)
+        if every == 0:
+            K.run_kernel(*st.args(), m, np.inf)
+        else:
+            order.run_in_spatial_order(st, np.zeros(K.PH_HDR), m, np.inf, every=every)
+        done += m
     cpu = time.process_time() - c0
     d = st.cnt - c
     return (d[K.C_EVENTS] - d[K.C_CELL]) / cpu, d[K.C_CELL] / max(d[K.C_EVENTS], 1)
 
 
-def measure(n, model, everies, windows, fresh=False):
+def measure(n, model, everies, windows, fresh=False, call=None):
     shuffled = state(n, model)
-    variants = {f"every {e:g}": (Simulation.from_state(shuffled.state()), e) for e in everies}
-    if fresh:
-        variants["fresh, no renumbering"] = (state(n, model, shuffle=False), 0)
+    variants = [(f"every {e:g}", e) for e in everies]
     events = max(2_000_000, 40 * n)
-    rates = {k: [] for k in variants}
+    rates = {k: [] for k, _ in variants}
+    fresh_sim = state(n, model, shuffle=False) if fresh else None
+    if fresh:
+        rates["fresh, no renumbering"] = []
     for _ in range(windows):
-        for k, (sim, e) in variants.items():
+        for k, e in variants:
             # every window starts from the same decayed order: a new copy of the shuffled state
-            if k.startswith("every"):
-                sim = Simulation.from_state(shuffled.state())
-            rates[k].append(window(sim, events, e)[0])
+            rates[k].append(window(Simulation.from_state(shuffled.state()), events, e, call)[0])
+        if fresh:
+            rates["fresh, no renumbering"].append(window(fresh_sim, events, 0, call)[0])
     base = rates.get("every 0")
-    out = {"n": n, "model": model, "events_per_window": events, "windows": windows, "variants": {}}
+    out = {"n": n, "model": model, "events_per_window": events, "windows": windows,
+           "events_per_disc_per_call": call, "variants": {}}
     for k, r in rates.items():
         row = {"physical_per_cpu_s": statistics.median(r)}
         if base:
@@ -82,6 +94,8 @@ def main(argv=None):
     ap.add_argument("--every", default="0,5,20,80")
     ap.add_argument("--windows", type=int, default=4)
     ap.add_argument("--fresh", action="store_true")
+    ap.add_argument("--call", type=float, default=None,
+                    help="events per disc per call (default: the whole window in one call)")
     ap.add_argument("--json")
     a = ap.parse_args(argv)
     warm_up()
@@ -90,11 +104,11 @@ def main(argv=None):
     res = {"load_avg_start": os.getloadavg(), "results": []}
     for n in (int(x) for x in a.n.split(",")):
         for model in a.models.split(","):
-            r = measure(n, model, [float(x) for x in a.every.split(",")], a.windows, a.fresh)
+            r = measure(n, model, [float(x) for x in a.every.split(",")], a.windows, a.fresh, a.call)
             res["results"].append(r)
             for k, v in r["variants"].items():
                 ratio = v.get("ratio_to_every_0")
-                print(f"N {n:6d} {model:15s} {k:24s} {v['physical_per_cpu_s']:.3e}"
+                print(f"N {n:6d} {model:15s} call {a.call} {k:24s} {v['physical_per_cpu_s']:.3e}"
                       + (f"  x{ratio:.3f}" if ratio is not None else ""), flush=True)
     res["load_avg_end"] = os.getloadavg()
     print("load average start/end:", res["load_avg_start"], res["load_avg_end"])

@@ -5,8 +5,9 @@ References: a renumbering changes no arithmetic of any event (every pair is comp
 two discs' data, whatever their indices), and the kernel takes the thermostat's choice of a disc
 and its kinetic sums through the user's numbering, so the same state run in the same chunks with
 and without renumbering is the same trajectory bit for bit as long as no two events are
-simultaneous (exact ties do not occur in these random states).  The renumbering itself is a
-permutation: applying its inverse gives back every per-disc array exactly.
+simultaneous; and since the renumbering renames the heap's slots and the cell lists' links
+instead of rebuilding them, even simultaneous events keep their order.  The renumbering is a
+permutation: applying its inverse gives back every array of the state exactly.
 """
 from __future__ import annotations
 
@@ -18,12 +19,13 @@ import pytest
 from wetgran.md import Simulation
 from wetgran.md import _kernels as K
 from wetgran.md import order
-from wetgran.tolerances import MD_RESORT_EVENTS, MD_RESORT_MIN_N
+from wetgran.tolerances import MD_RESORT_CALL_MIN, MD_RESORT_EVENTS, MD_RESORT_MIN_N
 
 #: pure Python (NUMBA_DISABLE_JIT=1) runs the same tests on a small state
 N_SMALL = 60 if os.environ.get("NUMBA_DISABLE_JIT") == "1" else 400
 PER_DISC = ("pos", "vel", "tloc", "diam", "mass", "cell", "bpart", "bstep", "nb", "ecount")
 GLOBAL = ("acc", "cnt", "rng", "fpar")
+EVENTS = ("etime", "etype", "epart", "estamp", "heap", "hpos", "head", "nxt", "prv")
 
 
 def _sim(dry, n=N_SMALL, margin=None, **kw):
@@ -40,7 +42,7 @@ def _twins(sim):
     return Simulation.from_state(sim.state()), Simulation.from_state(sim.state())
 
 
-def _assert_same(a, b, fields=PER_DISC + GLOBAL):
+def _assert_same(a, b, fields=PER_DISC + GLOBAL + EVENTS):
     for f in fields:
         np.testing.assert_array_equal(getattr(a._st, f), getattr(b._st, f), err_msg=f)
 
@@ -67,8 +69,8 @@ def test_renumbered_chunks_are_the_same_trajectory(dry, margin):
 
 @pytest.mark.kernels
 def test_renumbered_chunks_keep_time_limits_and_the_pair_histogram():
-    """A run to a time limit ends at the same time; the pair histogram (summed in cell order,
-    so only round-off may differ) agrees to 1e-12 relative."""
+    """A run to a time limit ends at the same time, and the pair histogram (summed in cell-list
+    order, which the renaming keeps) is the same bit for bit."""
     a, b = _twins(_sim(False))
     for s in (a, b):
         s.start_pair_histogram(0.2, 20)
@@ -78,14 +80,15 @@ def test_renumbered_chunks_keep_time_limits_and_the_pair_histogram():
     assert sorts > 2
     assert a._st.acc[K.A_TTOT] == b._st.acc[K.A_TTOT]
     _assert_same(a, b)
-    np.testing.assert_allclose(a._ph, b._ph, rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(a._ph, b._ph)
     assert a.pair_histogram()["pair_time"].sum() > 0
 
 
 @pytest.mark.kernels
 def test_permutation_round_trip():
-    """A random renumbering and its inverse give back every per-disc array and every event
-    exactly; the cell lists hold the same discs per cell; the heap is a valid min-heap."""
+    """A random renumbering and its inverse give back every array of the state exactly (the
+    heap and the cell lists included: they are renamed, not rebuilt); renumbered, the cell
+    lists hold each cell's discs in the same order and the heap is a valid min-heap."""
     s = _sim(False)
     ref = s._st.copy()
     n = s.n
@@ -96,21 +99,29 @@ def test_permutation_round_trip():
     inv[p] = np.arange(n)
     bonded = s._st.bpart >= 0
     np.testing.assert_array_equal(s._st.bpart[bonded], inv[ref.bpart[p][bonded]])
-    order.permute(s._st, inv)
-    for f in PER_DISC + ("etime", "etype", "epart", "estamp"):
-        np.testing.assert_array_equal(getattr(s._st, f), getattr(ref, f), err_msg=f)
     st = s._st
     for c in range(st.head.shape[0]):
         members, i = [], st.head[c]
         while i >= 0:
             members.append(i)
             i = st.nxt[i]
+        assert [int(p[i]) for i in members] == _members(ref, c)
         assert sorted(members) == sorted(np.flatnonzero(st.cell == c).tolist())
-        assert members == sorted(members)          # relinked in ascending index
     keys = st.etime[st.heap]
     for q in range(1, n + 1):
         assert keys[(q - 1) // 2] <= keys[q]
     assert all(st.hpos[st.heap[q]] == q for q in range(n + 1))
+    order.permute(s._st, inv)
+    for f in PER_DISC + ("etime", "etype", "epart", "estamp", "heap", "hpos", "head", "nxt", "prv"):
+        np.testing.assert_array_equal(getattr(s._st, f), getattr(ref, f), err_msg=f)
+
+
+def _members(st, c):
+    out, i = [], st.head[c]
+    while i >= 0:
+        out.append(int(i))
+        i = st.nxt[i]
+    return out
 
 
 @pytest.mark.kernels
@@ -135,7 +146,7 @@ def test_should_sort_thresholds():
     s = _sim(True, n=N_SMALL)
     assert not order.should_sort(s._st, 10**9, np.inf)               # N below MD_RESORT_MIN_N
     assert order.should_sort(s._st, 10**9, np.inf, min_n=100)
-    short = int(MD_RESORT_EVENTS * s.n) - 1
+    short = int(MD_RESORT_CALL_MIN * s.n) - 1
     assert not order.should_sort(s._st, short, np.inf, min_n=100)
     rate = s._st.cnt[K.C_TOTAL] / s._st.acc[K.A_TTOT]                 # events per time unit so far
     assert not order.should_sort(s._st, 10**12, 0.5 * short / rate, min_n=100)

@@ -29,18 +29,13 @@ formations, ruptures, events, collisions, max_overlap [d], wall_s.
 from __future__ import annotations
 
 import argparse
-import csv
-import math
-import os
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
-import numpy as np
-
-from wetgran.sweep.results import replace_atomically
 from wetgran.tolerances import MD_N_STEPS
+
+from . import campaign as campaign_
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -113,107 +108,28 @@ def advance(r: dict, ckpt: str | None, target: float, out_ckpt: str) -> list[dic
     return rows
 
 
-# ------------------------------------------------------------------ the campaign's files
+# ------------------------------------------------------------------ the campaign
+def _pace(r: dict) -> float:
+    return PACE[r["seed"]]
+
+
+def _spec() -> campaign_.Campaign:
+    # built at call time from the module's names (the tests shrink them)
+    return campaign_.Campaign("s0_age", runs, advance, FIELDS, BLOCKS_CSV, CHECKPOINTS, CHUNK, _pace)
+
+
 def read_blocks(path: Path | None = None) -> list[dict]:
     """The block rows; a torn last line (a write cut short) is dropped."""
-    path = Path(path) if path is not None else BLOCKS_CSV
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    return [r for r in rows if r.get("wall_s") not in (None, "")]
+    return campaign_.read_rows(Path(path) if path is not None else BLOCKS_CSV)
 
 
-def _write_all(rows, path: Path):
-    def write(tmp):
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
-            w.writeheader()
-            w.writerows(rows)
-    replace_atomically(str(path), write)
-
-
-def _append(rows, path: Path):
-    new = not path.exists()
-    with open(path, "a", newline="") as fh:
-        w = csv.DictWriter(fh, FIELDS, lineterminator="\n")
-        if new:
-            w.writeheader()
-        w.writerows(rows)
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
-def ages(path: Path | None = None, ckdir: Path | None = None, repair: bool = True) -> dict[str, float]:
-    """Age [time units] of every run's checkpoint; with ``repair``, block rows beyond it (a chunk
-    whose rows were written but whose checkpoint was not) and a torn last line are removed, so
-    rows and checkpoints agree (only while no campaign runs: the campaign calls it at its start)."""
-    path = Path(path) if path is not None else BLOCKS_CSV
-    ckdir = Path(ckdir) if ckdir is not None else CHECKPOINTS
-    out = {}
-    for r in runs():
-        ck = ckdir / f"{r['run']}.npz"
-        out[r["run"]] = _ck_time(ck) if ck.exists() else 0.0
-    if not repair:
-        return out
-    rows = read_blocks(path)
-    # rows of runs this study does not list (a narrower study over the same file) are kept
-    keep = [b for b in rows if b["run"] not in out or float(b["t_end"]) <= out[b["run"]] + 1e-6]
-    if len(keep) != len(rows) or (rows and path.exists() and _torn(path)):
-        _write_all(keep, path)
-    return out
-
-
-def _ck_time(ck: Path) -> float:
-    from wetgran.md import Simulation
-    return float(Simulation.load(ck).time)
-
-
-def _torn(path: Path) -> bool:
-    with open(path, "rb") as fh:
-        fh.seek(max(0, path.stat().st_size - 1))
-        return fh.read(1) != b"\n"
-
-
-def _next(age: dict, until: float, busy: set):
-    best, key = None, math.inf
-    for r in runs():
-        a = age[r["run"]]
-        if r["run"] in busy or a >= until - 1e-9:
-            continue
-        k = a * PACE[r["seed"]]
-        if k < key:
-            best, key = r, k
-    return best
+def ages(repair: bool = True) -> dict[str, float]:
+    """Age [time units] of every run's checkpoint (see :func:`validation.campaign.ages`)."""
+    return campaign_.ages(_spec(), repair)
 
 
 def campaign(workers: int = 2, until: float = AGE_MAX, hours: float | None = None) -> None:
-    CHECKPOINTS.mkdir(parents=True, exist_ok=True)
-    BLOCKS_CSV.parent.mkdir(parents=True, exist_ok=True)
-    age = ages()
-    t_stop = time.time() + hours * 3600 if hours else math.inf
-    busy: dict = {}
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        while True:
-            while len(busy) < workers and time.time() < t_stop:
-                r = _next(age, until, {v["run"] for v in busy.values()})
-                if r is None:
-                    break
-                ck = CHECKPOINTS / f"{r['run']}.npz"
-                target = min(until, (math.floor(age[r["run"]] / CHUNK + 1e-9) + 1) * CHUNK)
-                tmp = str(CHECKPOINTS / f"{r['run']}.next.npz")
-                fut = ex.submit(advance, r, str(ck) if ck.exists() else None, target, tmp)
-                busy[fut] = dict(r, target=target, tmp=tmp, ck=ck)
-            if not busy:
-                return
-            done, _ = wait(list(busy), return_when=FIRST_COMPLETED)
-            for fut in done:
-                job = busy.pop(fut)
-                rows = fut.result()
-                _append(rows, BLOCKS_CSV)
-                os.replace(job["tmp"], job["ck"])
-                age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
-                print(f"s0_age: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
+    campaign_.run(_spec(), workers, until, hours)
 
 
 def main(argv=None) -> int:

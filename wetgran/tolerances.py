@@ -43,11 +43,13 @@ LIVE_N_STEPS: int = 4
 #: candidates per prediction; chosen from the chart in docs/performance-md.md.
 MD_CELL_MARGIN_DRY: float = 0.0
 MD_CELL_MARGIN_WET: float = 0.0
-#: Storage in spatial order during long runs (wetgran.md.order): states of at least
-#: MD_RESORT_MIN_N discs are renumbered in Morton order of their cells every MD_RESORT_EVENTS
-#: events per disc of a call (and restored to the user's order at its end).  Exact either way
-#: (a performance knob); chosen from the chart in docs/performance-md.md.
+#: Storage in spatial order during runs (wetgran.md.order): a call of the event loop on a state
+#: of at least MD_RESORT_MIN_N discs that will take at least MD_RESORT_CALL_MIN events per disc
+#: renumbers the discs in Morton order of their cells, again every MD_RESORT_EVENTS events per
+#: disc, and restores the user's order at its end.  Exact either way (a performance knob);
+#: chosen from the chart in docs/performance-md.md.
 MD_RESORT_MIN_N: int = 2048
+MD_RESORT_CALL_MIN: float = 2.0
 MD_RESORT_EVENTS: float = 20.0
 #: Gauss-Legendre nodes per sub-interval of the equal-area integral int P dv of the
 #: Maxwell construction (:func:`wetgran.phase.binodal`); P(phi) is analytic on the tie line,

@@ -1071,15 +1071,24 @@ def _gather_rows(a, perm, tmp):
 
 
 @jit
+def _rename_links(a, perm, inv, tmp):
+    """Gather a per-disc array of disc indices (-1: none) and rename its entries."""
+    for k in range(perm.shape[0]):
+        v = a[perm[k]]
+        tmp[k] = inv[v] if v >= 0 else v
+    for k in range(perm.shape[0]):
+        a[k] = tmp[k]
+
+
+@jit
 def permute_state(perm, pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart, bstep, nb,
                   ecount, heap, hpos, etime, etype, epart, estamp, ipar):
     """Renumber the discs in place: new index ``k`` holds the disc stored at ``perm[k]``.
 
-    Every per-disc array is gathered, bond partners and pair-event partners are renamed,
-    the cell lists are relinked from ``cell`` (kept: with a hysteresis margin a disc's cell
-    is not a function of its position) in ascending index within each cell, and the heap is
-    rebuilt from the event times (slot N, the thermostat, keeps its event).  Nothing
-    physical changes; only simultaneous events may be taken in another order.
+    Every per-disc array is gathered and every stored disc index renamed: bond partners,
+    pair-event partners, the cell lists' links and heads, the heap's slots.  The heap keeps
+    its shape and each cell list its order, so the renumbered state takes every event in the
+    same order and every sum in the same order: nothing but the storage changes.  O(N).
     """
     n = ipar[I_N]
     inv = np.empty(n, dtype=np.int64)
@@ -1098,8 +1107,10 @@ def permute_state(perm, pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart,
     _gather_rows(nb, perm, ti)
     _gather_rows(ecount, perm, ti)
     _gather_rows(etype[:n], perm, ti)
-    _gather_rows(epart[:n], perm, ti)
     _gather_rows(estamp[:n], perm, ti)
+    _gather_rows(epart[:n], perm, ti)
+    _rename_links(nxt, perm, inv, ti)
+    _rename_links(prv, perm, inv, ti)
     tb = np.empty(bpart.shape, dtype=np.int64)
     _gather_rows(bpart, perm, tb)
     _gather_rows(bstep, perm, tb)
@@ -1110,10 +1121,13 @@ def permute_state(perm, pos, vel, tloc, diam, mass, cell, head, nxt, prv, bpart,
         if (e == EV_CORE or e == EV_IN or e == EV_OUT) and epart[k] >= 0:
             epart[k] = inv[epart[k]]
     for c in range(head.shape[0]):
-        head[c] = -1
-    for k in range(n - 1, -1, -1):
-        cell_insert(k, cell[k], cell, head, nxt, prv)
-    heap_build(heap, hpos, etime)
+        if head[c] >= 0:
+            head[c] = inv[head[c]]
+    for q in range(n + 1):                 # slot n (the thermostat) keeps its name
+        if heap[q] < n:
+            heap[q] = inv[heap[q]]
+    for q in range(n + 1):
+        hpos[heap[q]] = q
 
 
 # ================================================================ initial states

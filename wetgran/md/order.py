@@ -4,9 +4,11 @@ The discs' data are stored in the user's order between calls.  A long call of th
 (:func:`run_in_spatial_order`) renumbers the discs along a Z-order (Morton) curve of their cells
 (:func:`wetgran.md._kernels.permute_state`), runs in chunks of
 :data:`wetgran.tolerances.MD_RESORT_EVENTS` events per disc, renumbers again between chunks as
-the discs diffuse, and restores the user's order at the end.  The kernel takes the thermostat's
-choice of a disc and its kinetic sums through the user's numbering (``uinv``), so the trajectory
-is the user's bit for bit; only simultaneous events may be taken in another order.
+the discs diffuse, and restores the user's order at the end.  The renumbering renames the heap's
+slots and the cell lists' links (both keep their shape), and the kernel takes the thermostat's
+choice of a disc and its kinetic sums through the user's numbering (``uinv``), so the run is the
+one on the user's order bit for bit, with the same chunks.  (Chunks themselves move round-off:
+every kernel call ends by synchronising the discs, as two calls of ``run`` do.)
 
 Why: once the state outgrows the L2 cache (N of a few thousand), every prediction waits on the
 memory of the discs in its cell stencil; contiguous neighbours share cache lines and pages
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..tolerances import MD_RESORT_EVENTS, MD_RESORT_MIN_N
+from ..tolerances import MD_RESORT_CALL_MIN, MD_RESORT_EVENTS, MD_RESORT_MIN_N
 from . import _kernels as K
 
 
@@ -60,12 +62,14 @@ def _expected_events(st, max_ev: int, t_end: float) -> float:
 
 
 def should_sort(st, max_ev: int, t_end: float, *, min_n: int = MD_RESORT_MIN_N,
-                every: float = MD_RESORT_EVENTS) -> bool:
-    """Whether a call is long enough and the state large enough for the spatial order."""
+                call_min: float = MD_RESORT_CALL_MIN) -> bool:
+    """Whether a call is long enough (at least ``call_min`` events per disc expected) and the
+    state large enough (at least ``min_n`` discs; 0 switches the spatial order off) for the
+    spatial order to pay for its renumbering (about 1 us per disc and call)."""
     n = int(st.ipar[K.I_N])
-    if min_n <= 0 or n < min_n or every <= 0:
+    if min_n <= 0 or n < min_n:
         return False
-    return _expected_events(st, max_ev, t_end) >= _chunk_events(n, every)
+    return _expected_events(st, max_ev, t_end) >= call_min * n
 
 
 def run_in_spatial_order(st, ph, max_ev: int, t_end: float, *, every: float = MD_RESORT_EVENTS,

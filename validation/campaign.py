@@ -1,0 +1,145 @@
+"""Resumable campaigns of long runs: each run advanced chunk by chunk from engine checkpoints.
+
+A :class:`Campaign` names its runs (dicts with a unique ``run``), a worker function
+``advance(r, ckpt, target, out_ckpt) -> rows`` that takes run ``r`` from its checkpoint (or from
+creation, ``ckpt=None``) to age ``target`` [time units], saves the end state to ``out_ckpt`` and
+returns the rows it measured, the CSV those rows are appended to, and the checkpoint folder.
+:func:`run` keeps ``workers`` processes busy on the run that is youngest in units of its pace;
+a finished chunk's rows are appended (flushed, fsync'd) before its checkpoint replaces the old
+one, and :func:`ages` removes rows beyond a run's checkpoint (a chunk whose rows were written but
+whose checkpoint was not), so a stopped campaign leaves every run at a known age and resumes
+bit for bit (:meth:`wetgran.md.Simulation.save` restarts bitwise).
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from wetgran.sweep.results import replace_atomically
+
+
+def _unit_pace(r: dict) -> float:
+    return 1.0
+
+
+@dataclass(frozen=True)
+class Campaign:
+    name: str
+    runs: Callable[[], list]
+    advance: Callable            # top-level (picklable): (r, ckpt | None, target, out_ckpt) -> rows
+    fields: tuple
+    rows_csv: Path
+    checkpoints: Path
+    chunk: float                 # [time units]
+    pace: Callable = _unit_pace  # run r is advanced when its age x pace(r) is the smallest
+
+
+def read_rows(path: Path, last: str = "wall_s") -> list[dict]:
+    """The rows of a campaign CSV; a torn last line (a write cut short: its ``last`` column
+    empty) is dropped."""
+    path = Path(path)
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [r for r in rows if r.get(last) not in (None, "")]
+
+
+def write_all(rows, path: Path, fields) -> None:
+    def write(tmp):
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fields, lineterminator="\n")
+            w.writeheader()
+            w.writerows(rows)
+    replace_atomically(str(path), write)
+
+
+def append(rows, path: Path, fields) -> None:
+    new = not path.exists()
+    with open(path, "a", newline="") as fh:
+        w = csv.DictWriter(fh, fields, lineterminator="\n")
+        if new:
+            w.writeheader()
+        w.writerows(rows)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def checkpoint_age(ck: Path) -> float:
+    from wetgran.md import Simulation
+    return float(Simulation.load(ck).time)
+
+
+def _torn(path: Path) -> bool:
+    with open(path, "rb") as fh:
+        fh.seek(max(0, path.stat().st_size - 1))
+        return fh.read(1) != b"\n"
+
+
+def ages(c: Campaign, repair: bool = True) -> dict[str, float]:
+    """Age [time units] of every run's checkpoint; with ``repair``, rows beyond it and a torn
+    last line are removed, so rows and checkpoints agree (only while no campaign runs: the
+    campaign calls it at its start).  Rows of runs the campaign does not list are kept."""
+    out = {}
+    for r in c.runs():
+        ck = Path(c.checkpoints) / f"{r['run']}.npz"
+        out[r["run"]] = checkpoint_age(ck) if ck.exists() else 0.0
+    if not repair:
+        return out
+    path = Path(c.rows_csv)
+    rows = read_rows(path)
+    keep = [b for b in rows if b["run"] not in out or float(b["t_end"]) <= out[b["run"]] + 1e-6]
+    if len(keep) != len(rows) or (rows and path.exists() and _torn(path)):
+        write_all(keep, path, c.fields)
+    return out
+
+
+def next_run(c: Campaign, age: dict, until: float, busy: set):
+    best, key = None, math.inf
+    for r in c.runs():
+        a = age[r["run"]]
+        if r["run"] in busy or a >= until - 1e-9:
+            continue
+        k = a * c.pace(r)
+        if k < key:
+            best, key = r, k
+    return best
+
+
+def run(c: Campaign, workers: int, until: float, hours: float | None = None) -> None:
+    """Advance every run to age ``until`` [time units], chunk by chunk; stop submitting chunks
+    after ``hours`` of wall time."""
+    ckdir = Path(c.checkpoints)
+    ckdir.mkdir(parents=True, exist_ok=True)
+    Path(c.rows_csv).parent.mkdir(parents=True, exist_ok=True)
+    age = ages(c)
+    t_stop = time.time() + hours * 3600 if hours else math.inf
+    busy: dict = {}
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        while True:
+            while len(busy) < workers and time.time() < t_stop:
+                r = next_run(c, age, until, {v["run"] for v in busy.values()})
+                if r is None:
+                    break
+                ck = ckdir / f"{r['run']}.npz"
+                target = min(until, (math.floor(age[r["run"]] / c.chunk + 1e-9) + 1) * c.chunk)
+                tmp = str(ckdir / f"{r['run']}.next.npz")
+                fut = ex.submit(c.advance, r, str(ck) if ck.exists() else None, target, tmp)
+                busy[fut] = dict(r, target=target, tmp=tmp, ck=ck)
+            if not busy:
+                return
+            done, _ = wait(list(busy), return_when=FIRST_COMPLETED)
+            for fut in done:
+                job = busy.pop(fut)
+                rows = fut.result()
+                append(rows, Path(c.rows_csv), c.fields)
+                os.replace(job["tmp"], job["ck"])
+                age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
+                print(f"{c.name}: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
