@@ -13,7 +13,7 @@ import csv
 import numpy as np
 import pytest
 
-from validation import s6_slabs
+from validation import s6_slabs, s6_slabs_report
 
 
 @pytest.fixture
@@ -41,6 +41,9 @@ def test_resumed_slab_campaign_gives_the_rows_of_one_straight_run(tiny):
     want = [{k: str(v) for k, v in w.items() if k != "wall_s"} for w in straight]
     assert [g["t_end"] for g in got] == ["1.0", "2.0"]
     assert got == want
+    t = s6_slabs_report.table(s6_slabs.CHUNKS_CSV)
+    assert sorted(t["run"]) == sorted(x["run"] for x in s6_slabs.runs())
+    assert (t["age"] == 2.0).all() and (t["chunks"] == 1).all()     # the second half of age 2
 
 
 def test_the_two_starts(tiny):
@@ -49,6 +52,7 @@ def test_the_two_starts(tiny):
         Lx, Ly = sim.box
         assert Lx / Ly == pytest.approx(s6_slabs.ASPECT)
         assert sim.phi == pytest.approx(s6_slabs.PHI_MEAN, rel=1e-9)
+        assert s6_slabs_report.box_length(sim.n, s6_slabs.PHI_MEAN) == pytest.approx(Lx, rel=1e-12)
     x = np.mod(slab._st.pos[:, 0], slab.box[0])
     area = np.pi * slab._st.diam ** 2 / 4
     mid = np.abs(x - slab.box[0] / 2) < slab.box[0] / 8

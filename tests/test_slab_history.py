@@ -1,0 +1,61 @@
+"""The verdict of a slab run from its chunk history (wetgran.md.slab_history.SlabHistory).
+
+References: synthetic histories with known answers.  Independent chunk values with noise sigma
+have an honest error sigma / sqrt(n) of their mean (g = 1); a contrast of 0.4 with noise 0.01 is
+separated, a contrast of 0.004 is not; the room is exact arithmetic: (Lx - 2h) / (2 atanh(0.8) xi);
+a linear ramp of phi_dense of 10 noise widths over the window is a drift far beyond 3 sigma.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wetgran.md.slab_history import ROOM_MIN, WIDTH_10_90, SlabHistory
+
+
+def _rows(n=40, pg=0.05, pd=0.65, noise=0.01, ramp=0.0, xi=2.0, h=30.0, seed=0):
+    g = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        out.append(dict(t_start=100.0 * k, t_end=100.0 * (k + 1),
+                        phi_gas=pg + noise * g.standard_normal(),
+                        phi_dense=pd + noise * g.standard_normal() + ramp * k / (n - 1),
+                        P_xx=0.1 + 0.001 * g.standard_normal(), T_gas=0.3 + 0.002 * g.standard_normal(),
+                        T_gas_sum=0.6, T_dense=0.28, T_dense_sum=0.56, psi6_dense=0.2,
+                        dense_diffusion=0.01, K=1.5, xi=xi, half_width=h))
+    return out
+
+
+def test_a_steady_separated_slab_with_room():
+    h = SlabHistory().compute(_rows(), box_length=166.0)
+    r = h.result
+    assert r["age"] == 4000.0 and r["window_start"] == 2000.0 and r["chunks"] == 20
+    assert r["contrast"] == pytest.approx(0.6, abs=0.02)
+    assert h.separated and h.stationary
+    assert r["interface_width"] == pytest.approx(WIDTH_10_90 * 2.0)
+    assert r["gas_room"] == pytest.approx((166.0 - 60.0) / (2 * math.atanh(0.8) * 2.0))
+    assert h.room and r["slab_room"] > ROOM_MIN
+
+
+def test_no_contrast_is_one_phase_and_room_is_reported_apart():
+    r = SlabHistory().compute(_rows(pg=0.35, pd=0.354), box_length=166.0).result
+    assert not r["separated"]
+    narrow = SlabHistory().compute(_rows(xi=12.0, h=60.0), box_length=166.0)
+    assert narrow.separated and not narrow.room          # a separated slab without room stays separated
+
+
+def test_a_drifting_dense_phase_is_not_stationary():
+    h = SlabHistory().compute(_rows(ramp=0.1), box_length=166.0)
+    assert h.separated and h.stationary is False
+    assert abs(h.result["phi_dense_drift_sigma"]) > 3
+
+
+def test_reading_before_compute_and_bad_window():
+    with pytest.raises(AttributeError):
+        SlabHistory().separated
+    with pytest.raises(ValueError, match="window_from"):
+        SlabHistory(window_from=1.0)
+    with pytest.raises(ValueError, match="rows"):
+        SlabHistory().compute([], box_length=100.0)
