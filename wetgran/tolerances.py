@@ -49,7 +49,7 @@ MD_CELL_MARGIN_WET: float = 0.0
 #: disc, and restores the user's order at its end.  Exact either way (a performance knob);
 #: chosen from the chart in docs/performance-md.md.
 MD_RESORT_MIN_N: int = 2048
-MD_RESORT_CALL_MIN: float = 2.0
+MD_RESORT_CALL_MIN: float = 20.0
 MD_RESORT_EVENTS: float = 20.0
 #: Gauss-Legendre nodes per sub-interval of the equal-area integral int P dv of the
 #: Maxwell construction (:func:`wetgran.phase.binodal`); P(phi) is analytic on the tie line,

@@ -16,6 +16,8 @@ memory of the discs in its cell stencil; contiguous neighbours share cache lines
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..tolerances import MD_RESORT_CALL_MIN, MD_RESORT_EVENTS, MD_RESORT_MIN_N
@@ -33,11 +35,20 @@ def morton_key(cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
     return key
 
 
+@lru_cache(maxsize=16)
+def _cell_rank(ncx: int, ncy: int) -> np.ndarray:
+    """Rank of each cell (index cy * ncx + cx) along the Z-order curve."""
+    c = np.arange(ncx * ncy, dtype=np.int64)
+    rank = np.empty_like(c)
+    rank[np.argsort(morton_key(c % ncx, c // ncx), kind="stable")] = c
+    return rank
+
+
 def cell_order(st) -> np.ndarray:
     """The permutation that stores state ``st``'s discs in Morton order of their cells (stable
     within a cell)."""
-    ncx = int(st.ipar[K.I_NCX])
-    return np.argsort(morton_key(st.cell % ncx, st.cell // ncx), kind="stable")
+    rank = _cell_rank(int(st.ipar[K.I_NCX]), int(st.ipar[K.I_NCY]))
+    return np.argsort(rank[st.cell], kind="stable")
 
 
 def permute(st, perm: np.ndarray) -> None:
