@@ -20,21 +20,13 @@ except ImportError:  # running from a checkout without `pip install -e .`
 import panel as pn  # noqa: E402
 
 from wgdash import capacity, create_app  # noqa: E402
-from wgdash._compat import (dispatch_orphaned_writes, lazy_patch_references,  # noqa: E402
-                            lazy_serializer_references, local_stylesheets, memoize_stable_defaults,
-                            skip_session_validation)
-from wgdash import prebuild, theory  # noqa: E402
+from wgdash import prebuild, theory, workarounds  # noqa: E402
 
 pn.extension(notifications=False)
-skip_session_validation()  # the tests validate the app's document instead (wgdash/_compat.py)
-if os.environ.get("WGDASH_ORPHAN_WRITES", "1") != "0":
-    dispatch_orphaned_writes()  # patches Panel queued as its last writer finished, sent (wgdash/_compat.py)
-if os.environ.get("WGDASH_MEMO_DEFAULTS", "1") != "0":
-    memoize_stable_defaults()  # Bokeh's stable property defaults built once per class (wgdash/_compat.py)
-if os.environ.get("WGDASH_LAZY_REFS", "1") != "0":
-    lazy_serializer_references()  # a message's model references made on demand (wgdash/_compat.py)
-if os.environ.get("WGDASH_LAZY_PATCH_REFS", "1") != "0":
-    lazy_patch_references()  # an incoming patch's models looked up in the document's own table (same)
+# every workaround of a framework internal, in their tested versions and unless switched off
+# (WETGRAN_WORKAROUNDS; wgdash/workarounds.py); idempotent, so each session's run is cheap
+workarounds.install()
+workarounds.log_active()          # once per server process: which are active
 capacity.quiet_refusals()         # one log line per kind of refused message (wgdash/capacity.py)
 theory.warm_up()
 prebuild.warm_up()  # figures for the next sessions, built ahead (once; then refilled when idle: wgdash/prebuild.py)
@@ -57,12 +49,8 @@ else:
     # Adding the template's ~18 roots one by one makes Bokeh walk the session's whole model graph
     # after each (about 2 s per session); inside one freeze the walk happens once, on exit.
     _doc = pn.state.curdoc
-    _freeze = getattr(getattr(_doc, "models", None), "freeze", None)
-    if _freeze is None:   # pragma: no cover - a Bokeh without DocumentModelManager.freeze
+    with workarounds.apply("one_walk_for_roots", _doc):
         _app.servable(title="wetgran dashboard")
-    else:
-        with _freeze():
-            _app.servable(title="wetgran dashboard")
     # every widget value a websocket message brings is checked on the server against the
     # widget's own bounds and options (wgdash/capacity.py); the live panel's widgets exist
     # once its onload callback (registered by create_app, so run before this one) built it
@@ -70,9 +58,9 @@ else:
     capacity.guard_widgets(_app.sidebar, _app.main)
     pn.state.onload(functools.partial(capacity.guard_widgets, _app.sidebar, _app.main))
     # the server's own stylesheet URLs also for a session built when its websocket connected
-    # (its page's session already discarded as unused), which no page handler rewrites:
-    # wgdash/_compat.py
+    # (its page's session already discarded as unused), which no page handler rewrites
+    # (workarounds: local_stylesheets)
     try:
-        local_stylesheets(_doc)
+        workarounds.apply("local_stylesheets", _doc)
     except Exception as exc:   # pragma: no cover - Panel internals changed: a page may ask its CDN
         print(f"wgdash: could not point the stylesheets at this server: {exc!r}", file=sys.stderr, flush=True)

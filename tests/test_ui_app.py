@@ -620,7 +620,7 @@ def test_paint_shim_leaves_the_drawing_unchanged(app_url, browser):
     import io
 
     port = free_port()
-    proc, url0 = start_server(port, {"WGDASH_PAINTSHIM": "0",
+    proc, url0 = start_server(port, {"WETGRAN_WORKAROUNDS": "paint_*",
                                      "WGDASH_RESULTS": str(ARTIFACTS / "synthetic-results")})
     try:
         shots = []

@@ -1,4 +1,7 @@
-"""Small shims for Panel and Bokeh: version differences, and work they repeat per session or per message."""
+"""Small shims for Panel, Bokeh and param: version differences, and work they repeat per
+session or per message.  Each is installed, undone and checked through the registry in
+``wgdash.workarounds`` (docs/app.md, "Workarounds"); the functions here are its parts."""
+import contextlib
 import threading
 
 import panel as pn
@@ -11,32 +14,136 @@ def label(text):
     return {LABEL: text}
 
 
+#: marks an attribute that its owner did not hold itself (it was inherited, or absent)
+ABSENT = object()
+
+
 def _replace(store, *changes):
-    """Set each ``(owner, name, value)``, keeping what it replaces in ``store`` (a list) so
-    that ``_restore(store)`` can put it back; the shims below install and undo through these."""
+    """Set each ``(owner, name, value)`` (owner: a class or module), keeping what the owner
+    itself held under ``name`` (``ABSENT`` for an inherited attribute) in ``store`` (a list),
+    so that ``_restore(store)`` puts back exactly that; the shims below install and undo
+    through these."""
     for owner, name, value in changes:
-        store.append((owner, name, getattr(owner, name)))
+        store.append((owner, name, vars(owner).get(name, ABSENT)))
         setattr(owner, name, value)
 
 
 def _restore(store):
-    """Put back, last first, what ``_replace`` replaced into ``store``."""
+    """Put back, last first, what ``_replace`` replaced into ``store`` (deleting what the
+    owner had inherited)."""
     while store:
         owner, name, value = store.pop()
-        setattr(owner, name, value)
+        if value is ABSENT:
+            delattr(owner, name)
+        else:
+            setattr(owner, name, value)
 
 
 class TextHTML(pn.pane.HTML):
-    """An HTML pane whose updates send only the new text.
+    """An HTML pane whose updates send only the new text, while ``text_only_html`` is
+    installed (otherwise it is Panel's HTML pane).
 
-    Panel's HTML pane (1.9) sends its ``stylesheets`` again with every new ``object``; the
-    browser then re-lays-out the whole page (Bokeh's ``invalidate_layout`` runs up to the
+    Panel's HTML pane (1.9) inside a template sends its ``stylesheets`` and ``tags`` again
+    with the first update of its ``object`` (the design's ``theme/default.css`` added, the
+    template's area tag dropped: docs/upstream/panel-html-pane-stylesheets.md);
+    the browser then re-lays-out the whole page (Bokeh's ``invalidate_layout`` runs up to the
     root), 25-45 ms per update with the dashboard's eight figures.  A text change alone only
     replaces the pane's innerHTML.  Use it for panes whose text changes often and whose size
     is fixed (``height`` set), so the new text cannot need a new layout."""
 
-    def _update(self, ref, model):
-        model.update(text=self._get_properties(model.document)["text"])
+
+def _text_only_update(self, ref, model):
+    """``TextHTML._update`` while installed: only the model's ``text`` is set."""
+    model.update(text=self._get_properties(model.document)["text"])
+
+
+_TEXT_HTML = []
+
+
+def text_only_html():
+    """Make ``TextHTML`` send only its text on an update (idempotent; undone by
+    ``html_updates``).  Returns True."""
+    if not _TEXT_HTML:
+        _replace(_TEXT_HTML, (TextHTML, "_update", _text_only_update))
+    return True
+
+
+def html_updates():
+    """Undo ``text_only_html``: ``TextHTML`` updates as Panel's HTML pane does."""
+    _restore(_TEXT_HTML)
+
+
+_FONT = []
+
+
+def template_without_web_font():
+    """Drop the Google-fonts stylesheet that Panel's Fast design links (``Fast._resources``
+    ``"font"``) for this process: the dashboard must work offline, without console errors.
+    Idempotent; undone by ``template_with_web_font``.  Returns True, or False where the
+    design links no such font."""
+    from panel.theme.fast import Fast
+
+    if _FONT:
+        return True
+    resources = getattr(Fast, "_resources", None)
+    if not isinstance(resources, dict) or "font" not in resources:
+        return False
+    _replace(_FONT, (Fast, "_resources", {k: v for k, v in resources.items() if k != "font"}))
+    return True
+
+
+def template_with_web_font():
+    """Undo ``template_without_web_font``."""
+    _restore(_FONT)
+
+
+def update_query_unsynced(loc, new):
+    """``loc.update_query(**new)`` (``loc``: Panel's ``Location``) with Panel's
+    ``Location._syncing`` set, so that this write of the query is not read back into the
+    objects synced with the URL (``Location.sync``)."""
+    loc._syncing = True
+    try:
+        loc.update_query(**new)
+    finally:
+        loc._syncing = False
+
+
+def update_query(loc, new):
+    """``loc.update_query(**new)``: Panel's public call (the fallback of the one above)."""
+    loc.update_query(**new)
+
+
+def undebounced(widget):
+    """Send a widget's browser-side changes to its watchers at once: Panel's ``_debounce``
+    (50 ms by default: the wait for more events of one change) set to 0 ms."""
+    widget._debounce = 0
+
+
+def background(callback):
+    """Mark a Panel ``PeriodicCallback`` as a background one (``_background``): Panel opens
+    no busy event around its calls.  Returns the callback."""
+    callback._background = True
+    return callback
+
+
+def watch_first(obj, fn, names):
+    """``obj.param.watch(fn, names)`` at precedence -1, before every watcher of precedence
+    >= 0 (all that ``param.watch`` accepts), through param's ``_watch``.  Returns the watcher."""
+    return obj.param._watch(fn, names, precedence=-1)
+
+
+def watch(obj, fn, names):
+    """``obj.param.watch(fn, names, precedence=0)``: param's public call (the fallback of
+    ``watch_first``: ``fn`` then runs after the watchers of precedence 0 set before it)."""
+    return obj.param.watch(fn, names, precedence=0)
+
+
+def models_frozen(doc):
+    """``doc.models.freeze()`` (Bokeh's ``DocumentModelManager``, not in its documented API):
+    inside it, adding roots walks the model graph once, on exit; a ``nullcontext`` where the
+    document has no such manager."""
+    freeze = getattr(getattr(doc, "models", None), "freeze", None)
+    return freeze() if freeze is not None else contextlib.nullcontext()
 
 
 def local_stylesheets(doc):
@@ -83,6 +190,13 @@ def skip_session_validation(environ=None):
         return False
     settings.perform_document_validation.set_value(False)
     return True
+
+
+def validate_documents():
+    """Undo ``skip_session_validation``: Bokeh's setting is left to its own configuration."""
+    from bokeh.settings import settings
+
+    settings.perform_document_validation.unset_value()
 
 
 _STABLE_DEFAULTS = {}     # (descriptor id, class) -> the class's default, for defaults that never change

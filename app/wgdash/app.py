@@ -9,8 +9,6 @@ import panel as pn
 
 import wetgran as wg
 
-from panel.theme.fast import Fast
-
 from . import paintshim, prebuild, responsive
 from . import theory as th
 from .dashboard import Dashboard
@@ -102,10 +100,6 @@ CSS = """
 fast-card.pn-wrapper { border-radius: 0; }
 """
 
-
-# The Fast design links a Google-fonts stylesheet; the dashboard must work offline (and
-# without console errors), so drop that one external resource for this server process.
-Fast._resources = {k: v for k, v in Fast._resources.items() if k != "font"}
 
 
 def _args():

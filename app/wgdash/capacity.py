@@ -25,6 +25,8 @@ import threading
 import time
 import weakref
 
+from . import workarounds
+
 
 def _env_int(name, default, lo=1, hi=10_000):
     try:
@@ -274,8 +276,9 @@ def guard_widgets(*objs):
                             setattr(w, ev.name, good[ev.name])
 
             # precedence -1, before the app's own watchers (0) that act on the value: param's
-            # ``watch`` keeps negative precedences for its own watchers, ``_watch`` takes them
-            w.param._watch(check, names, precedence=-1)
+            # ``watch`` keeps negative precedences for its own watchers (workarounds:
+            # guard_watches_first)
+            workarounds.apply("guard_watches_first", w, check, names)
             w._wg_guarded = True
             n += 1
     return n

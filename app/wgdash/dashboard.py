@@ -13,7 +13,7 @@ import panel as pn
 
 import wetgran as wg
 
-from . import prebuild, reading
+from . import prebuild, reading, workarounds
 from . import theory as th
 from ._compat import LABEL, TextHTML, label  # noqa: F401
 from .closeup import CloseupPlot
@@ -83,11 +83,8 @@ def _query_rounded(loc, values):
             new[key] = repr(v)
     if not new:
         return
-    loc._syncing = True       # Panel's flag: do not set the synced widgets from this query change
-    try:
-        loc.update_query(**new)
-    finally:
-        loc._syncing = False
+    # not read back into the synced widgets (workarounds: query_write_unsynced)
+    workarounds.apply("query_write_unsynced", loc, new)
 
 
 class Dashboard:
@@ -154,7 +151,8 @@ class Dashboard:
         self.iso_view.param.watch(self._on_iso_view, "value")
         self._cu_T = None
         for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine, self.sim_w):
-            w._debounce = 0   # Panel waits 50 ms for more events by default; one key press is one event
+            # Panel waits 50 ms for more events by default; one key press is one event
+            workarounds.apply("undebounced_widgets", w)
         # first of all: Panel's sliders and selector take any value the URL gives them (the bounds
         # only bind the browser's handle), so a value out of the domain is clamped at once
         for w in (self.s_w, self.T_w, self.phi_w, self.conv_w):

@@ -19,7 +19,7 @@ from bokeh.plotting import figure
 import wetgran as wg
 from wetgran.tolerances import LIVE_N_STEPS
 
-from . import capacity, prebuild
+from . import capacity, prebuild, workarounds
 from ._compat import LABEL, TextHTML, label
 from .measurepanel import MeasurePanel
 from .plots import add
@@ -48,10 +48,11 @@ def frame_callback(tick):
     and removes a busy event around every call (a ``param`` update of ``state._busy_counter``
     and ``state.busy`` with their watchers), 5-9 ms of the server's CPU per frame on the
     2-core machine (docs/performance-app.md), for a busy indicator this app does
-    not show (``busy_indicator=None``).  Panel still registers it with the session, which
-    stops it when the session ends."""
+    not show (``busy_indicator=None``); while the ``background_frames`` workaround is off, a
+    plain one.  Panel still registers it with the session, which stops it when the session
+    ends."""
     cb = pn.state.add_periodic_callback(tick, period=PERIOD_MS, start=False)
-    cb._background = True      # PeriodicCallback(background=True), kept in Panel's registry
+    workarounds.apply("background_frames", cb)     # kept in Panel's registry all the same
     cb.start()
     return cb
 

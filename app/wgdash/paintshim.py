@@ -39,34 +39,49 @@ one go. Only the fifth changes what is drawn: it draws the circles of one colour
 of another, which moves the anti-aliasing of a few pixels where two discs of different
 colours touch (tests/test_ui_app.py). It is applied once per page on Bokeh's
 ``document_ready``; ``window.__wg_paintshim`` says whether it was applied ("applied", or why
-not), and it does nothing on a BokehJS without these internals. Set ``WGDASH_PAINTSHIM=0``
-to serve the app without it; in the page, ``window.__wg_position_once = false`` turns (3)
-off, ``window.__wg_lazy_index = false`` (4), ``window.__wg_batch_circles = false`` (5) and
-``window.__wg_fast_select = false`` (6) (for side-by-side measurements,
-``benchmarks/live_frame_browser.py``).
+not), and it does nothing on a BokehJS without these internals.
+
+Each part is a workaround of ``wgdash.workarounds`` (``paint_css_variables``,
+``paint_same_stylesheet``, ``paint_position_once``, ``paint_lazy_index``,
+``paint_batch_circles``, ``paint_fast_select``), gated there on the installed Bokeh's version
+(the server serves its own BokehJS); the page gets the active ones.  Switched off with the
+registry's switch (``WETGRAN_WORKAROUNDS=paint_*`` serves the app without the shim); in the
+page, ``window.__wg_position_once = false`` turns (3) off, ``window.__wg_lazy_index = false``
+(4), ``window.__wg_batch_circles = false`` (5) and ``window.__wg_fast_select = false`` (6)
+(for side-by-side measurements, ``benchmarks/live_frame_browser.py``).
 """
 from __future__ import annotations
 
-import os
+import json
 
 from bokeh.models import CustomJS
+
+from . import workarounds
+
+#: the registry's name of each part -> its key in SHIM_JS
+PARTS = {"paint_css_variables": "css", "paint_same_stylesheet": "sheet", "paint_position_once": "position",
+         "paint_lazy_index": "index", "paint_batch_circles": "circles", "paint_fast_select": "select"}
 
 SHIM_JS = """
 if (window.__wg_paintshim === undefined) {
   window.__wg_paintshim = (() => {
     try {
+      const on = new Set(__WG_PARTS__);   // the parts to apply (the registry's active ones)
       const req = window.Bokeh && window.Bokeh.require;
       if (!req) return "no Bokeh.require";
       const VP = req("core/visuals/visual").VisualProperties;
       const SS = req("core/dom").InlineStyleSheet;
-      if (!VP || !SS || !VP.prototype._get_css_value || !SS.prototype._update) return "BokehJS internals differ";
-      VP.prototype._get_css_value = function () { return ""; };
-      const update = SS.prototype._update;
-      SS.prototype._update = function (css) {
-        if (this.el.textContent !== css) update.call(this, css);
-      };
+      if ((on.has("css") && !(VP && VP.prototype._get_css_value)) ||
+          (on.has("sheet") && !(SS && SS.prototype._update))) return "BokehJS internals differ";
+      if (on.has("css")) VP.prototype._get_css_value = function () { return ""; };
+      if (on.has("sheet")) {
+        const update = SS.prototype._update;
+        SS.prototype._update = function (css) {
+          if (this.el.textContent !== css) update.call(this, css);
+        };
+      }
       const GRV = req("models/renderers/glyph_renderer").GlyphRendererView;
-      if (GRV && GRV.prototype.update_position) {
+      if (on.has("position") && GRV && GRV.prototype.update_position) {
         const position = GRV.prototype.update_position;
         GRV.prototype.update_position = function () {
           if (this.__wg_positioned && window.__wg_position_once !== false) {
@@ -82,7 +97,7 @@ if (window.__wg_paintshim === undefined) {
       }
       const GV = req("models/glyphs/glyph").GlyphView;
       const index = GV && Object.getOwnPropertyDescriptor(GV.prototype, "index");
-      if (GV && GV.prototype.index_data && index && index.get) {
+      if (on.has("index") && GV && GV.prototype.index_data && index && index.get) {
         const build = GV.prototype.index_data;
         GV.prototype.index_data = function () {
           if (window.__wg_lazy_index === false) return build.call(this);
@@ -122,7 +137,7 @@ if (window.__wg_paintshim === undefined) {
       // path: the canvas draws a path of one full arc as an oval, much faster than a path of
       // many (one path per colour cost 1.14-1.26 times as much as this at N = 2000).
       const CV = req("models/glyphs/circle").CircleView;
-      if (CV && CV.prototype._paint) {
+      if (on.has("circles") && CV && CV.prototype._paint) {
         const paint = CV.prototype._paint;
         const scalar = (v, names) => names.every((a) => v[a] != null && v[a].is_Scalar && v[a].is_Scalar());
         CV.prototype._paint = function (ctx, indices, data) {
@@ -159,7 +174,7 @@ if (window.__wg_paintshim === undefined) {
       // copies them element by element through a list of the set's indices, also when the set
       // holds every row (always, on this page): copy such a column in one go
       const BS = req("core/util/bitset").BitSet;
-      if (BS && BS.prototype.select) {
+      if (on.has("select") && BS && BS.prototype.select) {
         const select = BS.prototype.select;
         BS.prototype.select = function (array) {
           if (window.__wg_fast_select !== false && this.size <= array.length && this.count === this.size &&
@@ -177,11 +192,14 @@ if (window.__wg_paintshim === undefined) {
 """
 
 
-def enabled():
-    return os.environ.get("WGDASH_PAINTSHIM", "1") != "0"
+def shim_js(parts):
+    """SHIM_JS applying ``parts`` (registry names, see PARTS) alone."""
+    return SHIM_JS.replace("__WG_PARTS__", json.dumps(sorted(PARTS[p] for p in parts)))
 
 
-def install(doc):
-    """Run the shim in the browser when ``doc`` (a Bokeh Document) is ready."""
-    if doc is not None and enabled():
-        doc.js_on_event("document_ready", CustomJS(code=SHIM_JS))
+def install(doc, parts=None):
+    """Run the shim's ``parts`` (default: the registry's active ones) in the browser when
+    ``doc`` (a Bokeh Document) is ready; with no part, nothing is sent."""
+    parts = workarounds.browser_parts() if parts is None else list(parts)
+    if doc is not None and parts:
+        doc.js_on_event("document_ready", CustomJS(code=shim_js(parts)))
