@@ -340,6 +340,23 @@ def _events(res, sizes):
             print(f"| {n} | {model} | {r['n_steps'] if model != 'dry' else '-'} | {r['physical_per_cpu_s']:.3g} | "
                   f"{r['events_per_s']:.3g} | {100 * r['cell_fraction']:.0f}% | {r['stale_per_event']:.2f} | "
                   f"{r['events_per_time']:.3g} | {r['K']:.2f} | {r['init_s']:.1f} |", flush=True)
+    _size_ratios(res["events"], sizes)
+
+
+def _size_ratios(rows, sizes):
+    """The largest size's physical rate over N = 4096's (or the smallest's), per model, and the bookkeeping share
+    (cell crossings among all events) at each size: the large-N goals' two figures."""
+    lo, hi = (4096 if 4096 in sizes else min(sizes)), max(sizes)
+    if lo == hi:
+        return
+    by = {(r["n"], r["model"]): r for r in rows}
+    print(f"\nN = {hi} rate / N = {lo} rate (physical events per CPU second), and cell crossings among all "
+          "events:\n")
+    for model, *_ in WORKLOADS:
+        a, b = by.get((lo, model)), by.get((hi, model))
+        if a and b:
+            print(f"- {model}: {b['physical_per_cpu_s'] / a['physical_per_cpu_s']:.2f}; crossings "
+                  f"{100 * a['cell_fraction']:.1f} % at {lo}, {100 * b['cell_fraction']:.1f} % at {hi}", flush=True)
 
 
 def _profile(res, sizes):
