@@ -45,11 +45,17 @@ class BlockRecorder:
         if self.clusters:
             _, sizes = self.sim.clusters()
             lcf = float(sizes.max() / self.sim.n)
+            self._sizes = sizes
         integ = (lambda x: x * t if t > 0 else 0.0)
         self._rows.append(dict(age=self.sim.time, t=t, K=integ(o["bridges_per_particle"]),
                                T_x=integ(o["temperature"]), P=integ(o["pressure"]), P_xy=integ(pt[0][1]),
                                K_end=o["bridges_per_particle_instant"], lcf=lcf,
                                formations=o["bridge_formations"], ruptures=o["ruptures"]))
+
+    @property
+    def cluster_sizes(self):
+        """Sizes of the bridge clusters at the last :meth:`record` (None without clusters)."""
+        return getattr(self, "_sizes", None)
 
     @property
     def n_blocks(self) -> int:

@@ -103,8 +103,11 @@ def _model(sim) -> dict:
     return {"bridge_used": sim.bridge, "n_steps_used": sim.n_steps}
 
 
-def _cluster_stats(sim):
-    _, sizes = sim.clusters()
+def _cluster_stats(sim, sizes=None):
+    """Cluster statistics of the bridge network (``sizes``: the cluster sizes of the current
+    state when already known)."""
+    if sizes is None:
+        _, sizes = sim.clusters()
     return {"n_clusters": int(sizes.size), "largest_cluster_fraction": float(sizes.max() / sim.n),
             "mean_cluster_size": float(np.sum(sizes**2) / np.sum(sizes))}  # weight-averaged size
 
@@ -193,7 +196,7 @@ def md_run(params: dict) -> dict:
     out["phi_actual"] = last["phi"]
     out["init_method"] = getattr(sim, "init_method", "")
     if not p["dry"]:
-        out.update(_cluster_stats(sim))
+        out.update(_cluster_stats(sim, rec.cluster_sizes))
         w = np.diff(np.r_[series["t_start"][:1], series["t_end"]])
         out["largest_cluster_fraction_mean"] = stats.mean_sem(series["lcf"], w)[0]
         out["largest_cluster_fraction_err"] = err("lcf")
