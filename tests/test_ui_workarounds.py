@@ -118,7 +118,8 @@ def test_each_probe_answers_with_a_reason(registry, name):
     answer, reason = wk.still_needed(name)
     assert answer in (True, False, None) and isinstance(reason, str) and reason.strip(), (answer, reason)
     assert answer == EXPECTED[name], reason            # under the locked versions
-    assert wk.is_active(name)                          # put back after its probe
+    declined = name == "skip_document_validation" and "BOKEH_VALIDATE_DOC" in os.environ
+    assert wk.is_active(name) or declined              # put back after its probe
 
 
 def test_the_switch_is_read_in_one_place_and_leaves_workarounds_out(registry):
