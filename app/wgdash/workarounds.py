@@ -339,7 +339,7 @@ def active_line():
 
 
 def log_active(log=None):
-    """Log ``active_line()`` once per process (the served app's start); returns the line."""
+    """Log ``active_line()`` once per process (the served app's first page); returns the line."""
     if not _LOGGED_ACTIVE:
         _LOGGED_ACTIVE.append(active_line())
         (log or _log)(_LOGGED_ACTIVE[0])
