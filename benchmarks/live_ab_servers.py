@@ -1,7 +1,8 @@
-"""A switch of the served app, A/B in interleaved windows: two servers, one with the
-environment variable at 0 and one at 1, a live page on each, playing in turn.
+"""One registered workaround of the served app (app/wgdash/workarounds.py), A/B in interleaved
+windows: two servers, one with the workaround switched off (``WETGRAN_WORKAROUNDS=<pattern>``, "0"
+below) and one with every workaround on ("1"), a live page on each, playing in turn.
 
-    python benchmarks/live_ab_servers.py WGDASH_LAZY_PATCH_REFS 2000 [rounds]
+    python benchmarks/live_ab_servers.py lazy_patch_references 2000 [rounds]
 
 Each round plays each page for 6 s (after 1.5 s of warm-up), in alternating order, and
 prints frames/s and the server's and Chromium's CPU per frame; then the medians.  On this
@@ -23,9 +24,12 @@ var, n = sys.argv[1], int(sys.argv[2])
 rounds = int(sys.argv[3]) if len(sys.argv) > 3 else 4
 srvs = {}
 for v in ("0", "1"):
-    os.environ[var] = v
+    if v == "0":
+        os.environ["WETGRAN_WORKAROUNDS"] = var
+    else:
+        os.environ.pop("WETGRAN_WORKAROUNDS", None)
     srvs[v] = la.Server()
-os.environ.pop(var)
+os.environ.pop("WETGRAN_WORKAROUNDS", None)
 res = {"0": [], "1": []}
 try:
     with sync_playwright() as p:
