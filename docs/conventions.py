@@ -1,7 +1,7 @@
 """The convention investigation of docs/theory.md: .venv/bin/python docs/conventions.py
 
 For each reading of the temperature (wetgran.conventions.INVESTIGATED) print the critical
-point at s_crit = 0.07 (E3 and self-consistent source) and P/P_dry at low T, next to the
+point at s_crit = 0.07 (source Eq. (41) and self-consistent source) and P/P_dry at low T, next to the
 paper's T_c = 0.273(5) and 0.216(5) and its statement that the wet pressure lies below the dry one.
 """
 import numpy as np
@@ -14,7 +14,7 @@ def fmt(cp):
     return f"{cp.T_c:.4f} / {cp.phi_c:.4f}" if cp.found else "no unstable branch"
 
 
-print("| reading | bond factor | erf factor | kinetic factor | T_c / phi_c (E3) | T_c / phi_c (self-consistent) "
+print("| reading | bond factor | erf factor | kinetic factor | T_c / phi_c (source Eq. (41)) | T_c / phi_c (self-consistent) "
       "| P/P_dry at phi=0.1, T=0.1 | P/P_dry at phi=0.87, T=0.2 | max P/P_dry, T<=0.5 |")
 print("|---|---|---|---|---|---|---|---|---|")
 phi = np.linspace(0.1, 0.9, 81)[:, None]
@@ -30,4 +30,4 @@ for name, rd in INVESTIGATED.items():
     r = lambda s: float(s.pressure / (s.pressure_dry * dry_scale))
     print(f"| {name} | T/{rd.bond:g}... | {rd.erf:g} | {rd.kinetic:g} | {fmt(a)} | {fmt(b)} | {r(s1):.3f} | {r(s2):.3f} "
           f"| {float(np.max(g.pressure / (g.pressure_dry * dry_scale))):.2f} |".replace("T/1...", "1").replace("T/2...", "2"))
-print("\npaper: T_c = 0.273(5) (E3), 0.216(5) (self-consistent), wet pressure below the dry one")
+print("\npaper: T_c = 0.273(5) (source Eq. (41)), 0.216(5) (self-consistent), wet pressure below the dry one")

@@ -41,13 +41,13 @@ T, under *per-dof* the theory's T is 2 m⟨v_x²⟩; the live panel runs the MD 
 ### The plots
 
 1. isotherms P(φ) at {factors} T_c (around E_cb/4 without a critical point) with the selected T, the spinodal,
-   the critical point and the dry hard-disc and ideal-gas references (Fig. chpEqStGraphicSchleife);
+   the critical point and the dry hard-disc and ideal-gas references (Fig. 14);
 2. the phase diagram in the φ–T plane, the grey band is the dry ordering loop near φ ≈ {phi_o:.2f} excluded
    from the wet critical search;
-3. K, K_frozen and K_sites against T (Fig. chpEqStKsites B); 4. P/P_dry against T (Fig. chpEqStGraphic10a);
-5. K_sites against φ and its s_crit → 0 limit (Fig. chpEqStKsites A);
-6. T_c and φ_c against s_crit ({n_line} values from {s_lo} to {s_hi} d) with the scaling line s_crit = 4(√(φ_J/φ_c) − 1) (Fig. chpEqStKritPkt);
-7. the near-contact pair correlation g_A + g_B, the bridge range s < s_crit shaded (Fig. chpEqStgAgB).
+3. K, K_frozen and K_sites against T (Fig. 10(b)); 4. P/P_dry against T (Fig. 12);
+5. K_sites against φ and its s_crit → 0 limit (Fig. 10(a));
+6. T_c and φ_c against s_crit ({n_line} values from {s_lo} to {s_hi} d) with the scaling line s_crit = 4(√(φ_J/φ_c) − 1) (Fig. 15);
+7. the near-contact pair correlation g_A + g_B, the bridge range s < s_crit shaded (Fig. 4).
 
 The sliders cannot leave the theory's domain: φ stays above φ_min(s_crit), where K_sites reaches 6.
 The view is in the URL (`?s_crit=…&T=…&phi=…&convention=…&self_consistent=…`): copy it to share.

@@ -1,5 +1,5 @@
 """The loop, visible: isotherms close to the critical point on linear axes (the paper's
-close-up, Fig. chpEqStGraphicSchleife), with the spinodal points of each isotherm.
+close-up, Fig. 14), with the spinodal points of each isotherm.
 
 The window follows the spinodal: φ spans the dome at the lowest isotherm shown, P the
 pressures along that part of the dome, both padded.  The data are a cached function of

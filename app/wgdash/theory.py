@@ -24,7 +24,7 @@ S_STEP = 0.001
 T_STEP = 0.001
 PHI_STEP = 0.001
 S_ZERO = 1e-4                # the s_crit -> 0 limit of K_sites
-#: critical line grid (Fig. chpEqStKritPkt); s_crit in [d]
+#: critical line grid (Fig. 15); s_crit in [d]
 S_LINE = np.round(np.linspace(S_RANGE[0], S_RANGE[1], 14), 4)
 
 
