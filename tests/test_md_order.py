@@ -6,7 +6,8 @@ two discs' data, whatever their indices), and the kernel takes the thermostat's 
 and its kinetic sums through the user's numbering, so the same state run in the same chunks with
 and without renumbering is the same trajectory bit for bit as long as no two events are
 simultaneous; and since the renumbering renames the heap's slots and the cell lists' links
-instead of rebuilding them, even simultaneous events keep their order.  The renumbering is a
+instead of rebuilding them, even simultaneous events keep their order.  Only sums taken in
+storage order (the pair histogram's end-of-call flush) may differ by round-off.  The renumbering is a
 permutation: applying its inverse gives back every array of the state exactly.
 """
 from __future__ import annotations
@@ -69,8 +70,10 @@ def test_renumbered_chunks_are_the_same_trajectory(dry, margin):
 
 @pytest.mark.kernels
 def test_renumbered_chunks_keep_time_limits_and_the_pair_histogram():
-    """A run to a time limit ends at the same time, and the pair histogram (summed in cell-list
-    order, which the renaming keeps) is the same bit for bit."""
+    """A run to a time limit ends at the same time with the same state bit for bit; the pair
+    histogram agrees to round-off (1e-12 relative): its flush at the end of each call visits the
+    pairs by storage index, so a renumbering changes the order of its sums (seen: 1 ulp in one
+    bin without JIT)."""
     a, b = _twins(_sim(False))
     for s in (a, b):
         s.start_pair_histogram(0.2, 20)
@@ -80,7 +83,7 @@ def test_renumbered_chunks_keep_time_limits_and_the_pair_histogram():
     assert sorts > 2
     assert a._st.acc[K.A_TTOT] == b._st.acc[K.A_TTOT]
     _assert_same(a, b)
-    np.testing.assert_array_equal(a._ph, b._ph)
+    np.testing.assert_allclose(a._ph, b._ph, rtol=1e-12, atol=0)
     assert a.pair_histogram()["pair_time"].sum() > 0
 
 

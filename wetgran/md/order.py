@@ -7,7 +7,8 @@ The discs' data are stored in the user's order between calls.  A long call of th
 the discs diffuse, and restores the user's order at the end.  The renumbering renames the heap's
 slots and the cell lists' links (both keep their shape), and the kernel takes the thermostat's
 choice of a disc and its kinetic sums through the user's numbering (``uinv``), so the run is the
-one on the user's order bit for bit, with the same chunks.  (Chunks themselves move round-off:
+one on the user's order bit for bit, with the same chunks (the pair histogram, whose end-of-call
+flush sums in storage order, to round-off).  (Chunks themselves move round-off:
 every kernel call ends by synchronising the discs, as two calls of ``run`` do.)
 
 Why: once the state outgrows the L2 cache (N of a few thousand), every prediction waits on the
