@@ -89,3 +89,16 @@ def test_report_finds_logarithmic_ageing_and_its_slope():
     assert row["verdict"] == "ageing"
     assert row["dK_dlnt"] == pytest.approx(0.08, abs=4 * row["dK_dlnt_err"])
     assert row["K_15_45"] < row["K_last"]
+
+
+def test_rows_without_their_checkpoint_are_never_repaired_away(tiny):
+    """A run with rows but no checkpoint at all (a checkout without the checkpoints) stops the
+    repair with a message; the rows stay."""
+    from validation.campaign import CampaignError
+    s0_age.campaign(workers=1, until=1.0)
+    rows = _rows(s0_age.BLOCKS_CSV)
+    for ck in (tiny / "ck").glob("*.npz"):
+        ck.unlink()
+    with pytest.raises(CampaignError, match="no checkpoint"):
+        s0_age.ages()
+    assert _rows(s0_age.BLOCKS_CSV) == rows

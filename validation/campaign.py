@@ -25,6 +25,10 @@ from typing import Callable
 from wetgran.sweep.results import replace_atomically
 
 
+class CampaignError(RuntimeError):
+    """The campaign's files disagree in a way a repair would resolve by deleting data."""
+
+
 def _unit_pace(r: dict) -> float:
     return 1.0
 
@@ -86,7 +90,9 @@ def _torn(path: Path) -> bool:
 def ages(c: Campaign, repair: bool = True) -> dict[str, float]:
     """Age [time units] of every run's checkpoint; with ``repair``, rows beyond it and a torn
     last line are removed, so rows and checkpoints agree (only while no campaign runs: the
-    campaign calls it at its start).  Rows of runs the campaign does not list are kept."""
+    campaign calls it at its start).  Rows of runs the campaign does not list are kept; rows of
+    a run whose checkpoint is missing altogether raise :class:`CampaignError` (nothing is
+    deleted)."""
     out = {}
     for r in c.runs():
         ck = Path(c.checkpoints) / f"{r['run']}.npz"
@@ -95,6 +101,13 @@ def ages(c: Campaign, repair: bool = True) -> dict[str, float]:
         return out
     path = Path(c.rows_csv)
     rows = read_rows(path)
+    lost = sorted({b["run"] for b in rows if b["run"] in out and out[b["run"]] == 0.0
+                   and not (Path(c.checkpoints) / f"{b['run']}.npz").exists()})
+    if lost:
+        raise CampaignError(
+            f"{c.name}: rows of {len(lost)} run(s) ({', '.join(lost[:3])}{', ...' if len(lost) > 3 else ''}) "
+            f"but no checkpoint in {c.checkpoints}: restore the checkpoints or move {path} away "
+            "(a repair would delete those rows)")
     keep = [b for b in rows if b["run"] not in out or float(b["t_end"]) <= out[b["run"]] + 1e-6]
     if len(keep) != len(rows) or (rows and path.exists() and _torn(path)):
         write_all(keep, path, c.fields)

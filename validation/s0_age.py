@@ -11,7 +11,7 @@ Andersen thermostat at rate 1 per particle per unit time; lattice-born starts (`
 and, at phi = 0.8, amorphous (random insertion + growth) starts.
 
 Resumable and interruptible: each run keeps an engine checkpoint (bitwise restart,
-:meth:`wetgran.md.Simulation.save`) under ``results/age_checkpoints/`` (not in git), and
+:meth:`wetgran.md.Simulation.save`) under ``results/age_checkpoints/`` (kept in git with the rows, so that any checkout resumes), and
 the block rows go to ``results/raw/s0_age_blocks.csv``; the run that is youngest in units of
 its seed's pace is advanced next by one chunk of :data:`CHUNK` time units, so that a stopped
 campaign leaves every state at a known age.  Seed 1 advances at half of seed 0's pace.

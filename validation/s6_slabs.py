@@ -16,7 +16,7 @@ point) and ``mixed`` (a homogeneous fluid at the mean packing fraction, which co
 inside the spinodal): near the top each state is reached from both sides.
 
 Resumable and interruptible through :mod:`validation.campaign` (checkpoints under
-``results/slab_checkpoints/``, not in git; rows in ``results/raw/s6_slabs_chunks.csv``).
+``results/slab_checkpoints/``, kept in git with the rows; rows in ``results/raw/s6_slabs_chunks.csv``).
 
     nice -n 19 python -m validation.s6_slabs --workers 1 [--until 4000] [--hours 2]
     python -m validation.s6_slabs --status
