@@ -22,7 +22,7 @@ import panel as pn  # noqa: E402
 from wgdash import capacity, create_app  # noqa: E402
 from wgdash import prebuild, theory, workarounds  # noqa: E402
 
-pn.extension(notifications=False)
+pn.extension("katex", notifications=False)   # the About tab typesets its math with KaTeX (Panel's static files)
 # every workaround of a framework internal, in their tested versions and unless switched off
 # (WETGRAN_WORKAROUNDS; wgdash/workarounds.py); idempotent, so each session's run is cheap
 workarounds.install()

@@ -125,6 +125,35 @@ def test_page_loads_and_every_plot_renders(read_page):
     assert not errors, errors
 
 
+#: (KaTeX elements, display equations, the text of the first display) in the About tab
+JS_ABOUT_MATH = pagejs.deep("""() => {
+  const e = wgAll().find((x) => x.classList && x.classList.contains('wg-about'));
+  if (!e) return [0, 0, ''];
+  const r = e.shadowRoot || e;
+  const d = r.querySelector('.katex-display .katex-mathml annotation');
+  return [r.querySelectorAll('.katex').length, r.querySelectorAll('.katex-display').length, d ? d.textContent : ''];
+}""")
+
+
+def test_about_tab_typesets_its_math_with_katex_from_the_server(page, app_url, errors):
+    """The About tab's equations are typeset by KaTeX, whose scripts and stylesheet come from
+    the server's static files (no CDN, no $ left untypeset)."""
+    requests = []
+    page.on("request", lambda r: requests.append(r.url))
+    open_app(page, app_url)
+    _tab(page, "About")
+    page.wait_for_function(pagejs.deep("""() => {
+      const e = wgAll().find((x) => x.classList && x.classList.contains('wg-about'));
+      return !!e && !!(e.shadowRoot || e).querySelector('.katex-display'); }"""), timeout=30_000)
+    n_math, n_display, pressure = page.evaluate(JS_ABOUT_MATH)
+    assert n_math >= 20 and n_display >= 1, (n_math, n_display)
+    assert pressure.startswith("P = n_{\\mathrm{free}}"), pressure
+    assert "$" not in page.locator(".wg-about").first.inner_text()
+    katex = [u for u in requests if "katex" in u.lower()]
+    assert any(u.endswith("katex.min.js") for u in katex), katex
+    assert all(u.startswith(app_url.rsplit("/", 1)[0] + "/static/") for u in katex), katex
+    assert not errors, errors
+
 @pytest.mark.parametrize("slider,key,sources,readout_key", [
     ("wg-slider-T", "PageUp", ["iso_selected", "pd_state", "ratio_state", "ks_T_state"], "temperature"),
     ("wg-slider-phi", "PageDown", ["pd_state", "ks_T", "ratio_T", "gab", "ks_phi_state"], "phi"),
@@ -816,6 +845,7 @@ def test_measure_point_with_error_bars_cancel_and_sessions_apart(browser, app_ur
 PULL_STYLESHEETS = """
 import json, sys
 import panel  # noqa: F401  (registers the Panel models the document holds)
+import panel.models.katex  # noqa: F401  (the About tab's KaTeX model, which Panel loads lazily)
 from bokeh.client import pull_session
 from bokeh.models import ImportedStyleSheet
 with pull_session(url=sys.argv[1]) as s:

@@ -19,37 +19,37 @@ ABOUT = r"""
 ### The model
 
 Wet granular matter in 2D after **A. Fingerle and S. Herminghaus, Phys. Rev. E 77, 011306 (2008)**:
-hard discs (diameter *d*) that form a capillary bridge on contact; the bridge ruptures when the surface
-separation exceeds **s_crit** and costs the energy **E_cb** (the *Minimal Capillary Model*, hysteretic).
-A driven steady state with granular temperature **T** is described by a two-fluid model (free discs and
-frozen clusters) and the pressure
+hard discs (diameter $d$) that form a capillary bridge on contact; the bridge ruptures when the surface
+separation exceeds $s_{{\mathrm{{crit}}}}$ and costs the energy $E_{{\mathrm{{cb}}}}$ (the *Minimal Capillary Model*, hysteretic).
+A driven steady state with granular temperature $T$ is described by a two-fluid model (free discs and
+frozen clusters) and the pressure (Eq. (74))
 
-P = n_free T (1 + 2 φ g_c^wet) − n_free E_cb K d / (2 D s_crit).
+$$P = n_{{\mathrm{{free}}}}\,T\,\bigl(1 + 2\,\phi\,g_{{\mathrm{{c}}}}^{{\mathrm{{wet}}}}\bigr) - n_{{\mathrm{{free}}}}\,E_{{\mathrm{{cb}}}}\,\frac{{K\,d}}{{2D\,s_{{\mathrm{{crit}}}}}} .$$
 
-Units: *d* = 1, *E_cb* = 1, so T is in E_cb, P in E_cb/d², s_crit in d.
+Units: $d = 1$, $E_{{\mathrm{{cb}}}} = 1$, so $T$ is in $E_{{\mathrm{{cb}}}}$, $P$ in $E_{{\mathrm{{cb}}}}/d^2$, $s_{{\mathrm{{crit}}}}$ in $d$.
 
 ### Conventions
 
-* **literal** — one temperature everywhere, as printed (β = 1/T). {literal_cp}
-* **per-dof** — T = ⟨m v·v⟩ is the summed kinetic temperature and Boltzmann factors use the temperature per
-  degree of freedom T/D (β = D/T). {perdof_cp}
+* **literal** — one temperature everywhere, as printed ($\beta = 1/T$). {literal_cp}
+* **per-dof** — $T = \langle m\,\mathbf{{v}}\cdot\mathbf{{v}}\rangle$ is the summed kinetic temperature and Boltzmann factors use the temperature per
+  degree of freedom $T/D$ ($\beta = D/T$). {perdof_cp}
 * **self-consistent K** — the appendix extension (slower; computed in a worker thread).
 
-The MD engine measures the temperature per degree of freedom, m⟨v_x²⟩: under *literal* that is the theory's
-T, under *per-dof* the theory's T is 2 m⟨v_x²⟩; the live panel runs the MD accordingly.
+The MD engine measures the temperature per degree of freedom, $m\langle v_x^2\rangle$: under *literal* that is the theory's
+$T$, under *per-dof* the theory's $T$ is $2\,m\langle v_x^2\rangle$; the live panel runs the MD accordingly.
 
 ### The plots
 
-1. isotherms P(φ) at {factors} T_c (around E_cb/4 without a critical point) with the selected T, the spinodal,
+1. isotherms $P(\phi)$ at {factors} T_c (around E_cb/4 without a critical point) with the selected $T$, the spinodal,
    the critical point and the dry hard-disc and ideal-gas references (Fig. 14);
-2. the phase diagram in the φ–T plane, the grey band is the dry ordering loop near φ ≈ {phi_o:.2f} excluded
+2. the phase diagram in the $\phi$–$T$ plane, the grey band is the dry ordering loop near φ ≈ {phi_o:.2f} excluded
    from the wet critical search;
-3. K, K_frozen and K_sites against T (Fig. 10(b)); 4. P/P_dry against T (Fig. 12);
-5. K_sites against φ and its s_crit → 0 limit (Fig. 10(a));
-6. T_c and φ_c against s_crit ({n_line} values from {s_lo} to {s_hi} d) with the scaling line s_crit = 4(√(φ_J/φ_c) − 1) (Fig. 15);
-7. the near-contact pair correlation g_A + g_B, the bridge range s < s_crit shaded (Fig. 4).
+3. $K$, $K_{{\mathrm{{frozen}}}}$ and $K_{{\mathrm{{sites}}}}$ against $T$ (Fig. 10(b)); 4. $P/P_{{\mathrm{{dry}}}}$ against $T$ (Fig. 12);
+5. $K_{{\mathrm{{sites}}}}$ against $\phi$ and its $s_{{\mathrm{{crit}}}} \to 0$ limit (Fig. 10(a));
+6. $T_{{\mathrm{{c}}}}$ and $\phi_{{\mathrm{{c}}}}$ against $s_{{\mathrm{{crit}}}}$ ({n_line} values from {s_lo} to {s_hi} d) with the scaling line $s_{{\mathrm{{crit}}}} = 4\bigl(\sqrt{{\phi_{{\mathrm{{J}}}}/\phi_{{\mathrm{{c}}}}}} - 1\bigr)$ (Fig. 15);
+7. the near-contact pair correlation $g_{{\mathrm{{A}}}} + g_{{\mathrm{{B}}}}$, the bridge range $s < s_{{\mathrm{{crit}}}}$ shaded (Fig. 4).
 
-The sliders cannot leave the theory's domain: φ stays above φ_min(s_crit), where K_sites reaches 6.
+The sliders cannot leave the theory's domain: $\phi$ stays above $\phi_{{\mathrm{{min}}}}(s_{{\mathrm{{crit}}}})$, where $K_{{\mathrm{{sites}}}}$ reaches 6.
 The view is in the URL (`?s_crit=…&T=…&phi=…&convention=…&self_consistent=…`): copy it to share.
 """
 
@@ -85,6 +85,21 @@ def about_markdown():
         factors="/".join(f"{f:g}" for f in th.FAMILY_FACTORS),
         phi_o=float(wg.PHI_O), n_line=len(th.S_LINE), s_lo=f"{th.S_LINE[0]:g}", s_hi=f"{th.S_LINE[-1]:g}")
 
+
+def _math_markup(tex, opts):
+    """Math of the About text, kept in KaTeX's delimiters for the KaTeX pane to typeset."""
+    d = "$$" if opts.get("display_mode") else "$"
+    return d + html.escape(tex.strip(), quote=False) + d
+
+
+def about_html():
+    """The About text as HTML with its math in $...$ / $$...$$, which the About tab's KaTeX pane
+    (``pn.pane.LaTeX``, KaTeX from Panel's own static files) typesets in the browser."""
+    from markdown_it import MarkdownIt
+    from mdit_py_plugins.dollarmath import dollarmath_plugin
+
+    md = MarkdownIt("commonmark").use(dollarmath_plugin, renderer=_math_markup)
+    return md.render(about_markdown())
 
 CSS = """
 @media (max-width: 800px) {
@@ -205,7 +220,7 @@ def create_app():
                            P["gab"], pn.Column(pn.pane.Markdown("**State at (φ, T, s_crit)**"), dash.readout),
                            css_classes=["wg-grid"])
     val = validation_tab()
-    about = pn.pane.Markdown("", sizing_mode="stretch_width", css_classes=["wg-about"])
+    about = pn.pane.LaTeX("", renderer="katex", sizing_mode="stretch_width", css_classes=["wg-about"])
     eos = pn.Column(dash.reading_info, dash.phase_info, dash.iso_view, P["isotherms"], P["closeup"], grid, sizing_mode="stretch_width", name="Equation of state")
     tabs = pn.Tabs(("Equation of state", eos), ("Live simulation", live_tab),
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
@@ -215,7 +230,7 @@ def create_app():
     tabs.param.watch(lambda e: build_live().show(True) if e.new == 1 else
                      holder["live"].show(False) if "live" in holder else None, "active")
     tabs.param.watch(lambda e: val.fill() if e.new == 3 else None, "active")
-    tabs.param.watch(lambda e: setattr(about, "object", about_markdown()) if e.new == 4 else None, "active")
+    tabs.param.watch(lambda e: setattr(about, "object", about_html()) if e.new == 4 else None, "active")
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,
         pn.pane.Markdown("#### Reading of the theory"), dash.conv_w, dash.sc_w,
