@@ -9,8 +9,8 @@ window (the second half of the run's age by default), three things apart:
   exceeds :data:`CONTRAST_MIN` and :data:`CONTRAST_SIGMA` of its honest error (SEM x sqrt(g) of
   the chunk means, :func:`wetgran.stats.honest_error`);
 * **room**: the gas and the slab widths in units of the 10-90 % interface width
-  (2 atanh(0.8) xi = 2.197 xi); reported, never used to call a state one-phase (the issue of a box
-  too short for its interfaces is the box's, not the state's);
+  (2 atanh(0.8) xi = 2.197 xi); reported, never used to call a state one-phase (a box too short for
+  its interfaces is a limit of the box, not a property of the state);
 * **stationary**: no drift of phi_gas, phi_dense, P_xx or T_gas over the window beyond
   :data:`wetgran.tolerances.STATIONARY_DRIFT_SIGMA` of its error (:func:`wetgran.stats.stationarity`).
 
