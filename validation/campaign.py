@@ -4,7 +4,8 @@ A :class:`Campaign` names its runs (dicts with a unique ``run``), a worker funct
 ``advance(r, ckpt, target, out_ckpt) -> rows`` that takes run ``r`` from its checkpoint (or from
 creation, ``ckpt=None``) to age ``target`` [time units], saves the end state to ``out_ckpt`` and
 returns the rows it measured, the CSV those rows are appended to, and the checkpoint folder.
-:func:`run` keeps ``workers`` processes busy on the run that is youngest in units of its pace;
+:func:`run` keeps ``workers`` processes busy (one worker: this process) on the run that is youngest
+in units of its pace;
 a finished chunk's rows are appended (flushed, fsync'd) before its checkpoint replaces the old
 one, and :func:`ages` removes rows beyond a run's checkpoint (a chunk whose rows were written but
 whose checkpoint was not), so a stopped campaign leaves every run at a known age and resumes
@@ -134,6 +135,19 @@ def run(c: Campaign, workers: int, until: float, hours: float | None = None) -> 
     Path(c.rows_csv).parent.mkdir(parents=True, exist_ok=True)
     age = ages(c)
     t_stop = time.time() + hours * 3600 if hours else math.inf
+    if workers <= 1:
+        # one worker: the chunks run in this process (no fork of a process whose libraries may
+        # already hold threads, e.g. freud's TBB pool inside a test run)
+        while time.time() < t_stop:
+            r = next_run(c, age, until, set())
+            if r is None:
+                return
+            ck = ckdir / f"{r['run']}.npz"
+            target = min(until, (math.floor(age[r["run"]] / c.chunk + 1e-9) + 1) * c.chunk)
+            tmp = str(ckdir / f"{r['run']}.next.npz")
+            _finish(c, age, dict(r, target=target, tmp=tmp, ck=ck),
+                    c.advance(r, str(ck) if ck.exists() else None, target, tmp))
+        return
     busy: dict = {}
     with ProcessPoolExecutor(max_workers=workers) as ex:
         while True:
@@ -151,8 +165,12 @@ def run(c: Campaign, workers: int, until: float, hours: float | None = None) -> 
             done, _ = wait(list(busy), return_when=FIRST_COMPLETED)
             for fut in done:
                 job = busy.pop(fut)
-                rows = fut.result()
-                append(rows, Path(c.rows_csv), c.fields)
-                os.replace(job["tmp"], job["ck"])
-                age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
-                print(f"{c.name}: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
+                _finish(c, age, job, fut.result())
+
+
+def _finish(c: Campaign, age: dict, job: dict, rows: list) -> None:
+    """A chunk's rows appended (flushed), then its checkpoint put in place."""
+    append(rows, Path(c.rows_csv), c.fields)
+    os.replace(job["tmp"], job["ck"])
+    age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
+    print(f"{c.name}: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
