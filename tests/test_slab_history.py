@@ -21,7 +21,7 @@ def _rows(n=40, pg=0.05, pd=0.65, noise=0.01, ramp=0.0, xi=2.0, h=30.0, seed=0):
     for k in range(n):
         out.append(dict(t_start=100.0 * k, t_end=100.0 * (k + 1),
                         phi_gas=pg + noise * g.standard_normal(),
-                        phi_dense=pd + noise * g.standard_normal() + ramp * k / (n - 1),
+                        phi_dense=pd + noise * g.standard_normal() + ramp * k / max(n - 1, 1),
                         P_xx=0.1 + 0.001 * g.standard_normal(), T_gas=0.3 + 0.002 * g.standard_normal(),
                         T_gas_sum=0.6, T_dense=0.28, T_dense_sum=0.56, psi6_dense=0.2,
                         dense_diffusion=0.01, K=1.5, xi=xi, half_width=h))
@@ -59,3 +59,11 @@ def test_reading_before_compute_and_bad_window():
         SlabHistory(window_from=1.0)
     with pytest.raises(ValueError, match="rows"):
         SlabHistory().compute([], box_length=100.0)
+
+
+def test_a_single_chunk_is_its_own_window():
+    """A run of one chunk (age 100, chunk [0, 100]) is judged on that chunk: no stationarity test
+    (fewer than 3 chunks) and no error from one value."""
+    r = SlabHistory().compute(_rows(n=1), box_length=166.0).result
+    assert r["chunks"] == 1 and r["window_start"] == 0.0 and r["age"] == 100.0
+    assert r["stationary"] is None and not r["separated"]

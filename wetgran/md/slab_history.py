@@ -52,7 +52,8 @@ class SlabHistory:
         if not rows:
             raise ValueError("rows must hold at least one chunk")
         age = float(rows[-1]["t_end"])
-        w = [r for r in rows if float(r["t_start"]) >= self._from * age - 1e-9]
+        # the window: the chunks that start in its last part, at least the last chunk
+        w = [r for r in rows if float(r["t_start"]) >= self._from * age - 1e-9] or rows[-1:]
 
         def col(name):
             return np.array([float(r[name]) for r in w], float)
