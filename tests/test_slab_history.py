@@ -66,4 +66,4 @@ def test_a_single_chunk_is_its_own_window():
     (fewer than 3 chunks) and no error from one value."""
     r = SlabHistory().compute(_rows(n=1), box_length=166.0).result
     assert r["chunks"] == 1 and r["window_start"] == 0.0 and r["age"] == 100.0
-    assert r["stationary"] is None and not r["separated"]
+    assert r["stationary"] is None and r["separated"] is None      # undecided, not "one phase"

@@ -51,7 +51,7 @@ def table(path: Path | None = None) -> pd.DataFrame:
                                                    float(first["aspect"]))).result
         row = {k: first[k] for k in KEYS}
         row.update({k: res.get(k) for k in COLUMNS})
-        row["binodal_point"] = bool(res["separated"] and res["room"] and res["stationary"])
+        row["binodal_point"] = bool(res["separated"] is True and res["room"] and res["stationary"] is True)
         out.append(row)
     return pd.DataFrame(out, columns=list(KEYS) + list(COLUMNS) + ["binodal_point"])
 

@@ -7,7 +7,7 @@ window (the second half of the run's age by default), three things apart:
 
 * **separated**: the density contrast phi_dense - phi_gas, averaged over the window's chunks,
   exceeds :data:`CONTRAST_MIN` and :data:`CONTRAST_SIGMA` of its honest error (SEM x sqrt(g) of
-  the chunk means, :func:`wetgran.stats.honest_error`);
+  the chunk means, :func:`wetgran.stats.honest_error`); None (undecided) with a single chunk;
 * **room**: the gas and the slab widths in units of the 10-90 % interface width
   (2 atanh(0.8) xi = 2.197 xi); reported, never used to call a state one-phase (a box too short for
   its interfaces is a limit of the box, not a property of the state);
@@ -66,7 +66,8 @@ class SlabHistory:
         width = WIDTH_10_90 * xi
         res = dict(age=age, window_start=float(w[0]["t_start"]), chunks=len(w),
                    contrast=c, contrast_err=c_e,
-                   separated=bool(math.isfinite(c_e) and c > max(CONTRAST_MIN, CONTRAST_SIGMA * c_e)),
+                   separated=(bool(c > max(CONTRAST_MIN, CONTRAST_SIGMA * c_e)) if math.isfinite(c_e)
+                              else None),     # undecided without an error (one chunk)
                    interface_width=width, gas_room=(box_length - 2.0 * h) / width if width > 0 else math.nan,
                    slab_room=2.0 * h / width if width > 0 else math.nan)
         res["room"] = bool(res["gas_room"] >= ROOM_MIN and res["slab_room"] >= ROOM_MIN)
