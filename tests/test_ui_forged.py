@@ -240,6 +240,7 @@ class Doc:
 
     def __init__(self, server, session_id):
         import panel  # noqa: F401 - Panel's models, for the pulled document
+        import panel.models.katex  # noqa: F401 - the About tab's KaTeX model, which Panel loads lazily
         from bokeh.client import pull_session
 
         def pull():
