@@ -13,6 +13,7 @@ bit for bit (:meth:`wetgran.md.Simulation.save` restarts bitwise).
 """
 from __future__ import annotations
 
+import argparse
 import csv
 import math
 import os
@@ -174,3 +175,20 @@ def _finish(c: Campaign, age: dict, job: dict, rows: list) -> None:
     os.replace(job["tmp"], job["ck"])
     age[job["run"]] = float(rows[-1]["t_end"]) if rows else job["target"]
     print(f"{c.name}: {job['run']} -> {age[job['run']]:.0f}", file=sys.stderr, flush=True)
+
+
+def main(spec: Callable[[], Campaign], argv=None, *, prog: str, workers: int, until: float) -> int:
+    """The command line of a campaign module: run it (``--workers``, ``--until``, ``--hours``)
+    or print each run's age (``--status``).  ``spec`` builds the campaign at call time."""
+    ap = argparse.ArgumentParser(prog=prog)
+    ap.add_argument("--workers", type=int, default=workers)
+    ap.add_argument("--until", type=float, default=until, help="age to reach [time units]")
+    ap.add_argument("--hours", type=float, default=None, help="stop submitting chunks after this wall time")
+    ap.add_argument("--status", action="store_true", help="print each run's age and exit")
+    a = ap.parse_args(argv)
+    if a.status:
+        for k, v in ages(spec(), repair=False).items():
+            print(f"{k:28s} {v:8.1f}")
+        return 0
+    run(spec(), a.workers, a.until, a.hours)
+    return 0

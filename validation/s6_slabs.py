@@ -31,7 +31,6 @@ the slab's frame, ';'-joined); events, wall_s.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -151,18 +150,7 @@ def campaign(workers: int = 1, until: float = AGE_MAX, hours: float | None = Non
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.s6_slabs")
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--until", type=float, default=AGE_MAX, help="age to reach [time units]")
-    ap.add_argument("--hours", type=float, default=None, help="stop submitting chunks after this wall time")
-    ap.add_argument("--status", action="store_true", help="print each run's age and exit")
-    a = ap.parse_args(argv)
-    if a.status:
-        for k, v in ages(repair=False).items():
-            print(f"{k:28s} {v:8.1f}")
-        return 0
-    campaign(a.workers, a.until, a.hours)
-    return 0
+    return campaign_.main(_spec, argv, prog="python -m validation.s6_slabs", workers=1, until=AGE_MAX)
 
 
 if __name__ == "__main__":
