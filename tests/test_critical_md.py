@@ -45,16 +45,6 @@ def test_binder_crossing_of_two_lines():
     assert none is None
 
 
-def test_two_state_solve_is_exact():
-    from validation.critical_md import two_state_tc
-    Tc, B, beta = 0.3, 0.8, 0.125
-    T = np.array([0.2, 0.28])
-    dphi = B * (Tc - T) ** beta
-    diam = 0.33 + 0.5 * (Tc - T)
-    tc, pc = two_state_tc(T, dphi, diam, beta)
-    assert tc == pytest.approx(Tc, rel=1e-10) and pc == pytest.approx(0.33, abs=1e-10)
-
-
 def test_target_to_gas_interpolates_and_extrapolates_linearly():
     """Exact for a linear (T_target, T_x) relation: T_x = 0.8 T_target + 0.01."""
     from validation.critical_md import target_to_gas
@@ -86,35 +76,74 @@ def test_binder_methods_use_the_largest_box_and_each_pair_of_sizes():
     assert m[1]["T_c_target"] == pytest.approx(0.42, abs=1e-9)
 
 
-def _coex_csv(folder, rows):
-    cols = ["s_crit", "T_target", "T_x", "T_x_err", "T_sum", "phi_gas", "phi_gas_err", "phi_dense", "phi_dense_err",
-            "dense_diffusion", "separated", "balanced", "n", "bridge", "n_steps", "thermostat_rate"]
-    pd.DataFrame([dict(zip(cols, r)) for r in rows]).to_csv(folder / "coexistence.csv", index=False)
+_COLS = ["run", "n", "aspect", "phi_mean", "T_target", "start", "seed", "thermostat_rate", "bridge", "n_steps",
+         "s_crit", "age", "separated", "stationary", "room", "gas_room", "binodal_point", "T_x", "T_x_err", "T_sum",
+         "phi_gas", "phi_gas_err", "phi_dense", "phi_dense_err", "dense_diffusion", "dense_phase"]
 
 
-def test_reached_needs_balanced_states_and_a_fit_that_describes_them(tmp_path):
-    """Synthetic binodal from the exact law (T_c = 0.3, beta = 1/8, diameter 0.35): three balanced mobile
-    states give T_c back and count as reached; marking one unbalanced leaves an exactly determined
-    two-state solve, which does not."""
+def _row(T, start="slab", seed=0, n=2048, stationary=True, room=True, Tc=0.3, B=0.8, mobile=0.01):
+    """A verdict row of a synthetic binodal: the exact law dphi = B (T_c - T)^(1/8), diameter 0.35,
+    gas T_sum = 2 T_x; above T_c one phase at the mean packing fraction 0.35."""
+    sep = T < Tc
+    w = B * (Tc - T) ** BETA_ISING if sep else 0.0
+    return dict(zip(_COLS, [f"N{n}_T{T}_{start}_s{seed}", n, 6.0, 0.35, T + 0.05, start, seed, 1.0,
+                            "constant-force", 16, 0.07, 2000.0, sep, stationary, room, 4.0,
+                            bool(sep and stationary and room), T, 1e-4, 2 * T if sep else float("nan"),
+                            0.35 - w / 2, 1e-4, 0.35 + w / 2, 1e-4, mobile, "wet liquid" if sep else "none"]))
+
+
+def _write(folder, rows):
+    pd.DataFrame(rows, columns=_COLS).to_csv(folder / "coexistence.csv", index=False)
+
+
+def test_bound_and_fit_from_stationary_slabs_with_room(tmp_path):
+    """Four stationary binodal points of the exact law (T_c = 0.3) and a slab dissolved at 0.32: the
+    beta = 1/8 fit gives T_c back in T_x and 2 T_c in T_sum; the bound is [0.29, 0.32] and the top is
+    reached; an ageing run and a run without room are listed, not used."""
     from validation.critical_md import analyze
-    Tc, B = 0.3, 0.8
-
-    def row(T, bal="1/1", sep="1/1"):
-        w = B * (Tc - T) ** BETA_ISING if T < Tc else 0.0
-        return [0.07, T + 0.05, T, 1e-4, 2 * T, 0.35 - w / 2, 1e-4, 0.35 + w / 2, 1e-4, 0.01, sep, bal, 1024,
-                "constant-force", 16, 1.0]
-
-    rows = [row(0.2), row(0.25), row(0.28), row(0.32, sep="0/1")]
-    _coex_csv(tmp_path, rows)
+    rows = [_row(t) for t in (0.2, 0.24, 0.27, 0.29)] + [_row(0.32)]
+    rows += [_row(0.295, stationary=False), _row(0.296, room=False)]
+    _write(tmp_path, rows)
     out = analyze(tmp_path, binder=False)
-    fit = out["methods"][0]
-    assert fit["T_c"] == pytest.approx(Tc, abs=1e-4) and fit["acceptable"] and out["reached"]
-    rows[2] = row(0.28, bal="0/1")
-    _coex_csv(tmp_path, rows)
+    (s,) = out["sizes"]
+    fixed, free = s["methods"]
+    assert fixed["T_c"] == pytest.approx(0.3, abs=1e-4) and fixed["T_c_sum"] == pytest.approx(0.6, abs=2e-4)
+    assert fixed["phi_c"] == pytest.approx(0.35, abs=1e-4) and fixed["acceptable"]
+    assert free["beta"] == pytest.approx(BETA_ISING, rel=0.05)
+    assert s["bracket_T_x"] == [0.29, 0.32] and out["reached"] and out["bracket_T_x"] == [0.29, 0.32]
+    assert sorted(r["T_x"] for r in s["not_used"]) == [0.295, 0.296]
+
+
+def test_no_stationary_run_gives_no_bound_and_a_homogeneous_start_is_no_upper_end(tmp_path):
+    """Every separated slab still ageing, a homogeneous start that stays one phase: no bound at all;
+    the slab and the homogeneous start at one target are reported side by side, disagreeing."""
+    from validation.critical_md import analyze
+    rows = [_row(t, stationary=False) for t in (0.2, 0.25)] + [_row(0.25, start="mixed", Tc=0.2)]
+    _write(tmp_path, rows)
     out = analyze(tmp_path, binder=False)
-    assert out["excluded_unbalanced_T_x"] == [0.28]
-    assert out["methods"][0]["points"] == 2 and not out["reached"]
-    assert out["bracket_T_x"] == [0.28, 0.32]
+    assert out["bracket_T_x"] == [None, None] and not out["reached"] and "no stationary run" in out["bound"]
+    (pair,) = out["both_sides"]
+    assert pair["T_target"] == pytest.approx(0.30) and not pair["agree"]
+    assert all("note" in m for m in out["sizes"][0]["methods"])      # 0 points: no fit
+
+
+def test_lower_end_is_the_hottest_size_and_the_upper_end_the_largest_box(tmp_path):
+    """A small box dissolves its slab below the large box's binodal point: the overall lower end is
+    the large box's point, the upper end the large box's own (none here)."""
+    from validation.critical_md import analyze
+    rows = [_row(0.2, n=2048), _row(0.26, n=2048, Tc=0.25), _row(0.27, n=4096)]
+    _write(tmp_path, rows)
+    out = analyze(tmp_path, binder=False)
+    assert out["bracket_T_x"] == [0.27, None]
+    assert [s["bracket_T_x"] for s in out["sizes"]] == [[0.2, 0.26], [0.27, None]]
+
+
+def test_paper_comparison_in_both_temperatures():
+    """0.273(5) against a bound [0.25, 0.30] in T_x (inside) and [0.50, open] in T_sum (below it)."""
+    from validation.critical_md import paper_comparison
+    p = paper_comparison([0.25, 0.30], [0.50, None])
+    assert p["as_T_x"].startswith("inside") and p["as_T_sum"].startswith("below")
+    assert paper_comparison([0.2, 0.26], [None, None])["as_T_x"].startswith("above")
 
 
 def test_a_crossing_within_the_errors_is_not_a_crossing():

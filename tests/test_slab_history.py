@@ -23,7 +23,7 @@ def _rows(n=40, pg=0.05, pd=0.65, noise=0.01, ramp=0.0, xi=2.0, h=30.0, seed=0):
                         phi_gas=pg + noise * g.standard_normal(),
                         phi_dense=pd + noise * g.standard_normal() + ramp * k / max(n - 1, 1),
                         P_xx=0.1 + 0.001 * g.standard_normal(), T_gas=0.3 + 0.002 * g.standard_normal(),
-                        T_gas_sum=0.6, T_dense=0.28, T_dense_sum=0.56, psi6_dense=0.2,
+                        T_gas_sum=0.6, T_dense=0.28, T_dense_sum=0.56, T_box=0.29, psi6_dense=0.2,
                         dense_diffusion=0.01, K=1.5, xi=xi, half_width=h))
     return out
 

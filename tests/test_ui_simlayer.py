@@ -123,7 +123,8 @@ def test_an_estimate_outside_the_bracket_is_not_drawn(results):
 
 
 def test_an_arrested_dense_phase_is_not_a_binodal_point(results):
-    """coexistence.csv rows whose dense phase is arrested keep the gas point only."""
+    """coexistence.csv rows whose dense phase is arrested keep the gas point only; a run that is
+    not separated gives no point, and one that still ages says so."""
     p = results / "coexistence.csv"
     lines = p.read_text().splitlines()
     lines[0] += ",dense_phase"
@@ -132,6 +133,10 @@ def test_an_arrested_dense_phase_is_not_a_binodal_point(results):
     p.write_text("\n".join(lines) + "\n")
     b = mr.binodal(0.07, "literal", results)
     assert sorted((r["branch"], r["T"]) for r in b) == [("dense", 0.12), ("gas", 0.1), ("gas", 0.12)]
+    assert {r["T"]: r["stationarity"] for r in b} == {0.1: "yes", 0.12: "no (still ageing)"}
+    lines[1] = lines[1].replace(",True,True,True,", ",False,True,True,")
+    p.write_text("\n".join(lines) + "\n")
+    assert [r["T"] for r in mr.binodal(0.07, "literal", results)] == [0.12, 0.12]
 
 
 def _write_hot_tables(results):
@@ -180,11 +185,18 @@ def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
     (tmp_path / "critical_point_md.json").write_text(
         '{"bridge": "constant-force", "highest_separated_T_x": 0.2, "highest_separated_T_x_all_sizes": 0.21}')
     f = mr.verdict_figures(tmp_path)
-    assert f == {"perdof_ratio": (2.2, 41.4), "md_ratio_max": 0.31, "coexist_T_x": (0.2, 0.21)}
+    assert f == {"perdof_ratio": (2.2, 41.4), "md_ratio_max": 0.31, "coexist_T_x": (0.2, 0.21),
+                 "coexist_stationary": True}
     per = reading.simulation_verdict("per-dof", tmp_path)
     times = 2 * 0.2 / wg.critical_point(0.07, "per-dof").T_c
     assert f"P 2-41 × the dry pressure where the MD's is at most 0.31 of it" in per and f"{times:.1f} × this" in per
-    assert "while the MD coexists up to T_x = 0.200-0.210 (slabs not yet shown stationary)" in \
+    assert "while the MD coexists up to T_x = 0.200-0.210 (stationary slabs)" in \
+        reading.simulation_verdict("literal", tmp_path)
+    # without a stationary point: the hottest separated run, as still ageing, with its age
+    (tmp_path / "critical_point_md.json").write_text(
+        '{"bridge": "constant-force", "highest_separated_T_x": null, '
+        '"highest_separated_any": {"T_x": 0.34, "age": 600.0}}')
+    assert "coexists up to T_x = 0.340 (slabs not yet shown stationary, age 600)" in \
         reading.simulation_verdict("literal", tmp_path)
     empty = tmp_path / "none"
     empty.mkdir()

@@ -215,9 +215,10 @@ def write_synthetic_results(folder):
         "0.4,0.396,0.002,2.8,0.04,2,4000000,\n")
     (folder / "coexistence.csv").write_text(
         "T_x,T_x_err,T_sum,phi_gas,phi_gas_err,phi_dense,phi_dense_err,pressure_normal,pressure_normal_err,"
-        "psi6_dense,n,aspect,seeds,bridge,n_steps,events\n"
-        "0.10,0.001,0.20,0.10,0.01,0.82,0.01,0.01,0.001,0.6,4096,3,4,constant-force,8,80000000\n"
-        "0.12,0.001,0.24,0.18,0.02,0.78,0.02,0.02,0.001,0.5,4096,3,4,constant-force,8,80000000\n")
+        "psi6_dense,n,aspect,seeds,bridge,n_steps,events,separated,room,stationary,age\n"
+        "0.10,0.001,0.20,0.10,0.01,0.82,0.01,0.01,0.001,0.6,4096,3,4,constant-force,8,80000000,True,True,True,2000\n"
+        "0.12,0.001,0.24,0.18,0.02,0.78,0.02,0.02,0.001,0.5,4096,3,4,constant-force,8,80000000,True,True,False,"
+        "600\n")
     # the tables only the Validation tab reads are the shipped ones (the main views never read them)
     shipped = Path(__file__).resolve().parents[1] / "validation" / "results"
     for name in ("s0_age.csv", "s0_staircase.csv", "s1_dry_eos.csv", "s2_contact_slope.csv", "s3_sticky.csv"):

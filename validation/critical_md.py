@@ -1,16 +1,28 @@
-"""The simulated critical point: two independent estimates from the coexistence runs.
+"""The simulated critical point from the long-slab binodal (study 7).
 
     python -m validation.critical_md          # reads results/coexistence.csv (+ results/binder.csv)
 
-Method 1 (``order-parameter fit``): the width of the binodal, phi_dense - phi_gas = B (T_c - T)^beta,
-fitted to the separated states nearest the top (beta fixed to the 2D-Ising 1/8, and free), with
-the law of rectilinear diameters (phi_dense + phi_gas)/2 = phi_c + A (T_c - T) giving phi_c.
-Method 2 (``Binder cumulant crossing``): homogeneous square-box runs at the diameter's phi_c; the
-cumulant U_L = 1 - <m^4>/(3<m^2>^2) of sub-box packing fractions of two sub-box sizes L;
-their crossing in T estimates T_c (one-phase: U -> 0, two-phase: U -> 2/3).
-Temperatures are the gas's T_x = m<v_x^2> (the state's T); T_sum = <m v.v> is quoted too
-(T_sum / T_x from the runs).  If the top of the binodal is not reached, ``reached`` is false and
-the bound is the highest separated temperature.  Writes results/critical_point_md.json.
+Input: the per-run verdicts of study 6b (``validation.s6_slabs_report``: separated, room,
+stationary over the second half of each run's age).  Per box size N:
+
+* **bound**: the lower end is the hottest *binodal point* (separated, stationary, gas and slab
+  each holding at least three interface widths); the upper end the coolest slab that dissolved
+  into a stationary single phase.  Both ends come from stationary runs; a run that still ages
+  is listed with its age and never used.  A homogeneous start that stays homogeneous is not an
+  upper end (the homogeneous box coarsens too slowly to tell, study 7's Binder runs): it and a
+  slab at the same target are reported side by side (``both_sides``).
+* **order-parameter law**: phi_dense - phi_gas = B (T_c - T)^beta with beta = 1/8 (2D Ising)
+  and free, fitted to the binodal points whose dense phase moves (D >= DENSE_MOBILE_MIN), each run
+  one point; the rectilinear diameter (phi_dense + phi_gas)/2 = phi_c + A (T_c - T) gives phi_c.
+  A fit needs more points than parameters (3 for beta fixed, 4 for beta free); it is fitted in
+  the gas's T_x = m<v_x^2> and, separately, in its T_sum = <m v.v>.
+* **Binder cumulant crossing** (``results/binder.csv``, homogeneous square boxes): the crossing of
+  U_L = 1 - <m^4>/(3<m^2>^2) of two sub-box sizes, located on the thermostat target and carried to
+  the gas T_x by the slabs' target -> T_x relation.
+
+``reached`` is true when a fit with degrees of freedom left describes its points (chi2/dof <=
+CHI2_OK) and its T_c lies inside a bound with both ends.  The paper's T_c = 0.273(5) is compared
+with the bound in T_x and in T_sum.  Writes results/critical_point_md.json.  Units: E_cb = 1.
 """
 from __future__ import annotations
 
@@ -20,15 +32,13 @@ import sys
 
 import numpy as np
 import pandas as pd
-from scipy.optimize import brentq, curve_fit
+from scipy.optimize import curve_fit
 
 from wetgran.md.coexist import DENSE_MOBILE_MIN
 
 from . import common
 
 BETA_ISING = 0.125
-#: states used for the order-parameter fit: the separated ones nearest the top
-N_TOP = 6
 #: a Binder crossing must be a sign change of U_a - U_b by more than this many errors on each side
 BINDER_SIGMA = 2.0
 #: a fit whose chi2 per degree of freedom exceeds this does not describe the data (not "reached")
@@ -70,19 +80,6 @@ def fit_diameter(T, diam, err, T_c, T_c_err):
     phi_c = coef[0] + coef[1] * T_c
     var = cov[0, 0] + 2 * T_c * cov[0, 1] + T_c**2 * cov[1, 1] + (coef[1] * T_c_err) ** 2
     return float(phi_c), float(math.sqrt(max(var, 0.0)))
-
-
-def two_state_tc(T, dphi, diam, beta):
-    """T_c and phi_c from two states: dphi_i = B (T_c - T_i)^beta solved exactly for (B, T_c);
-    phi_c from the straight diameter through the two states at T_c.  NaN if no solution above both T."""
-    T, dphi, diam = (np.asarray(a, float) for a in (T, dphi, diam))
-    i, j = np.argsort(T)
-    if not (dphi[i] > dphi[j] > 0):
-        return float("nan"), float("nan")
-    r = (dphi[i] / dphi[j]) ** (1.0 / beta)          # (T_c - T_i) / (T_c - T_j)
-    tc = (r * T[j] - T[i]) / (r - 1.0)
-    slope = (diam[j] - diam[i]) / (T[j] - T[i])
-    return float(tc), float(diam[i] + slope * (tc - T[i]))
 
 
 def binder_crossing(df, d1, d2, tcol="measured_temperature"):
@@ -153,163 +150,200 @@ def binder_methods(b, coex, t_sum_ratio):
     return out
 
 
-def analyze(root=None, s_crit=0.07, n=1024, binder=True):
-    res_dir = common.RESULTS if root is None else root
-    c = pd.read_csv(res_dir / "coexistence.csv")
-    c = c[(c["s_crit"] == s_crit) & (c["n"] == n)].sort_values("T_x")
-    sep = c[c["separated"].astype(str).str.split("/").str[0].astype(int) > 0]
-    sep = sep[np.isfinite(sep["phi_dense"]) & np.isfinite(sep["phi_gas"])]
-    out = {"s_crit": s_crit, "n": n, "bridge": str(c["bridge"].iloc[0]), "n_steps": int(c["n_steps"].iloc[0]),
-           "thermostat_rate": float(c["thermostat_rate"].iloc[0]), "temperature": "gas T_x = m<v_x^2>",
-           "methods": []}
-    # T_sum / T_x of the gas (from the separated runs: a one-phase row's T_x is the box's)
-    t_sum_ratio = float(np.nanmean(sep["T_sum"] / sep["T_x"])) if len(sep) else float(np.nanmean(c["T_sum"] / c["T_x"]))
-    out["T_sum_over_T_x"] = t_sum_ratio
-    # the bracket is located in the control parameter (the thermostat target): a run without two
-    # plateaus has no gas phase, so no gas T_x of its own; its upper end is carried to the gas T_x
-    # by the separated runs' target -> gas-T_x relation (target_to_gas, extrapolated)
-    top_sep = sep.sort_values("T_target").tail(1)
-    highest_sep = float(top_sep["T_x"].iloc[0]) if len(sep) else float("nan")
-    hs_target = float(top_sep["T_target"].iloc[0]) if len(sep) else float("nan")
-    unsep = c[(c["T_target"] > hs_target) & ~c.index.isin(sep.index)]
-    out["highest_separated_T_x"] = highest_sep
-    out["highest_separated_T_target"] = hs_target
-    lm_target = float(unsep["T_target"].min()) if len(unsep) else None
-    out["lowest_merged_T_target"] = lm_target
-    out["lowest_merged_T_x"] = (target_to_gas(lm_target, sep) if lm_target is not None and len(sep) >= 2
-                                else None)
-    # the order-parameter fit uses separated states where the dense phase moves (above the arrested
-    # regime) and the slab is in mechanical balance (steady: no net evaporation or condensation)
-    moving = sep[sep["dense_diffusion"] >= DENSE_MOBILE_MIN] if "dense_diffusion" in sep else sep
-    if "balanced" in moving:
-        nb = moving["balanced"].astype(str).str.split("/")
-        ok = nb.str[0].astype(int) >= 1      # at least one of the state's runs in mechanical balance
-        out["excluded_unbalanced_T_x"] = [float(x) for x in moving.loc[~ok, "T_x"]]
-        moving = moving[ok]
-    top = moving.tail(N_TOP)
-    if len(top) >= 3:
-        T = top["T_x"].to_numpy()
-        dphi = (top["phi_dense"] - top["phi_gas"]).to_numpy()
-        derr = np.hypot(top["phi_dense_err"], top["phi_gas_err"]).to_numpy()
-        diam = 0.5 * (top["phi_dense"] + top["phi_gas"]).to_numpy()
-        for beta, name in ((BETA_ISING, "order-parameter fit, beta = 1/8 (2D Ising)"),
-                           (None, "order-parameter fit, beta free")):
-            try:
-                f = fit_order_parameter(T, dphi, derr, beta)
-            except (RuntimeError, ValueError) as exc:
-                out["methods"].append({"method": name, "error": str(exc)})
-                continue
-            pc, pce = fit_diameter(T, diam, 0.5 * derr, f["T_c"], f["T_c_err"])
-            out["methods"].append({"method": name, "T_c": f["T_c"], "T_c_err": f["T_c_err"],
-                                   "T_c_sum": f["T_c"] * t_sum_ratio, "T_c_sum_err": f["T_c_err"] * t_sum_ratio,
-                                   "phi_c": pc, "phi_c_err": pce, "beta": f["beta"], "beta_err": f["beta_err"],
-                                   "chi2_dof": f["chi2_dof"], "points": int(T.size),
-                                   "T_range": [float(T.min()), float(T.max())]})
-    elif len(top) == 2:
-        # two states: B and T_c exactly determined for a fixed beta; errors by resampling the inputs
-        T = top["T_x"].to_numpy()
-        Te = top["T_x_err"].to_numpy()
-        dphi = (top["phi_dense"] - top["phi_gas"]).to_numpy()
-        derr = np.hypot(top["phi_dense_err"], top["phi_gas_err"]).to_numpy()
-        diam = 0.5 * (top["phi_dense"] + top["phi_gas"]).to_numpy()
-        for beta, name in ((BETA_ISING, "two-state order-parameter solve, beta = 1/8 (2D Ising)"),
-                           (0.5, "two-state order-parameter solve, beta = 1/2 (mean field), for the spread")):
-            tc, pc = two_state_tc(T, dphi, diam, beta)
-            rng = np.random.default_rng(0)
-            samp = [two_state_tc(T + rng.normal(0, 1, 2) * Te, dphi + rng.normal(0, 1, 2) * derr,
-                                 diam + rng.normal(0, 1, 2) * 0.5 * derr, beta) for _ in range(2000)]
-            samp = np.array([x for x in samp if np.isfinite(x[0])])
-            out["methods"].append({"method": name, "T_c": tc, "T_c_err": float(np.std(samp[:, 0])),
-                                   "T_c_sum": tc * t_sum_ratio, "T_c_sum_err": float(np.std(samp[:, 0])) * t_sum_ratio,
-                                   "phi_c": pc, "phi_c_err": float(np.std(samp[:, 1])), "beta": beta, "points": 2,
-                                   "T_range": [float(T.min()), float(T.max())],
-                                   "note": "exactly determined by two separated states with a mobile dense phase "
-                                           "(no degrees of freedom left); a free-beta fit needs three"})
-    else:
-        out["methods"].append({"method": "order-parameter fit (beta = 1/8 and free) with rectilinear diameter",
-                               "note": f"not possible: {len(top)} separated state(s) with a mobile dense phase "
-                                       "(2 needed for a fixed beta, 3 for a free one)"})
-    bpath = res_dir / "binder.csv"
-    if binder and bpath.exists():
-        b = pd.read_csv(bpath)
-        b = b[(b["status"] == "ok") & (b["s_crit"] == s_crit)]
-        if len(b):
-            out["methods"] += binder_methods(b, c, t_sum_ratio)
-    # reached: a T_c from a Binder crossing, or from an acceptable fit with degrees of freedom left
-    # (>= 3 states, chi2/dof <= CHI2_OK, T_c between the highest separated and the lowest merged state);
-    # an exactly determined two-state solve is reported, but does not count as having reached the top
-    def acceptable(m):
-        if m.get("T_c") is None:
-            return False
-        if m["method"].startswith("Binder"):
-            hi_ = out["lowest_merged_T_x"]
-            return highest_sep <= m["T_c"] and (hi_ is None or m["T_c"] <= hi_)
-        hi = out["lowest_merged_T_x"]
-        return (m.get("points", 0) >= 3 and m.get("chi2_dof", np.inf) <= CHI2_OK and hi is not None
-                and highest_sep <= m["T_c"] <= hi)
-    hi = out["lowest_merged_T_x"]
-    for m in out["methods"]:
-        if m.get("T_c") is not None:
-            m["acceptable"] = bool(acceptable(m))
-            # an estimate outside the simulated bracket contradicts the runs themselves
-            m["inside_bracket"] = bool(highest_sep <= m["T_c"] and (hi is None or m["T_c"] <= hi))
-    out["reached"] = bool(out["lowest_merged_T_x"] is not None and any(acceptable(m) for m in out["methods"]))
-    if not out["reached"]:
-        lo, hi = highest_sep, out["lowest_merged_T_x"]
-        out["bound"] = (f"T_c(T_x) > {lo:.4g} (highest gas temperature with two plateaus)" if hi is None else
-                        f"{lo:.4g} < T_c(T_x) < {hi:.4g}: two plateaus at thermostat target {hs_target:g} (gas "
-                        f"T_x {lo:.4g}), none at {lm_target:g} (gas T_x of a slab there: {hi:.4g}, extrapolated "
-                        f"from the separated runs) (N = {n}; the upper end may be a finite-size effect of broad "
-                        f"interfaces)")
-        out["bracket_T_x"] = [lo, hi]
-        out["bracket_T_target"] = [hs_target, lm_target]
-        out["bracket_T_sum"] = [lo * t_sum_ratio, None if hi is None else hi * t_sum_ratio]
+#: the paper's critical temperature at s_crit = 0.07 and its error [E_cb] (Sec. IV; its T is <m v.v>)
+PAPER_T_C, PAPER_T_C_ERR = 0.273, 0.005
+#: the fields of a run quoted in the JSON
+_RUN = ("run", "n", "T_target", "start", "seed", "age", "T_x", "T_x_err", "T_sum", "phi_gas", "phi_dense",
+        "separated", "stationary", "room", "gas_room", "dense_phase")
+
+
+def _truth(v):
+    """A verdict cell of coexistence.csv as True, False or None."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    t = str(v).strip().lower()
+    return True if t == "true" else False if t == "false" else None
+
+
+def _run(r) -> dict:
+    out = {}
+    for k in _RUN:
+        v = r[k] if k in r else None
+        if isinstance(v, (np.floating, float)):
+            v = float(v) if math.isfinite(v) else None
+        elif isinstance(v, (np.integer,)):
+            v = int(v)
+        elif isinstance(v, (np.bool_,)):
+            v = bool(v)
+        out[k] = v
+    for k in ("separated", "stationary", "room"):
+        out[k] = _truth(out[k])
     return out
 
 
-def analyze_all(root=None):
-    """The main estimate (s_crit = 0.07, N = 1024, both methods) plus the same order-parameter
-    analysis for every other (s_crit, N) of the coexistence table: the finite-size check and the
-    second s_crit."""
+def read_binodal(root=None) -> pd.DataFrame:
+    """coexistence.csv (study 6b's verdicts) with its verdict columns as True/False/None."""
     res_dir = common.RESULTS if root is None else root
-    out = analyze(root)
     c = pd.read_csv(res_dir / "coexistence.csv")
-    others = []
-    for (sc, n), _ in c.groupby(["s_crit", "n"]):
-        if sc == out["s_crit"] and n == out["n"]:
+    for k in ("separated", "stationary", "room", "binodal_point"):
+        c[k] = [_truth(v) for v in c[k]]
+    return c
+
+
+def fits(pts: pd.DataFrame) -> list[dict]:
+    """Order-parameter law (beta = 1/8 and free) with the rectilinear diameter, in T_x and in T_sum,
+    on the binodal points ``pts``; a fit needs more points than parameters."""
+    out = []
+    dphi = (pts["phi_dense"] - pts["phi_gas"]).to_numpy(float)
+    derr = np.hypot(pts["phi_dense_err"], pts["phi_gas_err"]).to_numpy(float)
+    diam = 0.5 * (pts["phi_dense"] + pts["phi_gas"]).to_numpy(float)
+    for beta, name, n_par in ((BETA_ISING, "order-parameter fit, beta = 1/8 (2D Ising)", 2),
+                              (None, "order-parameter fit, beta free", 3)):
+        entry = {"method": name, "points": int(len(pts)), "n": int(pts["n"].iloc[0]) if len(pts) else None}
+        if len(pts) <= n_par:
+            entry["note"] = (f"not possible: {len(pts)} binodal point(s) with a mobile dense phase, "
+                             f"{n_par + 1} needed")
+            out.append(entry)
             continue
-        o = analyze(root, s_crit=float(sc), n=int(n), binder=False)
-        others.append({k: o[k] for k in ("s_crit", "n", "reached", "highest_separated_T_x", "lowest_merged_T_x",
-                                         "highest_separated_T_target", "lowest_merged_T_target", "bracket_T_target",
-                                         "methods", "bound", "bracket_T_x") if k in o})
-    out["other_runs"] = others
-    # all sizes at this s_crit: a larger box that still separates above the main size's upper
-    # bracket end shows that end to be a finite-size effect (the slab dissolves in the small box)
-    same = [o for o in others if o["s_crit"] == out["s_crit"]]
-    lo_all = max([out["highest_separated_T_x"]] + [o["highest_separated_T_x"] for o in same
-                                                   if o.get("highest_separated_T_x") is not None])
-    out["highest_separated_T_x_all_sizes"] = lo_all
-    hi = out["lowest_merged_T_x"]
-    if hi is not None and lo_all > hi:
-        n_big = max(o["n"] for o in same if o.get("highest_separated_T_x") == lo_all)
-        out["reached"] = False
-        out["bound"] = (f"T_c(T_x) > {lo_all:.4g}: N = {n_big} still has two plateaus at gas T_x {lo_all:.4g}, above "
-                        f"the N = {out['n']} bracket's upper end ({hi:.4g}), which is therefore a finite-size effect "
-                        f"(the slab dissolves in the smaller box)")
-        out["bracket_T_x"] = [lo_all, None]
-        out["bracket_T_sum"] = [lo_all * out["T_sum_over_T_x"], None]
-        for m in out["methods"]:
-            if m.get("T_c") is not None:
-                m["inside_bracket"] = bool(m["T_c"] >= lo_all)
-                m["acceptable"] = bool(m.get("acceptable") and m["inside_bracket"])
+        for scale, col in (("", "T_x"), ("_sum", "T_sum")):
+            T = pts[col].to_numpy(float)
+            try:
+                f = fit_order_parameter(T, dphi, derr, beta)
+            except (RuntimeError, ValueError) as exc:
+                entry[f"error{scale}"] = str(exc)
+                continue
+            pc, pce = fit_diameter(T, diam, 0.5 * derr, f["T_c"], f["T_c_err"])
+            entry.update({f"T_c{scale}": f["T_c"], f"T_c{scale}_err": f["T_c_err"], f"chi2_dof{scale}": f["chi2_dof"],
+                          f"beta{scale}": f["beta"], f"beta{scale}_err": f["beta_err"]})
+            if not scale:
+                entry.update(phi_c=pc, phi_c_err=pce, chi2_dof=f["chi2_dof"], beta=f["beta"],
+                             T_range=[float(T.min()), float(T.max())])
+        out.append(entry)
+    return out
+
+
+def size_analysis(c: pd.DataFrame) -> dict:
+    """The bound and the fits of one box size (rows of one N)."""
+    n = int(c["n"].iloc[0])
+    sep_ok = c[c["binodal_point"] == True]   # noqa: E712  (None is not a point)
+    mobile = sep_ok[sep_ok["dense_diffusion"] >= DENSE_MOBILE_MIN].sort_values("T_x")
+    dissolved = c[(c["start"] == "slab") & (c["separated"] == False) & (c["stationary"] == True)]  # noqa: E712
+    ageing = c[~c.index.isin(sep_ok.index) & ~c.index.isin(dissolved.index)]
+    lo = sep_ok.sort_values("T_target").tail(1)
+    hi = dissolved.sort_values("T_target").head(1)
+    out = {"n": n, "runs": int(len(c)), "age_range": [float(c["age"].min()), float(c["age"].max())],
+           "binodal_points": int(len(sep_ok)), "mobile_binodal_points": int(len(mobile)),
+           "highest_separated": _run(lo.iloc[0]) if len(lo) else None,
+           "lowest_dissolved": _run(hi.iloc[0]) if len(hi) else None,
+           "not_used": [_run(r) for _, r in ageing.sort_values(["T_target", "start", "seed"]).iterrows()],
+           "methods": fits(mobile)}
+    lo_x = out["highest_separated"]["T_x"] if len(lo) else None
+    hi_x = out["lowest_dissolved"]["T_x"] if len(hi) else None
+    lo_s = out["highest_separated"]["T_sum"] if len(lo) else None
+    out["bracket_T_x"], out["bracket_T_sum"] = [lo_x, hi_x], [lo_s, None]
+    out["bracket_T_target"] = [float(lo["T_target"].iloc[0]) if len(lo) else None,
+                               float(hi["T_target"].iloc[0]) if len(hi) else None]
+    for m in out["methods"]:
+        if m.get("T_c") is None:
+            continue
+        m["inside_bracket"] = bool((lo_x is None or m["T_c"] >= lo_x) and (hi_x is None or m["T_c"] <= hi_x))
+        m["acceptable"] = bool(m["inside_bracket"] and lo_x is not None and hi_x is not None
+                               and m["chi2_dof"] <= CHI2_OK)
+    out["reached"] = any(m.get("acceptable") for m in out["methods"])
+    if lo_x is None and hi_x is None:
+        out["bound"] = f"none at N = {n}: no stationary run yet ({len(c)} runs, ages {out['age_range'][0]:g}-{out['age_range'][1]:g})"
+    elif hi_x is None:
+        out["bound"] = (f"T_c(T_x) > {lo_x:.4g} at N = {n} (binodal point at target {out['bracket_T_target'][0]:g}, "
+                        f"age {out['highest_separated']['age']:g}; no stationary dissolved slab)")
+    elif lo_x is None:
+        out["bound"] = (f"T_c(T_x) < {hi_x:.4g} at N = {n} (slab dissolved at target {out['bracket_T_target'][1]:g}; "
+                        f"no stationary binodal point)")
+    else:
+        out["bound"] = (f"{lo_x:.4g} < T_c(T_x) < {hi_x:.4g} at N = {n} (binodal point at target "
+                        f"{out['bracket_T_target'][0]:g}, slab dissolved at {out['bracket_T_target'][1]:g}; the upper "
+                        f"end is the one-phase box's T_x)")
+    return out
+
+
+def both_sides(c: pd.DataFrame) -> list[dict]:
+    """Each (N, target) run from a slab and from a homogeneous start: the verdicts side by side."""
+    out = []
+    for (n, t), g in c.groupby(["n", "T_target"]):
+        if set(g["start"]) >= {"slab", "mixed"}:
+            s, m = g[g["start"] == "slab"], g[g["start"] == "mixed"]
+            vs, vm = [_truth(v) for v in s["separated"]], [_truth(v) for v in m["separated"]]
+            out.append({"n": int(n), "T_target": float(t), "slab": [_run(r) for _, r in s.iterrows()],
+                        "mixed": [_run(r) for _, r in m.iterrows()],
+                        "agree": bool(all(v is not None for v in vs + vm) and len(set(vs + vm)) == 1
+                                      and all(_truth(v) for v in pd.concat([s, m])["stationary"]))})
+    return out
+
+
+def paper_comparison(bracket_T_x, bracket_T_sum) -> dict:
+    """Where the paper's T_c = 0.273(5) lies against the bound, read as T_sum (its T) and as T_x."""
+    def where(br):
+        lo, hi = br
+        if lo is not None and PAPER_T_C + PAPER_T_C_ERR < lo:
+            return "below the bound (excluded)"
+        if hi is not None and PAPER_T_C - PAPER_T_C_ERR > hi:
+            return "above the bound (excluded)"
+        if lo is None and hi is None:
+            return "no bound"
+        return "inside or beyond an open end (not excluded)"
+    return {"T_c": PAPER_T_C, "T_c_err": PAPER_T_C_ERR, "as_T_sum": where(bracket_T_sum), "as_T_x": where(bracket_T_x)}
+
+
+def analyze(root=None, binder=True):
+    res_dir = common.RESULTS if root is None else root
+    c = read_binodal(res_dir)
+    first = c.iloc[0]
+    out = {"source": "coexistence.csv: long slab boxes (study 6b), verdicts over the second half of each run's age",
+           "s_crit": float(first["s_crit"]), "bridge": str(first["bridge"]), "n_steps": int(first["n_steps"]),
+           "thermostat_rate": float(first["thermostat_rate"]), "aspect": float(first["aspect"]),
+           "phi_mean": float(first["phi_mean"]),
+           "temperature": "gas T_x = m<v_x^2> (a one-phase row: the box's); T_sum = <m v.v> of the gas quoted apart",
+           "sizes": [size_analysis(g) for _, g in c.groupby("n")], "both_sides": both_sides(c), "methods": []}
+    for s in out["sizes"]:
+        out["methods"] += [m for m in s["methods"] if m.get("T_c") is not None]
+    sep = c[c["separated"] == True]   # noqa: E712
+    ratio = sep["T_sum"] / sep["T_x"]
+    out["T_sum_over_T_x"] = float(np.nanmean(ratio)) if len(sep) else None
+    bpath = res_dir / "binder.csv"
+    if binder and bpath.exists() and len(sep) >= 2:
+        b = pd.read_csv(bpath)
+        b = b[(b["status"] == "ok") & (b["s_crit"] == out["s_crit"])]
+        if len(b):
+            bm = binder_methods(b, sep, out["T_sum_over_T_x"])
+            for m in bm:
+                if m.get("T_c") is not None:
+                    m["inside_bracket"] = all((s["bracket_T_x"][0] is None or m["T_c"] >= s["bracket_T_x"][0]) and
+                                              (s["bracket_T_x"][1] is None or m["T_c"] <= s["bracket_T_x"][1])
+                                              for s in out["sizes"])
+                    m["acceptable"] = False     # one crossing of one size: reported, not the estimate
+            out["methods"] += bm
+    los = [s["bracket_T_x"][0] for s in out["sizes"] if s["bracket_T_x"][0] is not None]
+    his = [s["bracket_T_x"][1] for s in out["sizes"] if s["bracket_T_x"][1] is not None]
+    lo_s = [s["bracket_T_sum"][0] for s in out["sizes"] if s["bracket_T_sum"][0] is not None]
+    # every size's lower end bounds T_c from below (a box can only lower the top it shows);
+    # the upper end is the largest size's (a small box dissolves a slab below the true top)
+    big = max(out["sizes"], key=lambda s: s["n"])
+    out["highest_separated_T_x"] = max(los) if los else None
+    out["highest_separated_T_x_all_sizes"] = out["highest_separated_T_x"]
+    # the hottest run with two phases whatever its stationarity (reported with its age, never a bound)
+    out["highest_separated_any"] = _run(sep.sort_values("T_x").iloc[-1]) if len(sep) else None
+    out["bracket_T_x"] = [max(los) if los else None, big["bracket_T_x"][1]]
+    out["bracket_T_sum"] = [max(lo_s) if lo_s else None, None]
+    out["reached"] = any(s["reached"] for s in out["sizes"])
+    out["bound"] = "; ".join(s["bound"] for s in out["sizes"])
+    out["paper"] = paper_comparison(out["bracket_T_x"], out["bracket_T_sum"])
     return out
 
 
 def main(argv=None):
-    out = analyze_all()
+    out = analyze()
     path = common.RESULTS / "critical_point_md.json"
     path.write_text(json.dumps(out, indent=1, allow_nan=False, default=lambda x: None) + "\n")
-    print(json.dumps(out, indent=1, default=lambda x: None))
+    print(json.dumps({k: out[k] for k in ("reached", "bound", "bracket_T_x", "bracket_T_sum", "paper")}, indent=1))
     return 0
 
 

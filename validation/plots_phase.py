@@ -1,5 +1,5 @@
 """Figures of the constant-force studies: staircase convergence (study 0) and the phase diagram
-(study 6 + theory).  Called by ``python -m validation.plots``."""
+(study 6b + theory).  Called by ``python -m validation.plots``."""
 from __future__ import annotations
 
 import json
@@ -14,7 +14,6 @@ import pandas as pd  # noqa: E402
 
 import wetgran as wg  # noqa: E402
 
-from .critical_md import target_to_gas  # noqa: E402
 
 
 def staircase(t: pd.DataFrame, out):
@@ -39,33 +38,42 @@ def staircase(t: pd.DataFrame, out):
     plt.close(fig)
 
 
-#: mean packing fraction of the slab runs' box (validation/s6_coexistence.py)
-PHI_MEAN = 0.35
+def _verdict(v):
+    t = str(v).strip().lower()
+    return True if t == "true" else False if t == "false" else None
 
 
 def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
-    """Simulated binodal (gas T_x) with theory spinodals, critical points and Maxwell binodals."""
+    """Simulated binodal of the long slabs (study 6b: gas T_x of each run's second half) with the
+    theory's spinodals, critical points and Maxwell binodals.  Filled: binodal points (separated,
+    stationary, room for the interfaces); open grey: separated runs that still age or lack room,
+    with their ages; x: slabs that dissolved into a stationary single phase (box T_x, mean phi)."""
     fig, ax = plt.subplots(figsize=(8.5, 7.5))
-    c = c[c["s_crit"] == s_crit]
-    for (n,), g in c.groupby(["n"]):
-        g = g.sort_values("T_x")
-        sep = g["separated"].astype(str).str.split("/").str[0].astype(int) > 0
-        mk = "o" if n == c["n"].min() else "s"
-        arrested = g["dense_phase"].astype(str).str.startswith("arrested") if "dense_phase" in g else sep & False
-        for col, lab in (("phi_gas", "gas"), ("phi_dense", "dense")):
-            m = sep & ~arrested if col == "phi_dense" else sep
-            ax.errorbar(g[col][m], g["T_x"][m], xerr=g[col + "_err"][m], yerr=g["T_x_err"][m], fmt=mk,
-                        color="C3" if col == "phi_dense" else "C0", ms=5 if mk == "o" else 4, mfc="none" if n != c["n"].min() else None,
-                        capsize=2, label=f"MD {lab}, N = {n}, constant force n_steps {int(g['n_steps'].iloc[0])}")
-        if (sep & arrested).any():
-            ax.plot(g["phi_dense"][sep & arrested], g["T_x"][sep & arrested], mk, mfc="none", color="0.5",
-                    label=f"MD dense phase arrested (D < 1e-3: its start density), N = {n}")
-        if (~sep).any() and sep.sum() >= 2:
-            # one phase: no gas of its own, so drawn at the gas T_x a slab has at that thermostat target
-            # (the separated runs' target -> T_x line, extrapolated), at the box's mean phi
-            ty = [target_to_gas(t, g[sep]) for t in g["T_target"][~sep]]
-            ax.plot(np.full(len(ty), PHI_MEAN), ty, "x", color="0.4",
-                    label=f"MD one phase (no two plateaus) at mean phi; T_x of a slab at its thermostat target, N = {n}")
+    c = c[c["s_crit"] == s_crit].copy()
+    for k in ("separated", "stationary", "room", "binodal_point"):
+        c[k] = [_verdict(v) for v in c[k]]
+    sizes = sorted(c["n"].unique())
+    for n in sizes:
+        g = c[c["n"] == n].sort_values("T_x")
+        mk = "o" if n == sizes[0] else "s"
+        point = g["binodal_point"] == True       # noqa: E712
+        arrested = g["dense_phase"].astype(str).str.startswith("arrested")
+        for col, lab, colour in (("phi_gas", "gas", "C0"), ("phi_dense", "dense", "C3")):
+            m = point & ~arrested if col == "phi_dense" else point
+            if m.any():
+                ax.errorbar(g[col][m], g["T_x"][m], xerr=g[col + "_err"][m], yerr=g["T_x_err"][m], fmt=mk,
+                            color=colour, ms=5, capsize=2,
+                            label=f"MD binodal, {lab}, N = {n} (stationary, room for the interfaces)")
+        young = (g["separated"] == True) & ~point     # noqa: E712
+        if young.any():
+            ages = g["age"][young]
+            ax.plot(pd.concat([g["phi_gas"][young], g["phi_dense"][young]]), pd.concat([g["T_x"][young]] * 2),
+                    mk, mfc="none", color="0.55", ms=5,
+                    label=f"MD separated but still ageing or without room, N = {n} (ages {ages.min():g}-{ages.max():g})")
+        gone = (g["start"] == "slab") & (g["separated"] == False) & (g["stationary"] == True)   # noqa: E712
+        if gone.any():
+            ax.plot(g["phi_mean"][gone], g["T_x"][gone], "x", color="0.3", ms=7,
+                    label=f"MD slab dissolved (stationary one phase), box T_x, N = {n}")
     for conv, col in (("per-dof", "C2"), ("literal", "C1")):
         cp = wg.critical_point(s_crit, convention=conv)
         if not cp.found:
@@ -82,26 +90,27 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
             ax.plot(b.phi_dense, b.temperature * f, "-", color=col, lw=1)
         ax.plot([cp.phi_c], [cp.T_c * f], "*", color=col, ms=12,
                 label=f"theory {conv}: T_c {cp.T_c:.4f} (T_x {cp.T_c * f:.4f}), phi_c {cp.phi_c:.3f}")
-    ax.plot([wg.PHI_O], [np.nan], " ")
     if crit:
         for m in crit.get("methods", []):
             if m.get("T_c") is None or m.get("inside_bracket") is False:
                 continue
             ax.errorbar([m["phi_c"] if m.get("phi_c") is not None else np.nan], [m["T_c"]],
                         xerr=[m.get("phi_c_err") or 0], yerr=[m["T_c_err"]], fmt="D", ms=7, capsize=3,
-                        label=(f"MD T_c, two-state solve, beta = {m['beta']:g}: {m['T_c']:.3f} +- {m['T_c_err']:.3f}"
-                               if m["method"].startswith("two-state") else
-                               f"MD T_c ({m['method'][:30]}): {m['T_c']:.3f} +- {m['T_c_err']:.3f}"))
-        if not crit.get("reached", False) and crit.get("bracket_T_x"):
-            lo, hi = crit["bracket_T_x"]
+                        label=f"MD T_c ({m['method'][:34]}, N = {m.get('n')}): {m['T_c']:.3f} +- {m['T_c_err']:.3f}")
+        lo, hi = (crit.get("bracket_T_x") or [None, None])[:2]
+        if not crit.get("reached", False) and lo is not None:
             ax.axhspan(lo, hi if hi is not None else 0.45, color="0.85", alpha=0.6,
-                       label=f"MD: top between gas T_x = {lo:.3f} and {hi:.3f} (not reached)")
-    ax.axhline(wg.reading("per-dof").md_temperature(0.273), color="k", ls=":", lw=0.8, label="paper's T_c = 0.273(5) (as T_sum, i.e. T_x = 0.137)")
+                       label=(f"MD: T_c above gas T_x = {lo:.3f}" if hi is None else
+                              f"MD: T_c between gas T_x = {lo:.3f} and {hi:.3f}") + " (top not reached)")
+    ax.axhline(wg.reading("per-dof").md_temperature(0.273), color="k", ls=":", lw=0.8,
+               label="paper's T_c = 0.273(5) read as T_sum (T_x = 0.137)")
+    ax.axhline(0.273, color="k", ls="-.", lw=0.8, label="paper's T_c = 0.273(5) read as T_x")
     ax.set_xlabel("phi")
-    ax.set_ylabel("T_x = m<v_x^2> of the gas [E_cb]   (T_sum = 2 T_x)")
+    ax.set_ylabel("T_x = m<v_x^2> of the gas [E_cb] (one phase: of the box)")
     ax.set_xlim(0, 0.92)
-    ax.set_ylim(0, 0.45)
-    ax.set_title(f"Phase diagram at s_crit = {s_crit:g}: direct simulation (constant force, Andersen rate 1) vs theory",
+    ax.set_ylim(0, max(0.45, float(np.nanmax(c["T_x"])) + 0.03) if len(c) else 0.45)
+    ax.set_title(f"Phase diagram at s_crit = {s_crit:g}: long slabs (constant force n_steps 16, Andersen rate 1, "
+                 f"aspect 6) vs theory",
                  fontsize=9)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=6.5, loc="lower center", ncol=2, frameon=False)
     fig.tight_layout(rect=(0, 0.22, 1, 1))

@@ -151,7 +151,7 @@ def sections(root=None) -> dict:
             ("study", "study"), ("runs", lambda r: f"{int(r.runs)}"), ("events", lambda r: f"{r.events:.3g}"),
             ("one core [s]", lambda r: f"{r.cpu_wall_s:.0f}"), ("LocalCluster [s]", lambda r: f"{r.cluster_wall_s:.0f}"),
             ("speed-up", lambda r: f"{r.speedup:.2f}"), ("events/s (one core)", lambda r: f"{r.events_per_s:.3g}")]))
-    t = rd("coexistence")
+    t = rd("s6_short_boxes")
     if t is not None:
         out["s6"] = md_table(t.sort_values(["s_crit", "n", "T_target"]), [
             ("s_crit", lambda r: f"{r.s_crit:g}"), ("N", lambda r: f"{int(r.n)}"), ("T target", lambda r: f"{r.T_target:g}"),

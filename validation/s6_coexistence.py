@@ -10,7 +10,7 @@ consecutive chunks: momentum balance of a steady slab) or 800 time units; then 3
 6 blocks (wetgran.md.coexist).  Main size N = 1024 (Lx x Ly = 90 x 22), finite-size check
 N = 2048 at three temperatures; a second seed at six; s_crit = 0.03 at three.  A first pass with 80 + 160 time units
 (N = 2048) was not steady -- the dense slab kept expanding and the gas changing -- and is not used.
-Columns of results/coexistence.csv (one row per s_crit, T_target, N): T_target; T_x, T_x_err
+Columns of results/s6_short_boxes.csv (one row per s_crit, T_target, N): T_target; T_x, T_x_err
 (gas-phase m<v_x^2>: the state's temperature; without two plateaus the box mean, T_x_kind says which), T_sum (gas <m v.v>), T_dense, T_dense_sum; phi_gas,
 phi_gas_err, phi_dense, phi_dense_err; pressure_normal (P_xx), pressure_normal_err,
 pressure_tangential; psi6_dense, dense_phase, dense_diffusion; interface_width; separated
@@ -25,7 +25,7 @@ from wetgran.tolerances import MD_N_STEPS
 
 from . import common
 
-NAME = "coexistence"
+NAME = "s6_short_boxes"
 TASK = "coexist"
 #: thermostat targets of the main grid (s_crit = 0.07, N = 1024), hot and cold interleaved so that
 #: a partial run already brackets the top

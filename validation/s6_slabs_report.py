@@ -6,25 +6,35 @@ interface widths, reported apart), stationary (no drift of the plateaus, P_xx or
 window's means with honest errors.  A row is a binodal point only when it is separated,
 stationary and has room (``binodal_point``); every row states its age.
 
-    python -m validation.s6_slabs_report          # writes results/s6_slabs.csv
+The table is the simulated binodal, ``results/coexistence.csv`` (one row per run).  Its
+temperature columns name their phase: ``T_x`` is the gas's m<v_x^2> of a separated run and the
+box's of any other (``T_x_kind`` says which), ``T_sum`` the same phase's <m v.v>; ``T_dense`` and
+``T_dense_sum`` the dense phase's (the chunks record the box's T_x only, so a one-phase row has
+no ``T_sum``).  ``dense_phase`` is
+:func:`wetgran.md.coexist.classify_dense` of the window's |psi_6| and lateral diffusion.
+
+    python -m validation.s6_slabs_report          # writes results/coexistence.csv
 """
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
 import pandas as pd
 
+from wetgran.md.coexist import classify_dense
 from wetgran.md.slab_history import SlabHistory
 
 from .s6_slabs import ASPECT, CHUNKS_CSV, RESULTS, read_chunks
 
-TABLE = RESULTS / "s6_slabs.csv"
+TABLE = RESULTS / "coexistence.csv"
 KEYS = ("run", "n", "aspect", "phi_mean", "T_target", "start", "seed", "thermostat_rate", "bridge", "n_steps",
         "s_crit")
 COLUMNS = ("age", "window_start", "chunks", "separated", "contrast", "contrast_err", "room", "gas_room",
            "slab_room", "interface_width", "stationary", "phi_gas", "phi_gas_err", "phi_dense", "phi_dense_err",
-           "T_gas", "T_gas_err", "T_gas_sum", "T_dense", "T_dense_err", "T_dense_sum", "P_xx", "P_xx_err",
+           "T_x", "T_x_err", "T_sum", "T_x_kind", "T_gas", "T_gas_err", "T_gas_sum", "T_box", "T_box_err",
+           "T_dense", "T_dense_err", "T_dense_sum", "dense_phase", "P_xx", "P_xx_err",
            "psi6_dense", "dense_diffusion", "K", "phi_gas_drift_sigma", "phi_dense_drift_sigma",
            "P_xx_drift_sigma", "T_gas_drift_sigma")
 
@@ -50,6 +60,12 @@ def table(path: Path | None = None) -> pd.DataFrame:
         res = SlabHistory().compute(rr, box_length(int(first["n"]), float(first["phi_mean"]),
                                                    float(first["aspect"]))).result
         row = {k: first[k] for k in KEYS}
+        sep = res["separated"] is True
+        kind = "gas" if sep else "box"
+        # (the chunks record the box's T_x only: a one-phase row has no T_sum)
+        res.update(T_x=res[f"T_{kind}"], T_x_err=res[f"T_{kind}_err"], T_sum=res.get(f"T_{kind}_sum", math.nan),
+                   T_x_kind=kind,
+                   dense_phase=classify_dense(res["psi6_dense"], res["dense_diffusion"], sep))
         row.update({k: res.get(k) for k in COLUMNS})
         row["binodal_point"] = bool(res["separated"] is True and res["room"] and res["stationary"] is True)
         out.append(row)

@@ -174,20 +174,30 @@ def temperature_points(phi, s_crit, convention, folder=None):
 
 
 def binodal(s_crit, convention, folder=None):
-    """Coexisting densities (gas and dense branch) with the theory's T of each row."""
+    """Coexisting densities (gas and dense branch) of the separated long-slab runs
+    (coexistence.csv, one row per run) with the theory's T of each row.  A point's
+    ``stationarity`` is "yes" only for a binodal point (stationary, with room for its interfaces);
+    a run that still ages or lacks room says so (hollow in the plot), with its age."""
     out = []
     for r in read_rows("coexistence.csv", folder):
-        if not _close(num(r.get("s_crit")), s_crit):
-            continue
+        if not _close(num(r.get("s_crit")), s_crit) or str(r.get("separated")) != "True":
+            continue     # (one phase or undecided: no coexisting densities)
         t = theory_T(r, convention, tx="T_x", tsum=("T_sum",))
         te = theory_T_err(r, convention, tx_err="T_x_err", tsum_err=("T_sum_err",)) or 0.0
         arrested = str(r.get("dense_phase", "")).startswith("arrested")
+        fields = hover_fields(r)
+        st, room = str(r.get("stationary")), str(r.get("room"))
+        fields["stationarity"] = ("yes" if st == "True" and room == "True" else
+                                  "yes, but no room for the interfaces" if st == "True" else
+                                  "no (still ageing)" if st == "False" else "untested")
+        if fields["seeds"] == "–" and r.get("seed") not in (None, ""):
+            fields["seeds"] = str(r.get("seed"))
         for branch in ("gas", "dense"):
             phi = num(r.get(f"phi_{branch}"))
             if phi is None or t is None or (branch == "dense" and arrested):
                 continue     # (an arrested dense phase keeps its start density: not a coexistence point)
             out.append({"phi": phi, "phi_err": num(r.get(f"phi_{branch}_err")) or 0.0, "T": t, "T_err": te,
-                        "branch": branch, **hover_fields(r)})
+                        "branch": branch, **fields})
     return out
 
 
@@ -244,8 +254,9 @@ def verdict_figures(folder=None):
 
     * ``perdof_ratio``: (min, max) of the per-dof theory's P/P_dry on study 5's isotherms;
     * ``md_ratio_max``: the MD's largest P/P_dry there below the jamming wall (phi < 0.88);
-    * ``coexist_T_x``: the highest gas T_x at which the slab runs separate, at N = 1024 and at
-      any size (critical_point_md.json)."""
+    * ``coexist_T_x``: the highest gas T_x of a stationary binodal point (at the main size and at
+      any size, critical_point_md.json) with ``coexist_stationary`` True; without one, the hottest
+      separated run that still ages, with ``coexist_stationary`` False and its ``coexist_age``."""
     out = {}
     rows = read_rows("s5_isotherms.csv", folder)
     perdof = [v for v in (num(r.get("R_perdof")) for r in rows) if v is not None]
@@ -258,6 +269,12 @@ def verdict_figures(folder=None):
     d = _critical_json(folder)
     if d is not None:
         lo, hi = num(d.get("highest_separated_T_x")), num(d.get("highest_separated_T_x_all_sizes"))
+        young = d.get("highest_separated_any") if isinstance(d.get("highest_separated_any"), dict) else {}
         if lo is not None:
             out["coexist_T_x"] = (lo, hi if hi is not None else lo)
+            out["coexist_stationary"] = True
+        elif num(young.get("T_x")) is not None:
+            out["coexist_T_x"] = (num(young["T_x"]),) * 2
+            out["coexist_stationary"] = False
+            out["coexist_age"] = num(young.get("age"))
     return out

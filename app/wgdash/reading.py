@@ -9,7 +9,7 @@ import wetgran as wg
 DEFAULT_CONVENTION = "literal"   # the reading the constant-force validation supports (docs/validation.md)
 assert DEFAULT_CONVENTION in wg.CONVENTIONS
 
-#: the s_crit of the shipped isotherm and coexistence studies (validation/s5_isotherms.py, s6_coexistence.py)
+#: the s_crit of the shipped isotherm and coexistence studies (validation/s5_isotherms.py, s6_slabs.py)
 STUDY_S_CRIT = 0.07
 
 
@@ -24,6 +24,9 @@ def simulation_verdict(convention, folder=None):
     tx = f.get("coexist_T_x")
     coexist = ("" if tx is None else
                f"{tx[0]:.3f}" if abs(tx[1] - tx[0]) < 5e-4 else f"{tx[0]:.3f}-{tx[1]:.3f}")
+    age = f.get("coexist_age")
+    steady = ("stationary slabs" if f.get("coexist_stationary") else
+              "slabs not yet shown stationary" + (f", age {age:.0f}" if age is not None else ""))
     if convention == "literal":
         cp = th.safe_critical_point(STUDY_S_CRIT, "literal", False)
         loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
@@ -31,8 +34,8 @@ def simulation_verdict(convention, folder=None):
         return ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
                 f"but its P is too high where the MD's turns negative (dense states still ageing at the ages "
                 f"measured), and {loop}"
-                + (f", while the MD coexists up to T_x = {coexist} (slabs not yet shown stationary)" if coexist
-                   else "") + " (docs/validation.md).")
+                + (f", while the MD coexists up to T_x = {coexist} ({steady})" if coexist else "")
+                + " (docs/validation.md).")
     pr, mx = f.get("perdof_ratio"), f.get("md_ratio_max")
     ratio = (f"P {pr[0]:.0f}-{pr[1]:.0f} × the dry pressure" if pr else "P far above the dry pressure")
     ratio += f" where the MD's is at most {mx:.2f} of it" if mx is not None else ""

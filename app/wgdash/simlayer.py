@@ -83,7 +83,7 @@ class SimLayer:
         spec = [("md_iso", "isotherms", "circle", "MD constant force (filled: stationary)",
                  [("φ", "@x{0.000}"),
                  ("P", "@y{0.000e}"), ("T", "@T{0.0000}")]),
-                ("md_binodal", "phase", "diamond", "MD coexistence (constant force)", [("φ", "@x{0.000}"),
+                ("md_binodal", "phase", "diamond", "MD coexistence, long slabs (filled: stationary)", [("φ", "@x{0.000}"),
                  ("T", "@y{0.0000}")]),
                 ("md_cp", "phase", "star", "MD critical-point estimate", [("φ_c", "@x{0.000}"), ("T_c", "@y{0.0000}"),
                                                                        ("method", "@method")]),
