@@ -41,7 +41,7 @@ def test_a_steady_separated_slab_with_room():
 
 def test_no_contrast_is_one_phase_and_room_is_reported_apart():
     r = SlabHistory().compute(_rows(pg=0.35, pd=0.354), box_length=166.0).result
-    assert not r["separated"]
+    assert r["separated"] is False and r["room"] is None and math.isnan(r["gas_room"])   # no interfaces
     narrow = SlabHistory().compute(_rows(xi=12.0, h=60.0), box_length=166.0)
     assert narrow.separated and not narrow.room          # a separated slab without room stays separated
 

@@ -7,8 +7,8 @@ window's means with honest errors.  A row is a binodal point only when it is sep
 stationary and has room (``binodal_point``); every row states its age.
 
 The table is the simulated binodal, ``results/coexistence.csv`` (one row per run).  Its
-temperature columns name their phase: ``T_x`` is the gas's m<v_x^2> of a separated run and the
-box's of any other (``T_x_kind`` says which), ``T_sum`` the same phase's <m v.v>; ``T_dense`` and
+temperature columns name their phase: ``T_x`` is the gas's m<v_x^2> of a separated (or undecided) run
+and the box's of a one-phase run (``T_x_kind`` says which), ``T_sum`` the same phase's <m v.v>; ``T_dense`` and
 ``T_dense_sum`` the dense phase's (the chunks record the box's T_x only, so a one-phase row has
 no ``T_sum``).  ``dense_phase`` is
 :func:`wetgran.md.coexist.classify_dense` of the window's |psi_6| and lateral diffusion.
@@ -61,7 +61,7 @@ def table(path: Path | None = None) -> pd.DataFrame:
                                                    float(first["aspect"]))).result
         row = {k: first[k] for k in KEYS}
         sep = res["separated"] is True
-        kind = "gas" if sep else "box"
+        kind = "box" if res["separated"] is False else "gas"     # (undecided: its gas, as a separated run's)
         # (the chunks record the box's T_x only: a one-phase row has no T_sum)
         res.update(T_x=res[f"T_{kind}"], T_x_err=res[f"T_{kind}_err"], T_sum=res.get(f"T_{kind}_sum", math.nan),
                    T_x_kind=kind,

@@ -71,6 +71,8 @@ class SlabHistory:
                    interface_width=width, gas_room=(box_length - 2.0 * h) / width if width > 0 else math.nan,
                    slab_room=2.0 * h / width if width > 0 else math.nan)
         res["room"] = bool(res["gas_room"] >= ROOM_MIN and res["slab_room"] >= ROOM_MIN)
+        if res["separated"] is False:     # one phase: no interfaces to hold (a flat profile's fit width is noise)
+            res.update(room=None, gas_room=math.nan, slab_room=math.nan)
         for name in ("phi_gas", "phi_dense", "T_gas", "T_gas_sum", "T_dense", "T_dense_sum", "T_box", "P_xx",
                      "psi6_dense", "dense_diffusion", "K"):
             v = col(name)
