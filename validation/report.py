@@ -165,6 +165,23 @@ def sections(root=None) -> dict:
             ("D dense", lambda r: f"{r.dense_diffusion:.1e}" if np.isfinite(r.dense_diffusion) else "–"),
             ("xi", lambda r: f"{r.interface_width:.1f}"), ("separated", "separated"), ("balanced", "balanced"),
             ("t_eq", lambda r: f"{r.time_equilibrate:.0f}"), ("seeds", "seeds"), ("events", lambda r: f"{r.events:.2g}")])
+    t = rd("coexistence")
+    if t is not None and "binodal_point" in t:
+        def _room(r):
+            return "–" if not np.isfinite(r.gas_room) else f"{r.gas_room:.1f} / {r.slab_room:.1f}"
+
+        def _v(x, none):
+            return none if str(x) in ("nan", "None", "") else str(x)
+        out["s6b"] = md_table(t.sort_values(["n", "T_target", "start", "seed"]), [
+            ("N", lambda r: f"{int(r.n)}"), ("T target", lambda r: f"{r.T_target:g}"), ("start", "start"),
+            ("seed", lambda r: f"{int(r.seed)}"), ("age", lambda r: f"{r.age:.0f}"),
+            ("window", lambda r: f"{r.window_start:.0f}-{r.age:.0f}"),
+            ("contrast", lambda r: _pm(r.contrast, r.contrast_err, 3)), ("separated", lambda r: _v(r.separated, "undecided")),
+            ("room gas / slab [widths]", _room), ("stationary", lambda r: _v(r.stationary, "untested")),
+            ("T_x (gas, or box)", lambda r: _pm(r.T_x, r.T_x_err, 3)), ("T_x dense", lambda r: _pm(r.T_dense, r.T_dense_err, 3)),
+            ("phi gas", lambda r: _pm(r.phi_gas, r.phi_gas_err, 3)), ("phi dense", lambda r: _pm(r.phi_dense, r.phi_dense_err, 3)),
+            ("D dense", lambda r: f"{r.dense_diffusion:.1e}" if np.isfinite(r.dense_diffusion) else "–"),
+            ("binodal point", lambda r: "yes" if str(r.binodal_point) == "True" else "no")])
     t = rd("binder")
     if t is not None:
         parts = []
