@@ -129,8 +129,8 @@ class CloseupPlot:
             "cu_selected": ("phi", "P"),
         }.items()}
         f = _fig("Close-up of the loop: isotherms near T_c (linear axes)", "packing fraction φ",
-                 "pressure P [E_cb/d²]", "fig_closeup", x_range=Range1d(0.7, 0.9), y_range=Range1d(0.0, 1.0))
-        f.height = 420
+                 "pressure P [E_cb/d²]", "fig_closeup", x_range=Range1d(0.7, 0.9), y_range=Range1d(0.0, 1.0),
+                 frame_height=290)
         fam = f.multi_line("xs", "ys", source=S["cu_family"], line_color="color", line_width=2,
                            legend_field="label")
         add(f, "line", "phi", "P", source=S["cu_spinodal"], line_color="#d62728", line_dash="dashed", line_width=2,
@@ -147,7 +147,6 @@ class CloseupPlot:
         f.add_tools(HoverTool(renderers=[pts], tooltips=[("spinodal at T", "@T{0.0000}"), ("φ", "@phi{0.0000}"),
                                                          ("P", "@P{0.0000}")]))
         _legend(f)
-        f.add_layout(f.legend[0], "right")
         self.note = _note(f, "cu_note")
         self.fig = f
         self.key = None
@@ -172,7 +171,7 @@ class CloseupPlot:
         else:
             S["cu_spinodal"].data = {"phi": [], "P": []}
             S["cu_critical"].data = {"phi": [], "P": []}
-            self.note.text = f"No wet critical point for '{conv}' at s_crit = {s:.3f}: no loop to show"
+            self.note.text = f"No wet critical point for '{conv}'\nat s_crit = {s:.3f}: no loop to show"
         (x0, x1), (y0, y1) = d["phi_win"], d["P_win"]
         if not all(map(math.isfinite, (x0, x1, y0, y1))) or y1 <= y0:
             y0, y1 = 0.0, 1.0

@@ -13,7 +13,7 @@ import panel as pn
 
 import wetgran as wg
 
-from . import prebuild, reading, workarounds
+from . import prebuild, reading, responsive, workarounds
 from . import theory as th
 from ._compat import LABEL, TextHTML, label  # noqa: F401
 from .closeup import CloseupPlot
@@ -122,16 +122,17 @@ class Dashboard:
                                                 label="Download shown curves (CSV)", button_type="success",
                                                 css_classes=["wg-download"], sizing_mode="stretch_width")
         self.plots, self.simlayer = prebuild.take()     # figures built ahead (prebuild.py)
+        responsive.fit_on_change(self.plots.figs.values())
         self.sim_w = pn.widgets.Checkbox(**label("show simulation (constant-force MD)"), value=True,
                                          css_classes=["wg-show-sim"])
         self.sim_w.param.watch(lambda e: self.simlayer.set_shown(e.new), "value")
         self.readout = TextHTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
                                     stylesheets=[TABLE_CSS])
-        # fixed heights (text-only updates); on a narrow window the text scrolls inside
-        self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", height=48,
-                                   styles={"overflow-y": "auto"})
+        # text-only updates, as tall as their text: on a narrow window a header line wraps and
+        # pushes what follows down (it is neither cut nor drawn over the next line)
+        self.phase_info = TextHTML("", css_classes=["wg-phase-info"], sizing_mode="stretch_width", min_height=24)
         self.reading_info = TextHTML(reading.header_html(conv0), css_classes=["wg-reading-info"],
-                                     sizing_mode="stretch_width", height=48, styles={"overflow-y": "auto"})
+                                     sizing_mode="stretch_width", min_height=24)
         self._keys = {}
         self._curves = {}
         self._phase_pending = None
@@ -205,6 +206,7 @@ class Dashboard:
             # (the figures' own `visible` is switched: setting it on a Bokeh pane raises a TypeError
             # about 'Bokeh.stylesheets' in Panel 1.9)
             self.closeup.fig.visible = False
+            responsive.fit_on_change([self.closeup.fig])
             self.panes["closeup"].objects = [pn.pane.Bokeh(self.closeup.fig, sizing_mode="stretch_width",
                                                            css_classes=["wg-plot-closeup"])]
         return self.closeup
@@ -316,7 +318,7 @@ class Dashboard:
             return None
         self._phase_pending = key
         # (Panel's `loading` spinner on a Bokeh pane raises in Panel 1.9.4: notes instead)
-        self.plots.iso_note.text = self.plots.pd_note.text = "computing the self-consistent spinodal …"
+        self.plots.iso_note.text = self.plots.pd_note.text = "computing the self-consistent\nspinodal …"
         doc = self.doc
 
         def done(f):
@@ -399,8 +401,9 @@ class Dashboard:
         else:
             self._set("iso_critical", key, {"phi": [], "P": []})
             self._set("pd_critical", key, {"phi": [], "T": []})
-            msg = f"No wet critical point and no spinodal for '{conv}' at s_crit = {s:.3f}"
-            P.iso_note.text = msg + "; isotherms around T = E_cb/4"
+            # (short lines: a figure's title line does not wrap by itself)
+            msg = f"No wet critical point and no spinodal\nfor '{conv}' at s_crit = {s:.3f}"
+            P.iso_note.text = msg + ";\nisotherms around T = E_cb/4"
             P.pd_note.text = msg
             self._curves.pop("spinodal", None)
             self._curves.pop("critical point", None)
@@ -525,8 +528,8 @@ class Dashboard:
         self.plots.ranges["cl_y"].fit(cl["T_c"], [0.0])
         missing = cl["s"][~cl["found"]]
         if missing.size:
-            P.cl_note.text = (f"'{conv}': no wet critical point at {missing.size} of {cl['s'].size} s_crit "
-                              f"values (from s_crit = {missing.min():.3f} d)")
+            P.cl_note.text = (f"'{conv}': no wet critical point at {missing.size} of {cl['s'].size}\n"
+                              f"s_crit values (from s_crit = {missing.min():.3f} d)")
         else:
             P.cl_note.text = ""
         self._curves["critical line"] = [("s_crit", "T_c", cl["s"], cl["T_c"]), ("s_crit", "phi_c", cl["s"], cl["phi_c"])]

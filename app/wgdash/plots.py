@@ -20,11 +20,18 @@ MARK = "overlay"
 FAMILY_COLORS = list(Viridis6)
 
 
-def _fig(title, x_label, y_label, name, x_axis_type="linear", y_axis_type="linear", **kw):
+#: height [px] of a figure's frame (where the data are drawn); titles, axes and the legend
+#: below it add to the figure's height
+FRAME_HEIGHT = 250
+
+
+def _fig(title, x_label, y_label, name, x_axis_type="linear", y_axis_type="linear", frame_height=FRAME_HEIGHT,
+         **kw):
     f = figure(title=title, x_axis_label=x_label, y_axis_label=y_label, tools=TOOLS, name=name,
-               x_axis_type=x_axis_type, y_axis_type=y_axis_type, height=330,
+               x_axis_type=x_axis_type, y_axis_type=y_axis_type, frame_height=frame_height,
                sizing_mode="stretch_width", min_width=320, toolbar_location="above", **kw)
     f.title.text_font_size = "11pt"
+    f.toolbar.logo = None        # room for the title beside the toolbar on a narrow figure
     return f
 
 
@@ -116,13 +123,16 @@ def src(name, **cols):
     return ColumnDataSource({k: list(v) for k, v in cols.items()}, name=name)
 
 
-def _legend(f, loc="top_left"):
-    f.legend.location = loc
-    f.legend.click_policy = "hide"
-    f.legend.background_fill_alpha = 0.6
-    f.legend.label_text_font_size = "8pt"
-    f.legend.spacing = 0
-    f.legend.padding = 4
+def _legend(f):
+    """The figure's legend, below the frame (it never covers data): its entries in rows, as many
+    columns as the frame's width holds (``responsive.FIT_JS`` sets ``ncols`` in the browser)."""
+    leg = f.legend[0]
+    leg.update(location="top_left", orientation="horizontal", ncols=1, click_policy="hide",
+               background_fill_alpha=0.6, label_text_font_size="8pt", spacing=4, padding=4, margin=4)
+    if leg not in f.below:
+        f.center = [r for r in f.center if r is not leg]
+        f.add_layout(leg, "below")
+    return leg
 
 
 def _note(f, name, x=None, y=None):
@@ -176,9 +186,8 @@ class EOSPlots:
     def _iso(self):
         S = self.sources
         f = _fig("Isotherms P(φ)", "packing fraction φ", "pressure P [E_cb/d²]", "fig_isotherms",
-                 y_axis_type="log", x_range=(0.0, 0.92), y_range=Range1d(1e-3, 1e3))
+                 y_axis_type="log", frame_height=290, x_range=(0.0, 0.92), y_range=Range1d(1e-3, 1e3))
         self.ranges["iso_y"] = StickyRange(f.y_range, log=True, fill=0.6)
-        f.height = 420
         r = f.multi_line("xs", "ys", source=S["iso_family"], line_color="color", line_width=1.6)
         # legend proxy (see `add`): its source changes only when the family's labels do
         leg = f.multi_line("xs", "ys", source=S["iso_family_legend"], line_color="color", line_width=1.6,
@@ -201,7 +210,6 @@ class EOSPlots:
         f.add_tools(HoverTool(tooltips=[("φ", "$data_x{0.000}"), ("P", "$data_y{0.000e}")], mode="mouse",
                               renderers=[sel]))
         _legend(f)
-        f.add_layout(f.legend[0], "right")
         self.iso_note = _note(f, "iso_note")
         self.figs["isotherms"] = f
 
@@ -240,7 +248,7 @@ class EOSPlots:
         f.add_tools(HoverTool(tooltips=[("T", "@T{0.000} E_cb"), ("K", "@K{0.000}"),
                                         ("K_frozen", "@K_frozen{0.000}"), ("K_sites", "@K_sites{0.000}")],
                               mode="vline", renderers=[rs[0]]))
-        _legend(f, "top_right")
+        _legend(f)
         self.figs["ks_T"] = f
 
     # 4 -----------------------------------------------------------------------------------
@@ -257,7 +265,7 @@ class EOSPlots:
         f.add_layout(self.span_T4)
         f.add_tools(HoverTool(tooltips=[("T", "@T{0.000} E_cb"), ("P/P_dry", "@ratio{0.0000}")],
                               mode="vline", renderers=[r]))
-        _legend(f, "bottom_right")
+        _legend(f)
         self.figs["ratio"] = f
 
     # 5 -----------------------------------------------------------------------------------
@@ -275,7 +283,7 @@ class EOSPlots:
         f.add_layout(self.span_phimin)
         f.add_tools(HoverTool(tooltips=[("φ", "@phi{0.000}"), ("K_sites", "@K_sites{0.000}")], mode="vline",
                               renderers=[r]))
-        _legend(f, "top_center")
+        _legend(f)
         self.figs["ks_phi"] = f
 
     # 6 -----------------------------------------------------------------------------------
@@ -304,9 +312,7 @@ class EOSPlots:
         f.add_layout(self.span_s)
         f.add_tools(HoverTool(tooltips=[("s_crit", "@s{0.000} d"), ("T_c", "@T_c{0.0000} E_cb"),
                                         ("φ_c", "@phi_c{0.0000}")], renderers=[tc[1]]))
-        _legend(f, "top_left")
-        f.legend[0].orientation = "horizontal"
-        f.add_layout(f.legend[0], "below")
+        _legend(f)
         self.cl_note = _note(f, "cl_note", x=10, y=60)
         self.figs["critical_line"] = f
 
@@ -325,7 +331,7 @@ class EOSPlots:
         add(f, "line", "s", "g_B", source=S["gab"], line_color="#ff7f0e", line_dash="dashed", legend_label="g_B")
         f.add_tools(HoverTool(tooltips=[("s", "@s{0.0000} d"), ("g_A+g_B", "@g{0.000}"), ("g_A", "@g_A{0.000}"),
                                         ("g_B", "@g_B{0.000}")], mode="vline", renderers=[r]))
-        _legend(f, "top_right")
+        _legend(f)
         f.add_layout(Label(x=0.0, y=0.0, x_units="data", y_units="screen", text=" bridge range s < s_crit",
                            text_font_size="8pt", text_color="#1f77b4", name="gab_label"))
         self.figs["gab"] = f
