@@ -16,6 +16,8 @@ import wetgran as wg  # noqa: E402
 from wgdash import capacity, closeup, live, measure, responsive  # noqa: E402
 from wgdash import theory as th  # noqa: E402
 
+import test_ui_widths as widths  # noqa: E402
+
 DOC = (ROOT / "docs" / "app.md").read_text()
 
 
@@ -47,6 +49,8 @@ PHRASES = [
     f"{len(closeup.FACTORS)} isotherms from {g(min(closeup.FACTORS))} to {g(max(closeup.FACTORS))} T_c",
     f"then {measure.BLOCKS} blocks",
     f"below {responsive.NARROW_PX} px the sidebar starts collapsed",
+    f"loads the app at {', '.join(map(str, widths.WIDTHS[:-1]))} and {widths.WIDTHS[-1]} px",
+    f"overlap by more than {g(widths.TOL)} px both ways",
 ]
 assert measure.EQUIL_FRACTION == 0.25     # docs/app.md: "a quarter to equilibrate"
 
