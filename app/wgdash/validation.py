@@ -1,6 +1,8 @@
 """The "Validation" tab: the theory against direct simulation, from the result tables that
 `validation/` ships in `validation/results/` (found by :func:`wgdash.paths.results_dir`, which
-honours ``$WGDASH_RESULTS``; no simulation is rerun here; see docs/validation.md)."""
+honours ``$WGDASH_RESULTS``; no simulation is rerun here; see docs/validation.md).  The
+comparisons of K(T), the isotherms, P/P_dry and the phase diagram are live figures
+(:mod:`wgdash.valfigs`); the other studies show their image from docs/img."""
 from __future__ import annotations
 
 import csv
@@ -48,7 +50,7 @@ STUDIES = [
      [("T_sim", "T MD [E_cb]", "T_sim_err"), ("phi", "φ", None), ("P_sim", "P MD [E_cb/d²]", "P_sim_err"),
       ("P_literal", "P literal", None), ("P_perdof", "P per-dof", None), ("K_sim", "K MD", "K_sim_err")]),
     ("5h. Hotter isotherms at s_crit = 0.07 (constant force, n_steps = 16, N = 512, thermostat rate 5, one or two "
-     "seeds; the figure also shows 5b)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
+     "seeds)", "s5_hot.csv", "val-isotherms-hot.png", _S5_RATE5),
     ("5b. The falling branch at N = 1024 (constant force, n_steps = 16, thermostat rate 5, two seeds)", "s5_branch.csv",
      None, _S5_RATE5),
     ("5s. The falling branch at N = 2048 and 8192 (constant force, n_steps = 16, thermostat rate 5, two seeds)",
@@ -133,10 +135,13 @@ def validation_tab():
             "error (block averages and seeds). Details and all tables: `docs/validation.md`.",
             sizing_mode="stretch_width"),
             pn.pane.Markdown(summary_markdown(), sizing_mode="stretch_width")]
+        from . import valfigs        # HoloViews is imported when the tab is first shown
+        items.append(pn.pane.Markdown(valfigs.KEY, sizing_mode="stretch_width"))
         for title, fname, fig, cols in STUDIES:
             items.append(pn.pane.Markdown(f"### {title}"))
-            if fig and (IMG / fig).exists():
-                items.append(pn.pane.PNG(str(IMG / fig), width=820 if fname.startswith("s5") else 560))
+            image = ([pn.pane.PNG(str(IMG / fig), width=820 if fname.startswith("s5") else 560)]
+                     if fig and (IMG / fig).exists() else [])
+            items.append(valfigs.study_column(fname, image))
             path, label = table_path(fname)
             if path is not None:
                 tbl, n = table_html(path, cols)
