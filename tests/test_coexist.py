@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from wetgran.md import Simulation
-from wetgran.md.coexist import _fit_profile, _tanh_profile, measure, slab_simulation
+from wetgran.md.analysis import fit_tanh_profile, tanh_profile
+from wetgran.md.coexist import measure, slab_simulation
 
 
 def test_slab_start_is_a_dense_slab_in_a_gas_without_overlaps():
@@ -35,7 +36,7 @@ def test_fit_recovers_an_exact_tanh_profile():
     Lx = 80.0
     x = np.linspace(0.5, Lx - 0.5, 80)
     true = (0.05, 0.8, 18.0, 1.3, 40.0)
-    fit = _fit_profile(x, _tanh_profile(x, *true), Lx)
+    fit = fit_tanh_profile(x, tanh_profile(x, *true), Lx)
     assert np.allclose(fit, true, rtol=1e-4, atol=1e-4)
 
 

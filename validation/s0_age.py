@@ -83,7 +83,7 @@ def advance(r: dict, ckpt: str | None, target: float, out_ckpt: str) -> list[dic
     """Advance run ``r`` from its checkpoint (or from creation) to age ``target``, block by
     block; save the end state to ``out_ckpt``; return the block rows.  Runs in a worker."""
     from wetgran.md import Simulation
-    from wetgran.md.hexatic import global_psi6
+    from wetgran.md.analysis import Hexatic
     sim = Simulation.load(ckpt) if ckpt else _new_sim(r)
     rows = []
     edges = [e for e in BLOCK_EDGES if e > sim.time + 1e-9 and e <= target + 1e-9]
@@ -99,7 +99,7 @@ def advance(r: dict, ckpt: str | None, target: float, out_ckpt: str) -> list[dic
                          t_start=t0, t_end=sim.time, K=o["bridges_per_particle"],
                          K_end=o["bridges_per_particle_instant"], T_x=o["temperature"], T_sum=o["temperature_sum"],
                          P=o["pressure"], P_xx=pt[0][0], P_yy=pt[1][1], P_xy=pt[0][1],
-                         lcf_end=float(sizes.max() / sim.n), psi6_end=global_psi6(sim),
+                         lcf_end=float(sizes.max() / sim.n), psi6_end=Hexatic().compute(sim).order,
                          formations=o["bridge_formations"], ruptures=o["ruptures"], events=o["events"],
                          collisions=o["collisions"], max_overlap=o["max_overlap"],
                          wall_s=time.perf_counter() - w0))

@@ -29,6 +29,7 @@ import numpy as np
 from ..stats import sem
 from .initial import maxwell, morton_order, slab_positions
 from .state import _check_int, _check_range
+from .analysis import SlabProfile, SubboxDensity, fit_tanh_profile
 
 #: the aspect ratios Lx/Ly a coexistence box may have [-]
 ASPECT_RANGE = (2.0, 6.0)
@@ -183,33 +184,6 @@ def slab_simulation(n: int = 4096, temperature: float = 0.1, s_crit: float = 0.0
     return sim
 
 
-def _slab_centre(x, w, Lx):
-    """Centre of the densest region: the circular mean of the disc areas' x (the uniform gas
-    adds nothing to it)."""
-    th = 2 * np.pi * x / Lx
-    c = np.sum(w * np.cos(th))
-    s = np.sum(w * np.sin(th))
-    return (math.atan2(s, c) % (2 * np.pi)) * Lx / (2 * np.pi)
-
-
-def _tanh_profile(x, pg, pd, h, xi, c):
-    return pg + 0.5 * (pd - pg) * (np.tanh((x - (c - h)) / xi) - np.tanh((x - (c + h)) / xi))
-
-
-def _fit_profile(xc, phi, Lx, p0=None):
-    """Least-squares fit of the two-interface tanh profile; (pg, pd, h, xi, c) or None."""
-    from scipy.optimize import curve_fit
-    p0 = [float(np.min(phi)), float(np.max(phi)), Lx / 4, 1.5, Lx / 2] if p0 is None else list(p0)
-    lo = np.array([0, 0, 0.5, 0.05, Lx / 2 - Lx / 4])
-    hi = np.array([0.95, 0.95, Lx / 2, Lx / 4, Lx / 2 + Lx / 4])
-    p0 = np.clip(np.asarray(p0, float), lo + 1e-6 * (hi - lo), hi - 1e-6 * (hi - lo))
-    try:
-        popt, _ = curve_fit(_tanh_profile, xc, phi, p0=p0, maxfev=20000, bounds=(lo, hi))
-        return popt
-    except (RuntimeError, ValueError):
-        return None
-
-
 def _mean(x):
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
@@ -243,11 +217,11 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     st = sim._st
     n = sim.n
     Lx, Ly = sim.box
-    nb = max(8, int(round(Lx / bin_width)))
+    sp = SlabProfile(bin_width)
+    nb = sp.bins_for(Lx)
     edges = np.linspace(0.0, Lx, nb + 1)
     xc = 0.5 * (edges[1:] + edges[:-1])
     bin_area = Ly * Lx / nb
-    area_i = np.pi * st.diam**2 / 4.0
     events = 0
     if equilibrate > 0:
         events += sim.run(time=equilibrate)
@@ -264,7 +238,6 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     done = 0
     for b in range(blocks):
         sim.reset_measurements()
-        prof = np.zeros(nb)
         kx = np.zeros(nb)
         ky = np.zeros(nb)
         cnt = np.zeros(nb)
@@ -280,16 +253,13 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         for k in range(samples):
             events += sim.advance(dt)
             p = st.pos
-            x = np.mod(p[:, 0], Lx)
-            c = _slab_centre(x, area_i, Lx)
+            sp.compute(sim, reset=(k == 0))
+            c, ib = sp.centre, sp.bin_index
             # virial of this interval (lab-frame bins), moved into the slab frame
             sh = int(round((c - Lx / 2) / shift_w))
             vxx += np.roll(st.acc[K.NACC:K.NACC + nb], -sh)
             vyy += np.roll(st.acc[K.NACC + nb:], -sh)
             st.acc[K.NACC:] = 0.0
-            xs = np.mod(x - c + Lx / 2, Lx)
-            ib = np.minimum((xs / Lx * nb).astype(np.int64), nb - 1)
-            prof += np.bincount(ib, weights=area_i, minlength=nb)
             v = st.vel
             kx += np.bincount(ib, weights=st.mass * v[:, 0] ** 2, minlength=nb)
             mom += np.bincount(ib, weights=st.mass * v[:, 0], minlength=nb)
@@ -316,7 +286,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         mom_b.append(mom / (samples * bin_area))
         vxx_b.append(vxx / per_block)
         vyy_b.append(vyy / per_block)
-        prof_b.append(prof / (samples * bin_area))
+        prof_b.append(sp.area / (samples * bin_area))
         kx_b.append(kx)
         ky_b.append(ky)
         cnt_b.append(cnt)
@@ -331,7 +301,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     prof_b = np.array(prof_b)
     mean_prof = prof_b.mean(0)
     sym = 0.5 * (mean_prof + mean_prof[::-1])   # the slab is centred: symmetrise about Lx/2
-    fit = _fit_profile(xc, sym, Lx)
+    fit = fit_tanh_profile(xc, sym, Lx)
     sep = False
     pg = pd_ = xi = h = float("nan")
     pg_e = pd_e = drift_g = drift_d = float("nan")
@@ -339,7 +309,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     if fit is not None:
         pgf, pdf, h, xi, cfit = (float(v) for v in fit)
         # per-block fits (started from the mean profile's) give the plateau values and their errors
-        fb = [_fit_profile(xc, 0.5 * (pb + pb[::-1]), Lx, p0=fit) for pb in prof_b]
+        fb = [fit_tanh_profile(xc, 0.5 * (pb + pb[::-1]), Lx, p0=fit) for pb in prof_b]
         fb = np.array([f for f in fb if f is not None])
         if len(fb) >= 2:
             pg, pg_e, pd_, pd_e = _mean(fb[:, 0]), sem(fb[:, 0]), _mean(fb[:, 1]), sem(fb[:, 1])
@@ -467,9 +437,7 @@ def subbox_cumulants(sim, divisions=(4, 8), time: float = 200.0, equilibrate: fl
     divisions = [int(_check_int("divisions", d, 2)) for d in divisions]
     time = _check_range("time", time, 0.0, None, True, False, "(0, inf)")
     blocks = _check_int("blocks", blocks, 2)
-    st = sim._st
     Lx, Ly = sim.box
-    area_i = np.pi * st.diam**2 / 4.0
     events = sim.run(time=equilibrate) if equilibrate > 0 else 0
     per = time / blocks
     samples = max(2, int(round(per / dt_sample)))
@@ -477,26 +445,17 @@ def subbox_cumulants(sim, divisions=(4, 8), time: float = 200.0, equilibrate: fl
     m2_b = {d: [] for d in divisions}
     T_b = []
     Ts_b = []
+    sub = SubboxDensity(divisions)
     for _ in range(blocks):
         sim.reset_measurements()
-        mom = {d: np.zeros(3) for d in divisions}   # count, sum m^2, sum m^4
-        for _ in range(samples):
+        for k in range(samples):
             events += sim.advance(per / samples)
-            x = np.mod(st.pos[:, 0], Lx)
-            y = np.mod(st.pos[:, 1], Ly)
-            for d in divisions:
-                ix = np.minimum((x / Lx * d).astype(np.int64), d - 1)
-                iy = np.minimum((y / Ly * d).astype(np.int64), d - 1)
-                phi_s = np.bincount(ix * d + iy, weights=area_i, minlength=d * d) / (Lx * Ly / (d * d))
-                m = phi_s - phi_s.mean()
-                mom[d] += (m.size, np.sum(m**2), np.sum(m**4))
+            sub.compute(sim, reset=(k == 0))
         o = sim.observables()
         T_b.append(o["temperature"])
         Ts_b.append(o["temperature_sum"])
-        for d in divisions:
-            c, s2, s4 = mom[d]
-            m2 = s2 / c
-            U_b[d].append(1.0 - (s4 / c) / (3.0 * m2 * m2))
+        for d, u, m2 in zip(divisions, sub.cumulant, sub.m2):
+            U_b[d].append(u)
             m2_b[d].append(m2)
     return SubboxResult(
         sizes=[Lx / d for d in divisions], cumulant=[_mean(U_b[d]) for d in divisions],

@@ -1,8 +1,8 @@
 """Hexatic bond order psi_6 of a disc configuration (freud).
 
 psi_6,j = (1/6) sum_k exp(6 i theta_jk) over the 6 nearest neighbours k of disc j
-(Nelson & Halperin); the global order |Psi_6| = |<psi_6,j>| is ~N^-1/2 in an isotropic
-fluid, near 1 in a triangular crystal.  Dimensionless [-].
+(Nelson & Halperin); the global order |Psi_6| = |<psi_6,j>| (:class:`wetgran.md.analysis.Hexatic`) is
+~N^-1/2 in an isotropic fluid, near 1 in a triangular crystal.  Dimensionless [-].
 """
 from __future__ import annotations
 
@@ -20,10 +20,3 @@ def particle_psi6(pos, Lx: float, Ly: float):
     h = freud.order.Hexatic(k=6)
     h.compute(system=(box, p), neighbors={"num_neighbors": 6})
     return np.asarray(h.particle_order)
-
-
-def global_psi6(sim) -> float:
-    """|<psi_6,j>| [-] of a :class:`wetgran.md.Simulation`'s current configuration (read only)."""
-    snap = sim.snapshot()
-    Lx, Ly = snap["box"]
-    return float(abs(np.mean(particle_psi6(snap["positions"], float(Lx), float(Ly)))))

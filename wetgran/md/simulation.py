@@ -15,7 +15,6 @@ from . import _kernels as K
 from . import order as _order
 from . import pairhist as _pairhist
 from .bridge_model import bridge_of, resolve_bridge
-from .clusters import component_labels
 from .initial import (INITS, PHI_LATTICE, PHI_RSA, CompressionError, initial_positions, ls_grow,  # noqa: F401
                       maxwell, morton_order)
 from .state import MAX_BONDS, MDState, _check_int, _check_range, _new_state, _seed_rng_state  # noqa: F401
@@ -404,7 +403,9 @@ class Simulation:
     def clusters(self) -> tuple[np.ndarray, np.ndarray]:
         """(labels (N,), sizes (n_clusters,)): connected components of the bridge graph,
         labelled in the order of their smallest disc index (:mod:`wetgran.md.clusters`)."""
-        return component_labels(self._st.bpart)
+        from .analysis import Clusters
+        c = Clusters().compute(self)
+        return c.labels.copy(), c.sizes.copy()
 
     def g_of_s(self, s_max: float = 0.5, bins: int = 50) -> tuple[np.ndarray, np.ndarray]:
         """Near-contact pair correlation g(s) of the surface separation s [d] of the current
@@ -415,35 +416,22 @@ class Simulation:
         A time average over configurations: :meth:`advance_sampling_g_of_s` or the in-kernel
         :meth:`start_pair_histogram`.
         """
-        edges = np.linspace(0.0, s_max, bins + 1)
-        return self._g_of_s_normalised(edges, self._pair_counts(edges), 1)
+        from .analysis import PairCorrelation
+        g = PairCorrelation(s_max, bins).compute(self)
+        return g.bin_centers, g.g
 
     def advance_sampling_g_of_s(self, samples: int, dt: float = 0.5, s_max: float = 0.5,
                                 bins: int = 50) -> tuple[np.ndarray, np.ndarray]:
         """g(s) averaged over ``samples`` configurations ``dt`` [time units] apart: samples the
         current configuration, then **advances the simulation** by ``dt`` before each further
         sample ((samples - 1) dt in all).  Returns (bin centres, g) as :meth:`g_of_s`."""
+        from .analysis import PairCorrelation
         samples = _check_int("samples", samples, 1)
-        edges = np.linspace(0.0, s_max, bins + 1)
-        hist = self._pair_counts(edges)
+        g = PairCorrelation(s_max, bins).compute(self)
         for _ in range(samples - 1):
             self.advance(dt)
-            hist += self._pair_counts(edges)
-        return self._g_of_s_normalised(edges, hist, samples)
-
-    def _pair_counts(self, edges) -> np.ndarray:
-        _, s = self._near_pairs(float(edges[-1]))
-        return np.histogram(s, bins=edges)[0].astype(float)
-
-    def _g_of_s_normalised(self, edges, hist, samples):
-        n = self.n
-        Lx, Ly = self.box
-        sc = 0.5 * (edges[1:] + edges[:-1])
-        ds = np.diff(edges)
-        # sum over ordered pairs i != j of 2 pi (sigma_ij + s) ds / A, halved for unordered
-        sum_sig = (n - 1) * float(np.sum(self._st.diam))
-        ideal = np.pi * ds / (Lx * Ly) * (n * (n - 1) * sc + sum_sig) * samples
-        return sc, hist / ideal
+            g.compute(self, reset=False)
+        return g.bin_centers, g.g
 
     def snapshot(self) -> dict:
         """Arrays for drawing: positions (N,2) in the box, diameters, box, bridges, clusters."""

@@ -200,8 +200,8 @@ def md_run(params: dict) -> dict:
         w = np.diff(np.r_[series["t_start"][:1], series["t_end"]])
         out["largest_cluster_fraction_mean"] = stats.mean_sem(series["lcf"], w)[0]
         out["largest_cluster_fraction_err"] = err("lcf")
-        from wetgran.md.hexatic import global_psi6
-        out["psi6"] = global_psi6(sim)
+        from wetgran.md.analysis import Hexatic
+        out["psi6"] = Hexatic().compute(sim).order
     out["phi_local_std"] = local_density_spread(sim)
     out["engine_hash"] = engine_hash()
     out.update(_model(sim))
