@@ -6,7 +6,7 @@ Input: the per-run verdicts of study 6b (``validation.s6_slabs_report``: separat
 stationary over the second half of each run's age).  Per box size N:
 
 * **bound**: the lower end is the hottest *binodal point* (separated, stationary, gas and slab
-  each holding at least three interface widths); the upper end the coolest slab that dissolved
+  each holding at least three interface widths) whose dense phase moves; the upper end the coolest slab that dissolved
   into a stationary single phase.  Both ends come from stationary runs; a run that still ages
   is listed with its age and never used.  A homogeneous start that stays homogeneous is not an
   upper end (the homogeneous box coarsens too slowly to tell, study 7's Binder runs): it and a
@@ -229,7 +229,7 @@ def size_analysis(c: pd.DataFrame) -> dict:
     mobile = sep_ok[sep_ok["dense_diffusion"] >= DENSE_MOBILE_MIN].sort_values("T_x")
     dissolved = c[(c["start"] == "slab") & (c["separated"] == False) & (c["stationary"] == True)]  # noqa: E712
     ageing = c[~c.index.isin(sep_ok.index) & ~c.index.isin(dissolved.index)]
-    lo = sep_ok.sort_values("T_target").tail(1)
+    lo = mobile.sort_values("T_target").tail(1)     # (an arrested dense slab keeps its start density)
     hi = dissolved.sort_values("T_target").head(1)
     out = {"n": n, "runs": int(len(c)), "age_range": [float(c["age"].min()), float(c["age"].max())],
            "binodal_points": int(len(sep_ok)), "mobile_binodal_points": int(len(mobile)),
