@@ -15,6 +15,7 @@ sys.path.insert(0, str(ROOT / "app"))
 import wetgran as wg  # noqa: E402
 from wgdash import capacity, closeup, live, measure, responsive  # noqa: E402
 from wgdash import theory as th  # noqa: E402
+from wgdash import valfigs  # noqa: E402
 
 import test_ui_widths as widths  # noqa: E402
 
@@ -51,6 +52,10 @@ PHRASES = [
     f"below {responsive.NARROW_PX} px the sidebar starts collapsed",
     f"loads the app at {', '.join(map(str, widths.WIDTHS[:-1]))} and {widths.WIDTHS[-1]} px",
     f"overlap by more than {g(widths.TOL)} px both ways",
+    f"each φ the tables sweep in T ({valfigs.MIN_T} or more temperatures)",
+    f"`wetgran.binodal` (Maxwell binodal, {valfigs.BINODAL_POINTS} temperatures)",
+    f"*literal* at T = T_x ({dict(valfigs.READINGS)['literal']}), *per-dof* at T = 2 T_x "
+    f"({dict(valfigs.READINGS)['per-dof']},",
 ]
 assert measure.EQUIL_FRACTION == 0.25     # docs/app.md: "a quarter to equilibrate"
 

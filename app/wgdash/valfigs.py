@@ -44,7 +44,9 @@ COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e3
 #: fewest temperatures at one φ for a K(T) or P/P_dry(T) series (the φ values the tables sweep
 #: in T, not every point of an isotherm)
 MIN_T = 8
-WIDTH, HEIGHT = 620, 400
+WIDTH, HEIGHT = 820, 480
+#: temperatures of the theory's Maxwell binodal (``wetgran.binodal``'s n_points)
+BINODAL_POINTS = 16
 
 
 def _at_s_crit(row):
@@ -95,8 +97,10 @@ def _curves(groups, kdim, vdim, dash):
 
 
 def _overlay(els, title, xlabel, ylabel, **opts):
-    return hv.Overlay(els).opts(title=title, xlabel=xlabel, ylabel=ylabel, width=WIDTH, height=HEIGHT,
-                                legend_position="right", show_grid=True, **opts)
+    """The figure: as wide as the tab (at most :data:`WIDTH`), the legend below the frame (the
+    app's main figures do the same)."""
+    return hv.Overlay(els).opts(title=title, xlabel=xlabel, ylabel=ylabel, responsive=True, max_width=WIDTH, height=HEIGHT,
+                                legend_position="bottom", legend_cols=2, show_grid=True, **opts)
 
 
 # ------------------------------------------------------------------ data (from the loaders)
@@ -166,23 +170,25 @@ def temperature_figure(quantity, folder=None):
         curves = []
         for (label, color, _), phi in zip(md, series):
             c = th.temperature_scan(th.snap(phi, th.PHI_STEP, 0.0, 1.0), S_CRIT, conv, False)
-            curves.append((label, color, wg.reading(conv).md_temperature(c["T"]), c[quantity]))
+            y = np.asarray(c[quantity], float)
+            curves.append((label, color, wg.reading(conv).md_temperature(c["T"]), np.where(y > 0, y, np.nan)))
         els.append(_curves(curves, "T", quantity, dash))
-    els += _md(md, "T", quantity, "T_err", f"{quantity}_err", "T_x", name)
+    logy = quantity == "ratio"      # (the MD's P/P_dry lies a decade or more below per-dof's)
+    els += _md(md, "T", quantity, "T_err", f"{quantity}_err", "T_x", name, logy=logy)
     return _overlay(els, f"{name} against T at s_crit = {S_CRIT:g}", "T_x = m⟨v_x²⟩ [E_cb]",
-                    "K (bridges per particle)" if quantity == "K" else "P/P_dry (same T)", logx=True)
+                    "K (bridges per particle)" if quantity == "K" else "P/P_dry (same T)", logx=True, logy=logy)
 
 
 def theory_binodals():
     """{reading: (phi_gas, phi_dense, T)} of the theory's Maxwell binodal at :data:`S_CRIT`
-    (``wetgran.binodal``, 16 temperatures; seconds each, so the tab asks for it in the theory's
+    (``wetgran.binodal`` at :data:`BINODAL_POINTS` temperatures; seconds each, so the tab asks for it in the theory's
     worker thread); a reading without a critical point is left out."""
     out = {}
     for conv, _ in READINGS:
         cp = th.safe_critical_point(S_CRIT, conv, False)
         if not cp.found:
             continue
-        b = wg.binodal(S_CRIT, conv, n_points=16, t_min=min(0.05, 0.5 * cp.T_c), critical=cp)
+        b = wg.binodal(S_CRIT, conv, n_points=BINODAL_POINTS, t_min=min(0.05, 0.5 * cp.T_c), critical=cp)
         if b.found:
             out[conv] = (np.asarray(b.phi_gas), np.asarray(b.phi_dense), np.asarray(b.temperature))
     return out
@@ -234,7 +240,7 @@ def phase_figure(folder=None, binodals=None):
     note = (f"coexistence.csv: {len(runs)} long-slab runs at s_crit = {S_CRIT:g}, {separated} of them separated "
             "into coexisting phases" + ("" if separated else " (no MD coexistence point to draw)") + ".")
     fig = _overlay(els, f"Phase diagram at s_crit = {S_CRIT:g}: long slabs against the theory", "φ",
-                   "T_x = m⟨v_x²⟩ of the gas [E_cb]", xlim=(0.0, 0.92))
+                   "T_x = m⟨v_x²⟩ of the gas [E_cb]", xlim=(0.0, 0.92), ylim=(0.0, None))
     return fig, note
 
 
@@ -301,7 +307,7 @@ def study_column(fname, fallback, folder=None):
             return
         objs = []
         for _, fig, note in figs:
-            objs.append(pn.pane.Bokeh(fig, css_classes=["wg-valfig"]))
+            objs.append(pn.pane.Bokeh(fig, css_classes=["wg-valfig"], sizing_mode="stretch_width", max_width=WIDTH))
             if note or pending:
                 objs.append(pn.pane.Markdown(f"*{note}{WAITING if pending else ''}*", css_classes=["wg-valfig-note"]))
         col.objects = objs
