@@ -156,6 +156,25 @@ def test_overlap_finds_overlapping_boxes_only():
     assert any("title cut" in p for p in probs) and any("legend on the frame" in p for p in probs)
 
 
+#: true once the source ``name`` has data in its column ``col``
+JS_HAS_DATA = ("([name, col]) => { const m = Bokeh.documents[0].get_model_by_name(name); if (!m) return false;"
+               " const d = m.data; const v = d instanceof Map ? d.get(col) : d[col]; return !!v && v.length > 0; }")
+
+
+def _check(page, width, tag):
+    """The layout problems of the page's equation-of-state tab, once it is laid out."""
+    settle(page)
+    figures = wait_stable(page, lambda: page.evaluate(JS_FIGURES))      # laid out
+    lines = page.evaluate(JS_TEXT_LINES)
+    page.screenshot(path=str(ARTIFACTS / f"app-widths-{width}{tag}.png"), full_page=True)
+    assert len(figures) >= 7, [f["name"] for f in figures]
+    assert all(f["titles"] for f in figures), [f["name"] for f in figures if not f["titles"]]
+    assert all(f["canvas"][3] <= HEIGHT for f in figures), "the tab is taller than the window"
+    assert any("Reading shown" in t["text"] for t in lines)
+    problems = layout_problems(lines, figures)
+    assert not problems, f"{len(problems)} at {width} px{tag}:\n" + "\n".join(problems)
+
+
 @pytest.mark.parametrize("width", WIDTHS)
 def test_no_text_overlaps_no_title_cut_no_legend_on_data(browser, app_url, width):
     """At ``width`` px (test-artifacts/app-widths-<width>.png): the text boxes of the tab (its
@@ -165,18 +184,24 @@ def test_no_text_overlaps_no_title_cut_no_legend_on_data(browser, app_url, width
     page = ctx.new_page()
     try:
         open_app(page, app_url)
-        page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line'); const d = m.data;"
-                               " const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }",
-                               timeout=90_000)
-        settle(page)
-        figures = wait_stable(page, lambda: page.evaluate(JS_FIGURES))      # laid out
-        lines = page.evaluate(JS_TEXT_LINES)
-        page.screenshot(path=str(ARTIFACTS / f"app-widths-{width}.png"), full_page=True)
-        assert len(figures) >= 7, [f["name"] for f in figures]
-        assert all(f["titles"] for f in figures), [f["name"] for f in figures if not f["titles"]]
-        assert all(f["canvas"][3] <= HEIGHT for f in figures), "the tab is taller than the window"
-        assert any("Reading shown" in t["text"] for t in lines)
-        problems = layout_problems(lines, figures)
-        assert not problems, f"{len(problems)} at {width} px:\n" + "\n".join(problems)
+        page.wait_for_function(JS_HAS_DATA, arg=["cl_line", "s"], timeout=90_000)
+        _check(page, width, "")
+    finally:
+        ctx.close()
+
+
+def test_closeup_and_the_other_reading_at_the_narrowest_width(browser, app_url):
+    """The same at 412 px for per-dof (a dome, a critical point, other notes) with the close-up
+    of the loop shown in place of plot 1 (test-artifacts/app-widths-412-closeup.png)."""
+    width = WIDTHS[0]
+    ctx = browser.new_context(viewport={"width": width, "height": HEIGHT})
+    page = ctx.new_page()
+    try:
+        open_app(page, app_url, "?convention=per-dof")
+        page.wait_for_function(JS_HAS_DATA, arg=["cl_line", "s"], timeout=90_000)
+        page.locator(".wg-iso-view button", has_text="close-up").click()
+        page.wait_for_function(JS_HAS_DATA, arg=["cu_family", "xs"], timeout=60_000)
+        page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('fig_closeup').visible", timeout=30_000)
+        _check(page, width, "-closeup")
     finally:
         ctx.close()

@@ -128,7 +128,7 @@ class CloseupPlot:
             "cu_critical": ("phi", "P"),
             "cu_selected": ("phi", "P"),
         }.items()}
-        f = _fig("Close-up of the loop: isotherms near T_c (linear axes)", "packing fraction φ",
+        f = _fig("Isotherms near T_c (linear axes)", "packing fraction φ",
                  "pressure P [E_cb/d²]", "fig_closeup", x_range=Range1d(0.7, 0.9), y_range=Range1d(0.0, 1.0),
                  frame_height=290)
         fam = f.multi_line("xs", "ys", source=S["cu_family"], line_color="color", line_width=2,

@@ -15,6 +15,8 @@ ITEM_MIN_PX = 340
 TOOLBAR_PX = 44
 #: a title line too wide for its figure is drawn down to this fraction of its font size
 MIN_FONT_SCALE = 0.6
+#: between two looks of ``FIT_JS`` for figures that need fitting [ms]
+FIT_POLL_MS = 250
 
 JS = f"""
 if (window.innerWidth < {NARROW_PX} && typeof closeNav === "function") {{
@@ -22,12 +24,13 @@ if (window.innerWidth < {NARROW_PX} && typeof closeNav === "function") {{
 }}
 """
 
-#: ``window.wgFit(doc)``: for the next second of animation frames, fit every figure of ``doc``
-#: (model properties only): each legend below a frame gets as many columns as the frame's
-#: width (``inner_width``, set by BokehJS's layout) holds, each title line too wide for the
-#: frame a smaller font (from its own size down to MIN_FONT_SCALE of it).  Installed once per
-#: page; run on document_ready, on a window resize and when a title's text or a figure's
-#: visibility changes.
+#: ``window.wgFit(doc)``: fit every shown figure of ``doc`` whose frame width, title texts or
+#: legend labels differ from when it was last fitted (model properties only): each legend below
+#: a frame gets as many columns as the frame's width (``inner_width``, set by BokehJS's layout)
+#: holds, each title line too wide for the frame a smaller font (from its own size down to
+#: MIN_FONT_SCALE of it).  Installed once per page on document_ready; it looks on every
+#: animation frame for a second after a window resize, a title's text or a figure's visibility
+#: changed, and every FIT_POLL_MS otherwise (a layout that came later, a tab shown).
 FIT_JS = f"""
 if (!window.wgFit) {{
   const ctx = document.createElement("canvas").getContext("2d");
@@ -62,20 +65,27 @@ if (!window.wgFit) {{
     const k = Math.max({MIN_FONT_SCALE}, Math.min(1, (room - t.offset) / w));
     const want = k >= 1 ? size : `${{(Math.floor(parseFloat(m[1]) * k * 10) / 10)}}${{m[2]}}`;
     if (scalar(t.text_font_size) !== want) t.text_font_size = want; }};
+  const seen = new WeakMap();            // a plot's width and texts when it was last fitted
   const fitAll = (doc) => {{
     for (const p of doc.all_models) {{
       const prop = p.properties?.inner_width;
       if (prop == null || prop.is_unset || !p.visible || !(p.inner_width > 0)) continue;
       const W = p.inner_width;
-      for (const leg of p.below) if (leg.type === "Legend") fitLegend(leg, W);
+      const legends = p.below.filter((l) => l.type === "Legend");
+      const titles = [p.title, ...p.above].filter((t) => t != null && t.type === "Title");
+      const key = [W, ...titles.map((t) => t.text), ...legends.map((l) => labels(l).join("\\n"))].join("\\t");
+      if (seen.get(p) === key) continue;
+      seen.set(p, key);
+      for (const leg of legends) fitLegend(leg, W);
       // (the toolbar shares the row of the title line next to the frame: every line keeps room)
       const room = W - (p.toolbar_location === "above" ? {TOOLBAR_PX} : 0);
-      for (const t of [p.title, ...p.above]) if (t != null && t.type === "Title") fitTitle(t, room); }} }};
+      for (const t of titles) fitTitle(t, room); }} }};
   let frames = 0, doc = null;
   const loop = () => {{ fitAll(doc); if (--frames > 0) requestAnimationFrame(loop); }};
   window.wgFit = (d) => {{ doc = d ?? doc; if (doc == null) return; const idle = frames <= 0; frames = 60;
     if (idle) requestAnimationFrame(loop); }};
   window.addEventListener("resize", () => window.wgFit());
+  setInterval(() => {{ if (doc != null) fitAll(doc); }}, {FIT_POLL_MS});
 }}
 window.wgFit(cb_obj.document ?? Bokeh.documents[0]);
 """
