@@ -24,11 +24,14 @@ if (window.innerWidth < {NARROW_PX} && typeof closeNav === "function") {{
 }}
 """
 
-#: ``window.wgFit(doc)``: fit every shown figure of ``doc`` whose frame width, title texts or
-#: legend labels differ from when it was last fitted (model properties only): each legend below
-#: a frame gets as many columns as the frame's width (``inner_width``, set by BokehJS's layout)
-#: holds, each title line too wide for the frame a smaller font (from its own size down to
-#: MIN_FONT_SCALE of it).  Installed once per page on document_ready; it looks on every
+#: the tag of the figures that ``FIT_JS`` fits (``fit_on_change`` gives it)
+FIT_TAG = "wg-fit"
+
+#: ``window.wgFit(doc)``: fit every shown figure of ``doc`` tagged FIT_TAG whose frame width,
+#: title texts or legend labels differ from when it was last fitted (model properties only):
+#: each legend below a frame gets as many columns as the frame's width (``inner_width``, set by
+#: BokehJS's layout) holds, each title line too wide for the frame a smaller font (from its own
+#: size down to MIN_FONT_SCALE of it).  Installed once per page on document_ready; it looks on every
 #: animation frame for a second after a window resize, a title's text or a figure's visibility
 #: changed, and every FIT_POLL_MS otherwise (a layout that came later, a tab shown).
 FIT_JS = f"""
@@ -69,7 +72,7 @@ if (!window.wgFit) {{
   const fitAll = (doc) => {{
     for (const p of doc.all_models) {{
       const prop = p.properties?.inner_width;
-      if (prop == null || prop.is_unset || !p.visible || !(p.inner_width > 0)) continue;
+      if (prop == null || prop.is_unset || !p.visible || !(p.inner_width > 0) || !p.tags.includes("{FIT_TAG}")) continue;
       const W = p.inner_width;
       const legends = p.below.filter((l) => l.type === "Legend");
       const titles = [p.title, ...p.above].filter((t) => t != null && t.type === "Title");
@@ -100,9 +103,12 @@ def install(doc):
 
 
 def fit_on_change(figs):
-    """Refit (``FIT_JS``) when a title's text or a figure's visibility in ``figs`` changes."""
+    """Fit ``figs`` to their widths in the browser (``FIT_JS``), at once when a title's text or a
+    figure's visibility changes."""
     kick = CustomJS(code=KICK)
     for f in figs:
+        if FIT_TAG not in f.tags:
+            f.tags = [*f.tags, FIT_TAG]
         f.js_on_change("visible", kick)
         for t in [f.title, *f.above]:
             if isinstance(t, Title):
