@@ -3,7 +3,7 @@ the :mod:`wgdash.mdresults` loaders) against the theory (the public ``wetgran`` 
 caches of :mod:`wgdash.theory`), drawn with HoloViews on its Bokeh backend.
 
 * :func:`isotherm_figure`: P(φ) of each isotherm of one table, with the theory at its T;
-* :func:`temperature_figure`: K(T) or P/P_dry(T) at each φ the tables hold at three or more T;
+* :func:`temperature_figure`: K(T) or P/P_dry(T) at each φ the tables hold at :data:`MIN_T` or more T;
 * :func:`phase_figure`: the long-slab coexistence densities and the MD critical-point estimates
   with the theory's spinodal, critical point and (when computed) Maxwell binodal.
 
@@ -331,8 +331,8 @@ def study_column(fname, fallback, folder=None):
         except Exception:  # noqa: BLE001 - the session ended meanwhile: nothing to draw into
             pass
 
+    pending = binodal is not None and not binodal.done()     # (asked before the first drawing starts)
     first = _RENDER.submit(build)
-    pending = binodal is not None and not binodal.done()
     first.add_done_callback(lambda f: later(f, pending))
     if pending:       # redrawn with the binodal once it is computed
         binodal.add_done_callback(lambda b: first.add_done_callback(
