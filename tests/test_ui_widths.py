@@ -11,7 +11,8 @@ from __future__ import annotations
 import pytest
 
 import pagejs
-from test_ui_support import ARTIFACTS, open_app, settle, start_server, stop_server, wait_stable, write_synthetic_results
+from test_ui_support import (ARTIFACTS, free_port, open_app, settle, start_server, stop_server, wait_stable,
+                             write_synthetic_results)
 
 pytestmark = pytest.mark.ui
 
@@ -25,8 +26,6 @@ TOL = 1.5
 @pytest.fixture(scope="module")
 def app_url():
     ARTIFACTS.mkdir(exist_ok=True)
-    from test_ui_support import free_port
-
     results = write_synthetic_results(ARTIFACTS / "synthetic-results")
     proc, url = start_server(free_port(), {"WGDASH_RESULTS": str(results)})
     yield url
