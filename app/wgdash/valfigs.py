@@ -238,7 +238,8 @@ def phase_figure(folder=None, binodals=None):
     runs = [r for r in mr.read_rows("coexistence.csv", folder) if _at_s_crit(r)]
     separated = sum(str(r.get("separated")) == "True" for r in runs)
     note = (f"coexistence.csv: {len(runs)} long-slab runs at s_crit = {S_CRIT:g}, {separated} of them separated "
-            "into coexisting phases" + ("" if separated else " (no MD coexistence point to draw)") + ".")
+            "into coexisting phases" + ("" if separated else " (no MD coexistence point to draw)") + ". Theory "
+            "in T_x (per-dof green, literal orange): spinodal dashed, Maxwell binodal solid.")
     fig = _overlay(els, f"Phase diagram at s_crit = {S_CRIT:g}: long slabs against the theory", "φ",
                    "T_x = m⟨v_x²⟩ of the gas [E_cb]", xlim=(0.0, 0.92), ylim=(0.0, None))
     return fig, note
@@ -310,6 +311,9 @@ def study_column(fname, fallback, folder=None):
             objs.append(pn.pane.Bokeh(fig, css_classes=["wg-valfig"], sizing_mode="stretch_width", max_width=WIDTH))
             if note or pending:
                 objs.append(pn.pane.Markdown(f"*{note}{WAITING if pending else ''}*", css_classes=["wg-valfig-note"]))
+        for old in col.objects:          # a figure drawn again: its name moves to the new one
+            if isinstance(old, pn.pane.Bokeh) and old.object is not None:
+                old.object.name = None
         col.objects = objs
 
     def build():
