@@ -1,5 +1,5 @@
 """The equation-of-state tab at 412, 768, 1280 and 2560 px wide, in the browser: no two text
-boxes overlap, no text line is cut through by its box, no plot title runs past its figure, and
+boxes overlap, no text line is cut by its box, no plot title runs past its figure, and
 no legend lies on the plot's frame (where the data are drawn).
 
 Text boxes are the page's text lines (every text node's line boxes, through the shadow roots,
@@ -33,8 +33,8 @@ def app_url():
 
 
 #: the page's text lines: [{text, box: [left, top, right, bottom], cut, node}], each clipped by
-#: its clipping ancestors (through shadow hosts); ``cut``: a line whose box clips it through,
-#: neither wholly shown nor wholly hidden; ``node``: which text node it is a line of (the lines
+#: its clipping ancestors (through shadow hosts); ``cut``: a line that a box clips, neither
+#: wholly shown nor wholly hidden (an ellipsis that ends it on purpose aside); ``node``: which text node it is a line of (the lines
 #: of one node do not overlap; an ellipsis gives a node two boxes, the whole and the shown part)
 JS_TEXT_LINES = pagejs.deep("""() => {
   const parent = (e) => e.parentElement ?? (e.getRootNode() instanceof ShadowRoot ? e.getRootNode().host : null);
@@ -44,6 +44,11 @@ JS_TEXT_LINES = pagejs.deep("""() => {
       if (s.overflowX !== 'visible' || s.overflowY !== 'visible') { const r = a.getBoundingClientRect();
         c = [Math.max(c[0], r.left), Math.max(c[1], r.top), Math.min(c[2], r.right), Math.min(c[3], r.bottom)]; } }
     return c; };
+  // text that its nearest clipping box ends with an ellipsis (shortened on purpose)
+  const ellipsis = (el) => { for (let a = el; a; a = parent(a)) { const s = getComputedStyle(a);
+      if (s.textOverflow === 'ellipsis') return true;
+      if (s.overflowX !== 'visible') return false; }
+    return false; };
   const out = [];
   let node = 0;
   for (const el of wgAll()) {
@@ -58,7 +63,7 @@ JS_TEXT_LINES = pagejs.deep("""() => {
         if (r.width < 1 || r.height < 1) continue;
         const b = [Math.max(r.left, clip[0]), Math.max(r.top, clip[1]), Math.min(r.right, clip[2]), Math.min(r.bottom, clip[3])];
         if (b[2] - b[0] < 1 || b[3] - b[1] < 1) continue;          // wholly hidden (scrolled away)
-        const cut = b[3] - b[1] < r.height - 2;
+        const cut = b[3] - b[1] < r.height - 2 || (b[2] - b[0] < r.width - 2 && !ellipsis(el));
         out.push({text: n.textContent.trim().slice(0, 60), box: b, cut, node});
       } } }
   return out;
@@ -114,7 +119,7 @@ def overlapping(boxes):
 
 
 def layout_problems(lines, figures):
-    """Every overlap of text boxes, text line cut through, title past its figure and legend on
+    """Every overlap of text boxes, text line cut, title past its figure and legend on
     its plot's frame (or past its figure), as readable strings."""
     problems = []
     boxes = [(f"text '{t['text']}'", t["box"], t["node"]) for t in lines]
@@ -178,7 +183,7 @@ def _check(page, width, tag):
 def test_no_text_overlaps_no_title_cut_no_legend_on_data(browser, app_url, width):
     """At ``width`` px (test-artifacts/app-widths-<width>.png): the text boxes of the tab (its
     header lines, widget and tab labels, legend labels and the figures' titles) do not overlap,
-    no line is cut through, every title fits its figure, every legend lies off its frame."""
+    no line is cut, every title fits its figure, every legend lies off its frame."""
     ctx = browser.new_context(viewport={"width": width, "height": HEIGHT})
     page = ctx.new_page()
     try:

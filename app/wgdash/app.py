@@ -117,6 +117,10 @@ fast-card.pn-wrapper { border-radius: 0; }
 
 
 
+#: the tab labels wrap to a second row on a narrow window (else the last ones lie past its edge)
+TABS_CSS = ":host(.bk-above) .bk-headers-wrapper { flex-wrap: wrap; }"
+
+
 def _args():
     out = {}
     try:
@@ -226,7 +230,8 @@ def create_app():
                    ("Reproduction", pn.Column(_repro_pane(), sizing_mode="stretch_width")),
                    ("Validation", val),
                    ("About", about),
-                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False)
+                   sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False,
+                   stylesheets=[TABS_CSS])
     tabs.param.watch(lambda e: build_live().show(True) if e.new == 1 else
                      holder["live"].show(False) if "live" in holder else None, "active")
     tabs.param.watch(lambda e: val.fill() if e.new == 3 else None, "active")
