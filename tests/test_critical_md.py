@@ -153,3 +153,17 @@ def test_a_crossing_within_the_errors_is_not_a_crossing():
             for t, u4, u8 in ((0.38, -0.02, 0.13), (0.45, 0.01, -0.04))]
     tc, _, _ = binder_crossing(pd.DataFrame(rows), 4, 8)
     assert tc is None and BINDER_SIGMA >= 1
+
+
+def test_a_binder_crossing_below_a_separated_slab_is_flagged_and_not_an_estimate(tmp_path):
+    """Cumulants crossing at target 0.40 map (T_x = T_target - 0.05 for these rows) to gas T_x 0.35,
+    below a slab separated at gas T_x 0.37 (still ageing): flagged outside, never acceptable."""
+    from validation.critical_md import analyze
+    _write(tmp_path, [_row(0.2), _row(0.37, stationary=False, Tc=0.5)])
+    rows = [{"status": "ok", "s_crit": 0.07, "temperature": t, "measured_temperature": 0.7 * t, "n": 4096,
+             "phi": 0.33, "U_4": 0.5 - 2.0 * (t - 0.4), "U_8": 0.5 - 1.0 * (t - 0.4), "U_4_err": 0.01, "U_8_err": 0.01}
+            for t in (0.3, 0.35, 0.45, 0.5)]
+    pd.DataFrame(rows).to_csv(tmp_path / "binder.csv", index=False)
+    (m,) = [m for m in analyze(tmp_path)["methods"] if m["method"].startswith("Binder")]
+    assert m["T_c"] == pytest.approx(0.35, abs=1e-9)
+    assert m["inside_bracket"] is False and m["below_separated_T_x"] == pytest.approx(0.37) and not m["acceptable"]

@@ -314,11 +314,15 @@ def analyze(root=None, binder=True):
         b = b[(b["status"] == "ok") & (b["s_crit"] == out["s_crit"])]
         if len(b):
             bm = binder_methods(b, sep, out["T_sum_over_T_x"])
+            hot = float(sep["T_x"].max())
             for m in bm:
                 if m.get("T_c") is not None:
-                    m["inside_bracket"] = all((s["bracket_T_x"][0] is None or m["T_c"] >= s["bracket_T_x"][0]) and
-                                              (s["bracket_T_x"][1] is None or m["T_c"] <= s["bracket_T_x"][1])
-                                              for s in out["sizes"])
+                    # a crossing below a gas temperature where a slab still holds two phases (stationary
+                    # or not) is no critical point: flagged, and not drawn
+                    m["inside_bracket"] = bool(m["T_c"] >= hot and all(
+                        (s["bracket_T_x"][0] is None or m["T_c"] >= s["bracket_T_x"][0]) and
+                        (s["bracket_T_x"][1] is None or m["T_c"] <= s["bracket_T_x"][1]) for s in out["sizes"]))
+                    m["below_separated_T_x"] = hot if m["T_c"] < hot else None
                     m["acceptable"] = False     # one crossing of one size: reported, not the estimate
             out["methods"] += bm
     los = [s["bracket_T_x"][0] for s in out["sizes"] if s["bracket_T_x"][0] is not None]
