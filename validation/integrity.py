@@ -27,7 +27,6 @@ Units: d = 1, E_cb = 1, m = 1.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import sys
@@ -37,6 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from wetgran.tolerances import MD_N_STEPS
+
+from . import campaign
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -75,20 +76,12 @@ def row(sim, call: int, events_done: int, bonds0: int, wall: float) -> dict:
 
 
 def _read_rows() -> list[dict]:
-    if not ROWS.exists():
-        return []
-    with ROWS.open() as f:
-        return [r for r in csv.DictReader(f) if r.get("bridges") not in (None, "")]   # (a torn last line is dropped)
+    return campaign.read_rows(ROWS, last="bridges")      # (a torn last line is dropped)
 
 
 def _append(r: dict) -> None:
-    new = not ROWS.exists()
     ROWS.parent.mkdir(parents=True, exist_ok=True)
-    with ROWS.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        if new:
-            w.writeheader()
-        w.writerow(r)
+    campaign.append([r], ROWS, FIELDS)
 
 
 def _save(sim, call: int) -> None:
@@ -105,12 +98,6 @@ def _load():
         return Simulation.from_state({k: f[k] for k in f.files if k != "integrity_call"}), call
 
 
-def _rewrite(rows) -> None:
-    ROWS.unlink()
-    for r in rows:
-        _append(r)
-
-
 def _state_arrays(sim) -> dict:
     return {k: np.asarray(v) for k, v in sim.state().items()}
 
@@ -122,7 +109,7 @@ def run(hours: float | None = None) -> bool:
         sim, call = _load()
         if len(rows) != call:           # killed between a row and its checkpoint: that call is redone
             rows = [r for r in rows if int(r["call"]) <= call]
-            _rewrite(rows)
+            campaign.write_all(rows, ROWS, FIELDS)
         done, bonds0 = int(rows[-1]["events_done"]), int(rows[0]["bonds0"])
     else:
         if ROWS.exists():
@@ -172,7 +159,7 @@ def summary(restart: dict | None = None) -> dict:
            "energy_error_rel_max": float(np.abs(f["energy_error_rel"]).max()) if rows else None,
            "energy_error_max": float(np.abs(f["energy_error"]).max()) if rows else None,
            "events_identity_max": int(np.abs(f["events_identity"]).max()) if rows else None,
-           "bonds_identity_spread": int(f["bonds_identity"].max() - f["bonds_identity"].min()) if rows else None,
+           "bonds_identity_max": int(np.abs(f["bonds_identity"]).max()) if rows else None,
            "momentum_max": float(np.hypot(f["momentum_x"], f["momentum_y"]).max()) if rows else None}
     if restart is None and SUMMARY.exists():
         old = json.loads(SUMMARY.read_text())

@@ -14,6 +14,8 @@ import pandas as pd  # noqa: E402
 
 import wetgran as wg  # noqa: E402
 
+from .critical_md import read_binodal  # noqa: E402
+
 
 
 def staircase(t: pd.DataFrame, out):
@@ -38,20 +40,14 @@ def staircase(t: pd.DataFrame, out):
     plt.close(fig)
 
 
-def _verdict(v):
-    t = str(v).strip().lower()
-    return True if t == "true" else False if t == "false" else None
-
-
 def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
     """Simulated binodal of the long slabs (study 6b: gas T_x of each run's second half) with the
     theory's spinodals, critical points and Maxwell binodals.  Filled: binodal points (separated,
-    stationary, room for the interfaces); open grey: separated runs that still age or lack room,
+    stationary, room for the interfaces); ``c`` as :func:`validation.critical_md.read_binodal` reads
+    it (verdicts True / False / None); open grey: separated runs that still age or lack room,
     with their ages; x: slabs that dissolved into a stationary single phase (box T_x, mean phi)."""
     fig, ax = plt.subplots(figsize=(8.5, 7.5))
-    c = c[c["s_crit"] == s_crit].copy()
-    for k in ("separated", "stationary", "room", "binodal_point"):
-        c[k] = [_verdict(v) for v in c[k]]
+    c = c[c["s_crit"] == s_crit]
     sizes = sorted(c["n"].unique())
     for n in sizes:
         g = c[c["n"] == n].sort_values("T_x")
@@ -128,6 +124,6 @@ def main(root: Path, img: Path) -> list[str]:
     if p.exists():
         cj = root / "critical_point_md.json"
         crit = json.loads(cj.read_text()) if cj.exists() else None
-        phase_diagram(pd.read_csv(p), img / "val-phase-diagram.png", crit)
+        phase_diagram(read_binodal(root), img / "val-phase-diagram.png", crit)
         done.append("val-phase-diagram.png")
     return done

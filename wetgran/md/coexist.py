@@ -219,8 +219,6 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
     Lx, Ly = sim.box
     sp = SlabProfile(bin_width)
     nb = sp.bins_for(Lx)
-    edges = np.linspace(0.0, Lx, nb + 1)
-    xc = 0.5 * (edges[1:] + edges[:-1])
     bin_area = Ly * Lx / nb
     events = 0
     if equilibrate > 0:
@@ -298,6 +296,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         dif_b.append((start_bins, disp, samples * dt))
         t_b.append(o["temperature"])
     st.acc = np.concatenate([st.acc[:K.NACC], base_acc[K.NACC:]])
+    xc = sp.x
     prof_b = np.array(prof_b)
     mean_prof = prof_b.mean(0)
     sym = 0.5 * (mean_prof + mean_prof[::-1])   # the slab is centred: symmetrise about Lx/2
