@@ -217,7 +217,7 @@ class EOSPlots:
     def _phase(self):
         S = self.sources
         f = _fig("Phase diagram (φ, T)", "packing fraction φ", "temperature T [E_cb]", "fig_phase",
-                 y_axis_type="log", x_range=(0.05, 0.91), y_range=(0.05, 2.0))
+                 y_axis_type="log", x_range=(0.0, 0.91), y_range=(0.05, 2.0))
         self.band = BoxAnnotation(left=0.71, right=0.71, fill_color="#999999", fill_alpha=0.15,
                                   name="pd_band")
         f.add_layout(self.band)
