@@ -111,6 +111,10 @@ def test_bound_and_fit_from_stationary_slabs_with_room(tmp_path):
     assert fixed["phi_c"] == pytest.approx(0.35, abs=1e-4) and fixed["acceptable"]
     assert free["beta"] == pytest.approx(BETA_ISING, rel=0.05)
     assert s["bracket_T_x"] == [0.29, 0.32] and out["reached"] and out["bracket_T_x"] == [0.29, 0.32]
+    # T_sum: the gas's 2 T_x at the lower end, the isotropic one-phase box's 2 T_x at the upper end;
+    # the control parameter: the rows' targets (T_x + 0.05 in _row)
+    assert out["bracket_T_sum"] == pytest.approx([0.58, 0.64])
+    assert out["bracket_T_target"] == pytest.approx([0.34, 0.37])
     assert sorted(r["T_x"] for r in s["not_used"]) == [0.295, 0.296]
 
 

@@ -183,14 +183,14 @@ def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
         "0.1,0.88,0.1,3.0,0.90,2.2,constant-force\n"        # the jamming wall: not the fluid's largest ratio
         "0.1,0.3,0.1,0.5,0.95,99.0,square-well\n")          # another model: left out
     (tmp_path / "critical_point_md.json").write_text(
-        '{"bridge": "constant-force", "highest_separated_T_x": 0.2, "highest_separated_T_x_all_sizes": 0.21}')
+        '{"bridge": "constant-force", "highest_separated_T_x": 0.2}')
     f = mr.verdict_figures(tmp_path)
-    assert f == {"perdof_ratio": (2.2, 41.4), "md_ratio_max": 0.31, "coexist_T_x": (0.2, 0.21),
+    assert f == {"perdof_ratio": (2.2, 41.4), "md_ratio_max": 0.31, "coexist_T_x": 0.2,
                  "coexist_stationary": True}
     per = reading.simulation_verdict("per-dof", tmp_path)
     times = 2 * 0.2 / wg.critical_point(0.07, "per-dof").T_c
     assert f"P 2-41 × the dry pressure where the MD's is at most 0.31 of it" in per and f"{times:.1f} × this" in per
-    assert "while the MD coexists up to T_x = 0.200-0.210 (stationary slabs)" in \
+    assert "while the MD coexists up to T_x = 0.200 (stationary slabs)" in \
         reading.simulation_verdict("literal", tmp_path)
     # without a stationary point: the hottest separated run, as still ageing, with its age
     (tmp_path / "critical_point_md.json").write_text(

@@ -7,7 +7,7 @@ stationary over the second half of each run's age).  Per box size N:
 
 * **bound**: the lower end is the hottest *binodal point* (separated, stationary, gas and slab
   each holding at least three interface widths) whose dense phase moves; the upper end the coolest slab that dissolved
-  into a stationary single phase.  Both ends come from stationary runs; a run that still ages
+  into a stationary single phase (its T_sum is 2 T_x: one isotropic phase).  Both ends come from stationary runs; a run that still ages
   is listed with its age and never used.  A homogeneous start that stays homogeneous is not an
   upper end (the homogeneous box coarsens too slowly to tell, study 7's Binder runs): it and a
   slab at the same target are reported side by side (``both_sides``).
@@ -240,7 +240,9 @@ def size_analysis(c: pd.DataFrame) -> dict:
     lo_x = out["highest_separated"]["T_x"] if len(lo) else None
     hi_x = out["lowest_dissolved"]["T_x"] if len(hi) else None
     lo_s = out["highest_separated"]["T_sum"] if len(lo) else None
-    out["bracket_T_x"], out["bracket_T_sum"] = [lo_x, hi_x], [lo_s, None]
+    # a dissolved slab is one isotropic phase: its T_sum = <m v.v> = 2 T_x (the table's T_sum is the gas's)
+    hi_s = 2.0 * hi_x if hi_x is not None else None
+    out["bracket_T_x"], out["bracket_T_sum"] = [lo_x, hi_x], [lo_s, hi_s]
     out["bracket_T_target"] = [float(lo["T_target"].iloc[0]) if len(lo) else None,
                                float(hi["T_target"].iloc[0]) if len(hi) else None]
     for m in out["methods"]:
@@ -328,15 +330,17 @@ def analyze(root=None, binder=True):
     los = [s["bracket_T_x"][0] for s in out["sizes"] if s["bracket_T_x"][0] is not None]
     his = [s["bracket_T_x"][1] for s in out["sizes"] if s["bracket_T_x"][1] is not None]
     lo_s = [s["bracket_T_sum"][0] for s in out["sizes"] if s["bracket_T_sum"][0] is not None]
+    lo_t = [s["bracket_T_target"][0] for s in out["sizes"] if s["bracket_T_target"][0] is not None]
     # every size's lower end bounds T_c from below (a box can only lower the top it shows);
     # the upper end is the largest size's (a small box dissolves a slab below the true top)
     big = max(out["sizes"], key=lambda s: s["n"])
     out["highest_separated_T_x"] = max(los) if los else None
-    out["highest_separated_T_x_all_sizes"] = out["highest_separated_T_x"]
     # the hottest run with two phases whatever its stationarity (reported with its age, never a bound)
     out["highest_separated_any"] = _run(sep.sort_values("T_x").iloc[-1]) if len(sep) else None
     out["bracket_T_x"] = [max(los) if los else None, big["bracket_T_x"][1]]
-    out["bracket_T_sum"] = [max(lo_s) if lo_s else None, None]
+    out["bracket_T_sum"] = [max(lo_s) if lo_s else None, big["bracket_T_sum"][1]]
+    # the same bound on the control parameter, the thermostat's target (the phases' own T differ)
+    out["bracket_T_target"] = [max(lo_t) if lo_t else None, big["bracket_T_target"][1]]
     out["reached"] = any(s["reached"] for s in out["sizes"])
     out["bound"] = "; ".join(s["bound"] for s in out["sizes"])
     out["paper"] = paper_comparison(out["bracket_T_x"], out["bracket_T_sum"])
@@ -347,7 +351,8 @@ def main(argv=None):
     out = analyze()
     path = common.RESULTS / "critical_point_md.json"
     path.write_text(json.dumps(out, indent=1, allow_nan=False, default=lambda x: None) + "\n")
-    print(json.dumps({k: out[k] for k in ("reached", "bound", "bracket_T_x", "bracket_T_sum", "paper")}, indent=1))
+    print(json.dumps({k: out[k] for k in ("reached", "bound", "bracket_T_x", "bracket_T_sum", "bracket_T_target",
+                                          "paper")}, indent=1))
     return 0
 
 

@@ -56,15 +56,18 @@ BLOCKS = 4
 #: (N, T_target, start, seed): every temperature at both sizes from a slab; at the top two
 #: temperatures a second seed and the homogeneous (condensing) start at N = 2048; above them
 #: (target 0.45, where a box of N = 1024 still held a density contrast) a slab and a homogeneous
-#: start at N = 2048, to bound the top from above
+#: start at N = 2048; hotter still (targets 0.55 and 0.7) a slab each at N = 2048, to look for the
+#: temperature at which a slab dissolves and so bound the top from above
 T_GRID = (0.25, 0.3, 0.34, 0.38)
 T_TOP = (0.34, 0.38)
 T_ABOVE = 0.45
+T_HOT = (0.55, 0.7)
 STATES = ([(2048, t, "slab", 0) for t in T_GRID]
           + [(2048, t, "slab", 1) for t in T_TOP]
           + [(2048, t, "mixed", 0) for t in T_TOP]
           + [(4096, t, "slab", 0) for t in T_GRID]
-          + [(2048, T_ABOVE, "slab", 0), (2048, T_ABOVE, "mixed", 0)])
+          + [(2048, T_ABOVE, "slab", 0), (2048, T_ABOVE, "mixed", 0)]
+          + [(2048, t, "slab", 0) for t in T_HOT])
 #: the pace of each size (a run is advanced when its age x pace is the smallest): N = 4096 costs
 #: twice as much per time unit, so it advances at half the pace
 PACE = {2048: 1.0, 4096: 2.0}

@@ -254,8 +254,8 @@ def verdict_figures(folder=None):
 
     * ``perdof_ratio``: (min, max) of the per-dof theory's P/P_dry on study 5's isotherms;
     * ``md_ratio_max``: the MD's largest P/P_dry there below the jamming wall (phi < 0.88);
-    * ``coexist_T_x``: the highest gas T_x of a stationary binodal point (at the main size and at
-      any size, critical_point_md.json) with ``coexist_stationary`` True; without one, the hottest
+    * ``coexist_T_x``: the highest gas T_x of a stationary binodal point over all box sizes
+      (critical_point_md.json) with ``coexist_stationary`` True; without one, the hottest
       separated run that still ages, with ``coexist_stationary`` False and its ``coexist_age``."""
     out = {}
     rows = read_rows("s5_isotherms.csv", folder)
@@ -268,13 +268,13 @@ def verdict_figures(folder=None):
         out["md_ratio_max"] = max(md)
     d = _critical_json(folder)
     if d is not None:
-        lo, hi = num(d.get("highest_separated_T_x")), num(d.get("highest_separated_T_x_all_sizes"))
+        top = num(d.get("highest_separated_T_x"))
         young = d.get("highest_separated_any") if isinstance(d.get("highest_separated_any"), dict) else {}
-        if lo is not None:
-            out["coexist_T_x"] = (lo, hi if hi is not None else lo)
+        if top is not None:
+            out["coexist_T_x"] = top
             out["coexist_stationary"] = True
         elif num(young.get("T_x")) is not None:
-            out["coexist_T_x"] = (num(young["T_x"]),) * 2
+            out["coexist_T_x"] = num(young["T_x"])
             out["coexist_stationary"] = False
             out["coexist_age"] = num(young.get("age"))
     return out

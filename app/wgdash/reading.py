@@ -22,8 +22,7 @@ def simulation_verdict(convention, folder=None):
 
     f = mr.verdict_figures(folder)
     tx = f.get("coexist_T_x")
-    coexist = ("" if tx is None else
-               f"{tx[0]:.3f}" if abs(tx[1] - tx[0]) < 5e-4 else f"{tx[0]:.3f}-{tx[1]:.3f}")
+    coexist = "" if tx is None else f"{tx:.3f}"
     age = f.get("coexist_age")
     steady = ("stationary slabs" if f.get("coexist_stationary") else
               "slabs not yet shown stationary" + (f", age {age:.0f}" if age is not None else ""))
@@ -43,7 +42,7 @@ def simulation_verdict(convention, folder=None):
     if tx is not None:
         # the highest separating T_x, as this reading's T, against its T_c
         cp = th.safe_critical_point(STUDY_S_CRIT, "per-dof", False)
-        times = wg.reading("per-dof").theory_temperature(tx[0]) / float(cp.T_c) if cp.found else None
+        times = wg.reading("per-dof").theory_temperature(tx) / float(cp.T_c) if cp.found else None
         tc = "" if times is None else f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
     return f"simulation (constant-force bridges): excluded: {ratio}{tc} (docs/validation.md)."
 
