@@ -171,3 +171,19 @@ def test_a_binder_crossing_below_a_separated_slab_is_flagged_and_not_an_estimate
     (m,) = [m for m in analyze(tmp_path)["methods"] if m["method"].startswith("Binder")]
     assert m["T_c"] == pytest.approx(0.35, abs=1e-9)
     assert m["inside_bracket"] is False and m["below_separated_T_x"] == pytest.approx(0.37) and not m["acceptable"]
+
+
+def test_both_sides_compares_the_dense_density_reached_from_above_and_below(tmp_path):
+    """A slab started denser and one started looser than the liquid at one target: both separated
+    and stationary, so they agree on the verdict; their dense densities agree only when within
+    BOTH_SIDES_SIGMA combined errors (errors 1e-4 in _row: 0.0002 apart agrees, 0.01 does not)."""
+    from validation.critical_md import analyze
+    base = _row(0.25)
+    near = dict(_row(0.25, start="loose"), phi_dense=base["phi_dense"] + 2e-4)
+    far = dict(_row(0.2, start="loose"), phi_dense=_row(0.2)["phi_dense"] - 0.01)
+    _write(tmp_path, [base, near, _row(0.2), far])
+    out = analyze(tmp_path, binder=False)
+    by_t = {p["T_target"]: p for p in out["both_sides"]}
+    assert by_t[0.30]["agree"] and by_t[0.30]["dense_agree"] is True
+    assert by_t[0.25]["agree"] and by_t[0.25]["dense_agree"] is False
+    assert [len(by_t[0.30][k]) for k in ("slab", "loose", "mixed")] == [1, 1, 0]

@@ -66,3 +66,16 @@ def test_the_two_starts(tiny):
 def test_a_bad_start_is_refused():
     with pytest.raises(ValueError, match="start must be"):
         s6_slabs.new_sim(dict(n=256, T_target=0.3, start="reverse", seed=0))
+
+
+def test_the_loose_start_puts_a_slab_below_the_liquid_density(tiny):
+    """The loose start's dense slab is built at PHI_LOOSE (0.58), below the slab start's 0.70: the
+    middle quarter of the box holds PHI_LOOSE to the noise of 256 discs, the slab start's more."""
+    def middle(start):
+        sim = s6_slabs.new_sim(dict(n=256, T_target=0.25, start=start, seed=0))
+        x = np.mod(sim._st.pos[:, 0], sim.box[0])
+        area = np.pi * sim._st.diam ** 2 / 4
+        mid = np.abs(x - sim.box[0] / 2) < sim.box[0] / 8
+        return area[mid].sum() / (sim.box[0] / 4 * sim.box[1])
+    loose, dense = middle("loose"), middle("slab")
+    assert loose == pytest.approx(s6_slabs.PHI_LOOSE, abs=0.05) and dense > loose + 0.07

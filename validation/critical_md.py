@@ -9,8 +9,9 @@ stationary over the second half of each run's age).  Per box size N:
   each holding at least three interface widths) whose dense phase moves; the upper end the coolest slab that dissolved
   into a stationary single phase (its T_sum is 2 T_x: one isotropic phase).  Both ends come from stationary runs; a run that still ages
   is listed with its age and never used.  A homogeneous start that stays homogeneous is not an
-  upper end (the homogeneous box coarsens too slowly to tell, study 7's Binder runs): it and a
-  slab at the same target are reported side by side (``both_sides``).
+  upper end (the homogeneous box coarsens too slowly to tell, study 7's Binder runs): it, a
+  slab started denser than the liquid and one started looser are reported side by side
+  (``both_sides``, with whether the dense densities reached from above and below agree).
 * **order-parameter law**: phi_dense - phi_gas = B (T_c - T)^beta with beta = 1/8 (2D Ising)
   and free, fitted to the binodal points whose dense phase moves (D >= DENSE_MOBILE_MIN), each run
   one point; the rectilinear diameter (phi_dense + phi_gas)/2 = phi_c + A (T_c - T) gives phi_c.
@@ -43,6 +44,11 @@ BETA_ISING = 0.125
 BINDER_SIGMA = 2.0
 #: a fit whose chi2 per degree of freedom exceeds this does not describe the data (not "reached")
 CHI2_OK = 4.0
+#: two starts reach one dense density when they differ by at most this many combined errors
+BOTH_SIDES_SIGMA = 3.0
+#: the starts of study 6b: dense slabs from above (``slab``) and below (``loose``), homogeneous (``mixed``)
+STARTS = ("slab", "loose", "mixed")
+SLAB_STARTS = ("slab", "loose")
 
 
 def _width(T, B, Tc, beta=BETA_ISING):
@@ -227,7 +233,7 @@ def size_analysis(c: pd.DataFrame) -> dict:
     n = int(c["n"].iloc[0])
     sep_ok = c[c["binodal_point"] == True]   # noqa: E712  (None is not a point)
     mobile = sep_ok[sep_ok["dense_diffusion"] >= DENSE_MOBILE_MIN].sort_values("T_x")
-    dissolved = c[(c["start"] == "slab") & (c["separated"] == False) & (c["stationary"] == True)]  # noqa: E712
+    dissolved = c[c["start"].isin(SLAB_STARTS) & (c["separated"] == False) & (c["stationary"] == True)]  # noqa: E712
     ageing = c[~c.index.isin(sep_ok.index) & ~c.index.isin(dissolved.index)]
     lo = mobile.sort_values("T_target").tail(1)     # (an arrested dense slab keeps its start density)
     hi = dissolved.sort_values("T_target").head(1)
@@ -267,17 +273,33 @@ def size_analysis(c: pd.DataFrame) -> dict:
     return out
 
 
+def _dense_agree(g: pd.DataFrame) -> bool | None:
+    """Whether the separated runs of ``g`` share one dense density within BOTH_SIDES_SIGMA combined
+    errors (None with fewer than two separated runs)."""
+    sep = g[g["separated"] == True]   # noqa: E712
+    if len(sep) < 2:
+        return None
+    d, e = sep["phi_dense"].to_numpy(float), sep["phi_dense_err"].to_numpy(float)
+    return bool(all(abs(d[i] - d[j]) <= BOTH_SIDES_SIGMA * math.hypot(e[i], e[j])
+                    for i in range(len(d)) for j in range(i + 1, len(d))))
+
+
 def both_sides(c: pd.DataFrame) -> list[dict]:
-    """Each (N, target) run from a slab and from a homogeneous start: the verdicts side by side."""
+    """Each (N, target) run from more than one start (``slab`` from above, ``loose`` from below the
+    dense branch, ``mixed`` homogeneous): the verdicts side by side.  ``agree``: every run decided,
+    stationary and with one verdict; ``dense_agree``: the separated runs' dense densities agree."""
     out = []
     for (n, t), g in c.groupby(["n", "T_target"]):
-        if set(g["start"]) >= {"slab", "mixed"}:
-            s, m = g[g["start"] == "slab"], g[g["start"] == "mixed"]
-            vs, vm = [_truth(v) for v in s["separated"]], [_truth(v) for v in m["separated"]]
-            out.append({"n": int(n), "T_target": float(t), "slab": [_run(r) for _, r in s.iterrows()],
-                        "mixed": [_run(r) for _, r in m.iterrows()],
-                        "agree": bool(all(v is not None for v in vs + vm) and len(set(vs + vm)) == 1
-                                      and all(_truth(v) for v in pd.concat([s, m])["stationary"]))})
+        if len(set(g["start"])) < 2:
+            continue
+        v = [_truth(x) for x in g["separated"]]
+        entry = {"n": int(n), "T_target": float(t)}
+        for start in STARTS:
+            entry[start] = [_run(r) for _, r in g[g["start"] == start].iterrows()]
+        entry["agree"] = bool(all(x is not None for x in v) and len(set(v)) == 1
+                              and all(_truth(x) for x in g["stationary"]))
+        entry["dense_agree"] = _dense_agree(g)
+        out.append(entry)
     return out
 
 

@@ -13,7 +13,9 @@ thermostat at rate 1 per particle per unit time, mean packing fraction :data:`PH
 aspect Lx/Ly = 6 (N = 2048: 166 x 28 d; N = 4096: 235 x 39 d).  Two starts: ``slab`` (a
 disordered dense slab at phi 0.70 next to a gas at 0.03, which dissolves above the critical
 point) and ``mixed`` (a homogeneous fluid at the mean packing fraction, which condenses
-inside the spinodal): near the top each state is reached from both sides.
+inside the spinodal), and ``loose`` (a dense slab started at phi :data:`PHI_LOOSE`, below the
+coexisting liquid's density, so that the dense branch is approached from below as well as from
+the ``slab`` start's 0.70 above): near the top each state is reached from both sides.
 
 Resumable and interruptible through :mod:`validation.campaign` (checkpoints under
 ``results/slab_checkpoints/``, kept in git with the rows; rows in ``results/raw/s6_slabs_chunks.csv``).
@@ -57,17 +59,23 @@ BLOCKS = 4
 #: temperatures a second seed and the homogeneous (condensing) start at N = 2048; above them
 #: (target 0.45, where a box of N = 1024 still held a density contrast) a slab and a homogeneous
 #: start at N = 2048; hotter still (targets 0.55 and 0.7) a slab each at N = 2048, to look for the
-#: temperature at which a slab dissolves and so bound the top from above
+#: temperature at which a slab dissolves and so bound the top from above; a loose slab at the
+#: binodal point's target 0.3 and at the top's 0.45
+#: (N = 2048), to reach the dense branch from below
 T_GRID = (0.25, 0.3, 0.34, 0.38)
 T_TOP = (0.34, 0.38)
 T_ABOVE = 0.45
 T_HOT = (0.55, 0.7)
+T_LOOSE = (0.3, 0.45)
+#: the loose start's dense slab [-] (the coexisting liquid is at 0.63-0.69 at targets 0.25-0.45)
+PHI_LOOSE = 0.58
 STATES = ([(2048, t, "slab", 0) for t in T_GRID]
           + [(2048, t, "slab", 1) for t in T_TOP]
           + [(2048, t, "mixed", 0) for t in T_TOP]
           + [(4096, t, "slab", 0) for t in T_GRID]
           + [(2048, T_ABOVE, "slab", 0), (2048, T_ABOVE, "mixed", 0)]
-          + [(2048, t, "slab", 0) for t in T_HOT])
+          + [(2048, t, "slab", 0) for t in T_HOT]
+          + [(2048, t, "loose", 0) for t in T_LOOSE])
 #: the pace of each size (a run is advanced when its age x pace is the smallest): N = 4096 costs
 #: twice as much per time unit, so it advances at half the pace
 PACE = {2048: 1.0, 4096: 2.0}
@@ -92,15 +100,16 @@ def new_sim(r):
     """The run's initial state (see the module docstring)."""
     from wetgran.md import Simulation
     from wetgran.md.coexist import slab_simulation
-    if r["start"] == "slab":
+    if r["start"] in ("slab", "loose"):
+        extra = {"phi_slab": PHI_LOOSE} if r["start"] == "loose" else {}
         return slab_simulation(n=r["n"], temperature=r["T_target"], s_crit=S_CRIT, aspect=ASPECT,
                                phi=PHI_MEAN, seed=r["seed"], bridge="constant-force", n_steps=MD_N_STEPS,
-                               delta=DELTA, thermostat_rate=RATE)
+                               delta=DELTA, thermostat_rate=RATE, **extra)
     if r["start"] == "mixed":
         return Simulation(n=r["n"], phi=PHI_MEAN, temperature=r["T_target"], s_crit=S_CRIT, delta=DELTA,
                           thermostat_rate=RATE, aspect=ASPECT, seed=r["seed"], bridge="constant-force",
                           n_steps=MD_N_STEPS)
-    raise ValueError(f"start must be 'slab' or 'mixed', got {r['start']!r}")
+    raise ValueError(f"start must be 'slab', 'loose' or 'mixed', got {r['start']!r}")
 
 
 def _f(x) -> float:
