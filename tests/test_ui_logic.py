@@ -179,7 +179,11 @@ def test_validation_tables_render_from_shipped_results():
         html_, n = v.table_html(path, cols)
         assert n > 0 and html_.count("<tr>") == n + 1
     assert found >= 3
-    assert "Summary" in v.summary_markdown()
+    summary = v.summary_markdown()
+    assert "Summary" in summary
+    # the doc's in-page links ([study](#anchor)) lead nowhere in the tab: their text is kept
+    doc = v.DOC.read_text()
+    assert "](#study-" in doc[doc.find("## Summary"):] and "](#" not in summary and "| 0a. run length |" in summary
     col = v.validation_tab()
     col.fill()
     assert len(col) > 5

@@ -8,6 +8,7 @@ from __future__ import annotations
 import csv
 import html
 import math
+import re
 
 import panel as pn
 
@@ -105,7 +106,9 @@ def summary_markdown():
     if start < 0:
         return "No summary in docs/validation.md."
     end = text.find("\n## ", start + 5)
-    return text[start:end if end > 0 else None].replace("## Summary", "### Summary", 1)
+    part = text[start:end if end > 0 else None].replace("## Summary", "### Summary", 1)
+    # the doc's links to its own sections lead nowhere in the tab: their text stays, the link goes
+    return re.sub(r"\[([^\]]+)\]\(#[^)]*\)", r"\1", part)
 
 
 def table_path(fname):
