@@ -58,14 +58,14 @@ BLOCKS = 4
 #: (N, T_target, start, seed): every temperature at both sizes from a slab; at the top two
 #: temperatures a second seed and the homogeneous (condensing) start at N = 2048; above them
 #: (target 0.45, where a box of N = 1024 still held a density contrast) a slab and a homogeneous
-#: start at N = 2048; hotter still (targets 0.55 and 0.7) a slab each at N = 2048, to look for the
+#: start at N = 2048; hotter still (targets 0.55, 0.7 and 1.0) a slab each at N = 2048, to look for the
 #: temperature at which a slab dissolves and so bound the top from above; a loose slab at the
 #: binodal point's target 0.3 and at the top's 0.45
 #: (N = 2048), to reach the dense branch from below
 T_GRID = (0.25, 0.3, 0.34, 0.38)
 T_TOP = (0.34, 0.38)
 T_ABOVE = 0.45
-T_HOT = (0.55, 0.7)
+T_HOT = (0.55, 0.7, 1.0)
 T_LOOSE = (0.3, 0.45)
 #: the loose start's dense slab [-] (the coexisting liquid is at 0.63-0.69 at targets 0.25-0.45)
 PHI_LOOSE = 0.58
