@@ -159,7 +159,7 @@ def binder_methods(b, coex, t_sum_ratio):
 #: the paper's critical temperature at s_crit = 0.07 and its error [E_cb] (Sec. IV; its T is <m v.v>)
 PAPER_T_C, PAPER_T_C_ERR = 0.273, 0.005
 #: the fields of a run quoted in the JSON
-_RUN = ("run", "n", "T_target", "start", "seed", "age", "T_x", "T_x_err", "T_sum", "phi_gas", "phi_dense",
+_RUN = ("run", "n", "T_target", "start", "seed", "age", "T_x", "T_x_err", "T_sum", "T_dense", "phi_gas", "phi_dense",
         "separated", "stationary", "room", "gas_room", "dense_phase")
 
 
@@ -251,6 +251,8 @@ def size_analysis(c: pd.DataFrame) -> dict:
     out["bracket_T_x"], out["bracket_T_sum"] = [lo_x, hi_x], [lo_s, hi_s]
     out["bracket_T_target"] = [float(lo["T_target"].iloc[0]) if len(lo) else None,
                                float(hi["T_target"].iloc[0]) if len(hi) else None]
+    # the dense phase's own T_x at the lower end (it differs from the gas's in a driven slab)
+    out["bracket_T_dense"] = [out["highest_separated"]["T_dense"] if len(lo) else None, hi_x]
     for m in out["methods"]:
         if m.get("T_c") is None:
             continue
