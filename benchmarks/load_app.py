@@ -186,7 +186,7 @@ def _browser(p):
 
 def open_app(page, url, query=""):
     t = time.time()
-    page.goto(url + query)
+    page.goto(url + query, timeout=120_000)
     page.wait_for_function(JS_READY, timeout=120_000, polling="raf")
     ready_ms = page.evaluate("() => performance.now()")
     return ready_ms, time.time() - t
@@ -333,18 +333,36 @@ def chromium_cpu_since(before):
     return sum(c - before.get(pid, 0.0) for pid, c in chromium_cpu().items())
 
 
+#: frames the live picture received: the disc canvas's count (``window.__wg_live``), or, on a
+#: checkout whose picture is a Bokeh figure, the changes of its ``sim_discs`` source
+JS_FRAMES = "() => window.__wg_live ? window.__wg_live.received : window.__wg.frames"
+#: discs in the live picture (either kind, as JS_FRAMES)
+JS_DISCS = """() => { if (window.__wg_live) return window.__wg_live.n ?? -1;
+  const m = Bokeh.documents[0].get_model_by_name('sim_discs'); if (!m) return -1;
+  const d = m.data; const v = d instanceof Map ? d.get('x') : d['x']; return v.length; }"""
+
+
 def open_live(page, url, n):
     """Open the app on its live tab with an ``n``-disc simulation (a multiple of 100) built."""
     open_app(page, url)
     page.locator(".bk-tab", has_text="Live simulation").first.click()
+    page.wait_for_function(f"{JS_DISCS.replace('() =>', '() => (')}) > 0", timeout=60_000)
     handle = page.locator(".wg-slider-N .noUi-handle").first
     handle.focus()
     handle.press("Home")
     for _ in range((n - 100) // 100):
         handle.press("ArrowRight")
-    page.wait_for_function(f"() => {{ const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
-                           f" const v = d instanceof Map ? d.get('x') : d['x']; return v.length === {n}; }}",
-                           timeout=30_000)
+    page.wait_for_function(f"{JS_DISCS.replace('() =>', '() => (')}) === {n}", timeout=60_000)
+
+
+def _advance(page):
+    """(the engine's advance CPU ms summed so far, frames so far) from the live status, or None
+    on a checkout that does not report it."""
+    t = page.locator(".wg-advance-cpu").first
+    if not t.count():
+        return None
+    ms, frames = (t.text_content() or "").split()
+    return float(ms), int(frames)
 
 
 def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
@@ -362,25 +380,34 @@ def measure_fps(srv, p, ns=(100, 500, 2000), seconds=10.0):
             page.evaluate(JS_PROBE)
             page.locator(".wg-play button").first.click()
             page.wait_for_timeout(2000)     # warm-up
-            f0 = page.evaluate("() => window.__wg.frames")
+            f0, a0 = page.evaluate(JS_FRAMES), _advance(page)
             t0, c_srv0, c_br0 = time.time(), srv.cpu_s(), chromium_cpu()
             page.wait_for_timeout(int(seconds * 1000))
-            f1 = page.evaluate("() => window.__wg.frames")
+            f1 = page.evaluate(JS_FRAMES)
             dt, c_srv1, br_s = time.time() - t0, srv.cpu_s(), chromium_cpu_since(c_br0)
+            a1 = _advance(page)
             tick_ms = float(page.locator(".wg-tick-ms").first.text_content())
             page.locator(".wg-play button").first.click()
             frames = max(f1 - f0, 1)
             srv_ms, br_ms = 1e3 * (c_srv1 - c_srv0) / frames, 1e3 * br_s / frames
-            out[str(n)] = {"fps": round((f1 - f0) / dt, 1), "server_ms_per_frame": tick_ms,
-                           "cpu_ms_per_frame": {"server": round(srv_ms, 1), "chromium": round(br_ms, 1)},
-                           "fps_cpu_bound_2_cores": round(2e3 / (srv_ms + br_ms), 1) if srv_ms + br_ms > 0 else None}
+            row = {"fps": round((f1 - f0) / dt, 1), "server_ms_per_frame": tick_ms,
+                   "cpu_ms_per_frame": {"server": round(srv_ms, 1), "chromium": round(br_ms, 1)},
+                   "fps_cpu_bound_2_cores": round(2e3 / (srv_ms + br_ms), 1) if srv_ms + br_ms > 0 else None}
+            if a0 is not None and a1 is not None and a1[1] > a0[1]:
+                # the engine's advance, its CPU per frame from the status's running sum; the rest
+                # of the server's and all of Chromium's CPU per frame is the frame's cost outside it
+                adv = (a1[0] - a0[0]) / (a1[1] - a0[1])
+                row["cpu_ms_per_frame"]["engine_advance"] = round(adv, 1)
+                row["cpu_ms_per_frame"]["outside_engine"] = round(srv_ms - adv + br_ms, 1)
+            out[str(n)] = row
             ctx.close()
     finally:
         b.close()
     return out
 
 
-JS_ACKED = "() => { const m = Bokeh.documents[0].get_model_by_name('sim_ack'); if (!m) return -1;" \
+JS_ACKED = "() => { if (window.__wg_live) return window.__wg_live.drawn;" \
+    " const m = Bokeh.documents[0].get_model_by_name('sim_ack'); if (!m) return -1;" \
     " const d = m.data; const v = d instanceof Map ? d.get('n') : d['n']; return v[0]; }"
 
 
@@ -515,6 +542,7 @@ def main(argv=None):
     ap.add_argument("--render", action="store_true", help="load: keep every page drawing the simulation")
     ap.add_argument("--session-lifetime-ms", type=int, default=15000,
                     help="the server's --unused-session-lifetime (Bokeh's default 15000)")
+    ap.add_argument("--ns", default="100,500,2000", help="fps: the disc counts, comma-separated")
     ap.add_argument("--out", type=Path, default=None, help="also write the JSON here")
     a = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
@@ -533,7 +561,8 @@ def main(argv=None):
             if a.mode in ("latency", "all"):
                 result["latency"] = measure_latency(srv, p, a.repeats)
             if a.mode in ("fps", "all"):
-                result["fps"] = measure_fps(srv, p, seconds=a.seconds or 10.0)
+                result["fps"] = measure_fps(srv, p, ns=tuple(int(v) for v in a.ns.split(",")),
+                                            seconds=a.seconds or 10.0)
             if a.mode in ("load", "all"):
                 result["load"] = measure_load(srv, p, min(a.sessions, 60), min(a.seconds or 30.0, 300.0),
                                               a.render, t_start + 60.0 * min(a.max_minutes, 30.0))

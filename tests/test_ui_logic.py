@@ -185,38 +185,52 @@ def test_validation_tables_render_from_shipped_results():
     assert len(col) > 5
 
 
-def test_bridge_polyline_breaks_every_segment_with_nan():
-    from wgdash.live import bridge_polyline
-
-    a = np.array([[0.0, 1.0], [2.0, 3.0]])
-    b = np.array([[0.5, 1.5], [2.5, 3.5]])
-    d = bridge_polyline(a, b)
-    assert d["x"].dtype == np.float32 and d["y"].dtype == np.float32
-    np.testing.assert_array_equal(d["x"][[0, 1, 3, 4]], [0.0, 0.5, 2.0, 2.5])
-    np.testing.assert_array_equal(d["y"][[0, 1, 3, 4]], [1.0, 1.5, 3.0, 3.5])
-    assert np.isnan(d["x"][2::3]).all() and np.isnan(d["y"][2::3]).all()
-    assert len(bridge_polyline(np.empty((0, 2)), np.empty((0, 2)))["x"]) == 0
-
-
 @pytest.mark.slow
-def test_live_frame_sends_positions_and_one_bridge_polyline(session):
-    """The live figure: discs and bridges on the overlay level (a frame repaints only that layer),
-    bridges one 1 px polyline; every bridge drawn joins two bonded discs (or wraps the box and is
-    left out)."""
-    live = session.live
-    f = live.fig
-    assert [r.level for r in f.renderers[:2]] == ["overlay", "overlay"]
-    assert type(f.renderers[1].glyph).__name__ == "Line" and f.renderers[1].glyph.line_width <= 1.0
+def test_live_frame_sends_positions_as_one_float32_buffer_and_the_rest_when_changed(session, monkeypatch):
+    """A live frame sends one message: its number and the positions as float32 bytes; the
+    diameters and box go with a new simulation only, colours and bridges only when they
+    changed (their parameters are not set again otherwise)."""
     from wgdash import live as live_mod
+    from wgdash.livecanvas import DiscCanvas
+
+    live = session.live
+    assert isinstance(live.canvas, DiscCanvas)
     assert live_mod.PERIOD_MS <= 10      # below a frame's server time (tornado skips overrun periods)
+    msgs, sets = [], []
+    monkeypatch.setattr(live.canvas, "_send_msg", msgs.append)
+    for name in ("diameters", "box", "colours", "bonds", "palette"):
+        live.canvas.param.watch(lambda e: sets.append(e.name), name)
     live.tick()
-    x, y = np.asarray(live.bridges.data["x"]), np.asarray(live.bridges.data["y"])
-    assert len(x) % 3 == 0 and len(x) > 0 and np.isnan(x[2::3]).all()
-    pos = np.stack([np.asarray(live.discs.data["x"]), np.asarray(live.discs.data["y"])], axis=1)
-    ends = np.stack([x[0::3], y[0::3]], axis=1)
-    # each start point is a disc centre (float32)
-    dmin = np.min(np.abs(ends[:, None, :] - pos[None, :, :]).sum(axis=2), axis=1)
-    assert dmin.max() < 1e-5
+    (msg,) = msgs
+    assert set(msg) == {"n", "pos"} and msg["n"] == live.sent and isinstance(msg["pos"], bytes)
+    pos = np.frombuffer(msg["pos"], dtype=np.float32).reshape(-1, 2)
+    snap = live.sim.snapshot()
+    np.testing.assert_array_equal(pos, snap["positions"].astype(np.float32))
+    assert "diameters" not in sets and "box" not in sets           # the same simulation
+    np.testing.assert_array_equal(np.frombuffer(live.canvas.diameters, np.float32),
+                                  snap["diameters"].astype(np.float32))
+    bonds = np.frombuffer(live.canvas.bonds, np.uint32).reshape(-1, 2)
+    np.testing.assert_array_equal(bonds, snap["bridges"])
+    assert len(bonds) > 0 and np.all(bonds < live.sim.n)
+    lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
+    want = np.where(sizes[lab] > 1, lab % 20 + 1, 0)
+    np.testing.assert_array_equal(np.frombuffer(live.canvas.colours, np.uint8), want)
+    # nothing changed: a second drawing of the same state sends the positions alone
+    sets.clear()
+    live.draw()
+    assert sets == [] and len(msgs) == 2
+    live.color_w.value = "bonds"                     # the colouring changes: colours and palette
+    assert set(sets) == {"colours", "palette"} and live.canvas.palette == live_mod.BOND_PALETTE
+    np.testing.assert_array_equal(np.frombuffer(live.canvas.colours, np.uint8),
+                                  np.minimum(snap["bonds_per_particle"], 7))
+    sets.clear()
+    live.n_w.value = 600
+    live.n_w.param.trigger("value_throttled")        # a new simulation: diameters and box too
+    assert {"diameters", "box"} <= set(sets) and len(np.frombuffer(live.canvas.diameters, np.float32)) == 600
+    live._on_drawn(10 ** 9)                          # an acknowledgement never counts unsent frames
+    assert live.acked == live.sent
+    live._on_drawn("x")
+    assert live.acked == live.sent
     live.stop()
 
 

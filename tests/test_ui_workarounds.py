@@ -18,13 +18,12 @@ sys.path.insert(0, str(ROOT / "app"))
 
 from bokeh.document import Document  # noqa: E402
 
-from wgdash import paintshim  # noqa: E402
 from wgdash import workarounds as wk  # noqa: E402
 
 NAMES = list(wk.REGISTRY)
 #: the probes' answers under the locked versions: every problem still there, except where no
 #: cheap deterministic check exists (None)
-EXPECTED = {name: True for name in NAMES} | {"paint_position_once": None}
+EXPECTED = {name: True for name in NAMES}
 
 
 def _params(names):
@@ -60,7 +59,7 @@ def test_every_workaround_installs_under_the_locked_versions(registry):
     if "BOKEH_VALIDATE_DOC" in os.environ:
         pytest.skip("BOKEH_VALIDATE_DOC is set: Bokeh's own validation setting rules")
     assert wk.active() == NAMES
-    assert wk.browser_parts() == [n for n in NAMES if n.startswith("paint_")]
+    assert wk.browser_parts() == []          # no BokehJS method is replaced (test below)
     line = wk.active_line()
     assert line.startswith(f"workarounds active ({len(NAMES)} of {len(NAMES)}): ") and "not active" not in line
 
@@ -128,30 +127,18 @@ def test_the_switch_is_read_in_one_place_and_leaves_workarounds_out(registry):
     assert wk.switched_off({env: "on"}) == (set(), [])
     assert wk.switched_off({env: "off"}) == (set(NAMES), [])
     assert wk.switched_off({env: "0"}) == (set(NAMES), [])
-    off, unknown = wk.switched_off({env: "lazy_*, paint_css_variables,no_such_thing"})
-    assert off == {"lazy_serializer_references", "lazy_patch_references", "paint_css_variables"}
+    off, unknown = wk.switched_off({env: "lazy_*, text_only_html,no_such_thing"})
+    assert off == {"lazy_serializer_references", "lazy_patch_references", "text_only_html"}
     assert unknown == ["no_such_thing"]
-    paint = [n for n in NAMES if n.startswith("paint_")]
-    for name in paint:
+    lazy = [n for n in NAMES if n.startswith("lazy_")]
+    for name in lazy:
         wk.undo(name)
     lines = []
-    assert not set(paint) & set(wk.install(environ={env: "paint_*,nothing_here"}, log=lines.append))
+    assert not set(lazy) & set(wk.install(environ={env: "lazy_*,nothing_here"}, log=lines.append))
     assert lines == [f"{env} names no workaround: nothing_here"]
-    doc = Document()
-    paintshim.install(doc)                     # no part active: no shim sent
-    assert not doc.callbacks._js_event_callbacks
     src = (ROOT / "app" / "wgdash").glob("*.py")
     readers = [p.name for p in src if env in p.read_text() and "environ" in p.read_text()]
     assert readers == ["workarounds.py"]
-
-
-def test_the_paint_shim_applies_the_active_parts_alone(registry):
-    js = paintshim.shim_js(["paint_css_variables", "paint_fast_select"])
-    assert 'new Set(["css", "select"])' in js and "__WG_PARTS__" not in js
-    doc = Document()
-    paintshim.install(doc)
-    (cb,) = doc.callbacks._js_event_callbacks["document_ready"]
-    assert 'new Set(["circles", "css", "index", "position", "select", "sheet"])' in cb.code
 
 
 def _switch(name, on):
@@ -194,11 +181,11 @@ def test_apply_entries_fall_back_to_the_public_behaviour(registry):
 
 def test_the_active_line_is_logged_once(registry, monkeypatch):
     monkeypatch.setattr(wk, "_LOGGED_ACTIVE", [])
-    wk.undo("paint_fast_select")
+    wk.undo("one_walk_for_roots")
     lines = []
     line = wk.log_active(log=lines.append)
     wk.log_active(log=lines.append)
-    assert lines == [line] and "not active: paint_fast_select" in line
+    assert lines == [line] and "not active: one_walk_for_roots" in line
 
 
 def test_the_framework_internals_are_touched_only_in_compat():
@@ -215,7 +202,8 @@ def test_the_framework_internals_are_touched_only_in_compat():
 def test_the_app_script_logs_one_line_of_active_workarounds():
     """app/app.py run outside a server (as the tests build it): one line names the active
     workarounds, the switched-off ones listed as not active."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT), WGDASH_PREBUILD="0", WETGRAN_WORKAROUNDS="paint_*")
+    off = ["lazy_serializer_references", "lazy_patch_references"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT), WGDASH_PREBUILD="0", WETGRAN_WORKAROUNDS="lazy_*")
     env.pop("BOKEH_VALIDATE_DOC", None)
     code = "import runpy, sys; runpy.run_path(sys.argv[1], run_name='app')"
     r = subprocess.run([sys.executable, "-c", code, str(ROOT / "app" / "app.py")], cwd=ROOT, env=env,
@@ -223,6 +211,29 @@ def test_the_app_script_logs_one_line_of_active_workarounds():
     assert r.returncode == 0, r.stderr[-3000:]
     lines = [ln for ln in r.stderr.splitlines() if "workarounds active" in ln]
     assert len(lines) == 1, r.stderr[-3000:]
-    n = len(NAMES) - len([x for x in NAMES if x.startswith("paint_")])
+    n = len(NAMES) - len(off)
     assert lines[0].startswith(f"wgdash: workarounds active ({n} of {len(NAMES)}): text_only_html,")
-    assert lines[0].endswith("not active: " + ", ".join(x for x in NAMES if x.startswith("paint_")))
+    assert lines[0].endswith("not active: " + ", ".join(off))
+
+
+#: an assignment to a method or property of a class's prototype, in JavaScript
+PROTOTYPE_WRITE = re.compile(r"\.prototype(\.[A-Za-z_$][\w$]*|\[[^\]]+\])?\s*=[^=]|defineProperty\([^,]*\.prototype\b")
+
+
+def test_prototype_write_pattern_finds_the_forms_it_is_for():
+    """The pattern of the next test, on the forms a replaced BokehJS method takes."""
+    hits = ['GV.prototype.index_data = function () {}', 'X.prototype["_paint"] = f',
+            'Object.defineProperty(GV.prototype, "index", {get() {}})', 'P.prototype = Orig.prototype']
+    misses = ['if (a.prototype.x === b) {}', 'const f = GV.prototype.index_data;', 'a.prototype.x == b']
+    assert all(PROTOTYPE_WRITE.search(h) for h in hits), [h for h in hits if not PROTOTYPE_WRITE.search(h)]
+    assert not any(PROTOTYPE_WRITE.search(m) for m in misses), [m for m in misses if PROTOTYPE_WRITE.search(m)]
+
+
+def test_no_bokehjs_prototype_is_replaced_in_app():
+    """No file of app/ assigns to a prototype's method (a BokehJS internal replaced in the
+    page); the registry holds no browser entry.  (In the page: tests/test_ui_app.py.)"""
+    hits = [(str(p.relative_to(ROOT)), m.group(0)) for p in sorted((ROOT / "app").rglob("*"))
+            if p.is_file() and p.suffix in (".py", ".js", ".ts", ".mjs", ".html")
+            for m in PROTOTYPE_WRITE.finditer(p.read_text(encoding="utf-8"))]
+    assert not hits, hits
+    assert not [e.name for e in wk.ENTRIES if e.side == "browser"]

@@ -9,7 +9,7 @@ import panel as pn
 
 import wetgran as wg
 
-from . import paintshim, prebuild, responsive
+from . import prebuild, responsive
 from . import theory as th
 from .dashboard import Dashboard
 from .live import LivePanel
@@ -201,7 +201,6 @@ def _destroyed(live):
 def create_app():
     """Build one session's template (call once per session)."""
     dash = Dashboard(_args())
-    paintshim.install(pn.state.curdoc)
     responsive.install(pn.state.curdoc)
     dash.sync_location()
     # The live panel (its four figures, the measure controls and a first simulation) is built

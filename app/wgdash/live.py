@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import panel as pn
-from bokeh.models import ColumnDataSource, CustomJS, HoverTool, LinearColorMapper, Range1d
+from bokeh.models import ColumnDataSource, HoverTool, Range1d
 from bokeh.palettes import Category20_20, Viridis8
 from bokeh.plotting import figure
 
@@ -21,6 +21,7 @@ from wetgran.tolerances import LIVE_N_STEPS
 
 from . import capacity, prebuild, workarounds
 from ._compat import LABEL, TextHTML, label
+from .livecanvas import DiscCanvas, as_bytes
 from .measurepanel import MeasurePanel
 from .plots import add
 from .simparams import SIM_DELTA, SIM_RATE
@@ -57,7 +58,9 @@ def frame_callback(tick):
     return cb
 
 
+#: colour index 0: a disc in no cluster (or a cluster of one); k + 1: cluster label k mod 20
 CLUSTER_PALETTE = ["#d9d9d9"] + list(Category20_20)
+#: colour index k: k bonds (the last colour: that many or more)
 BOND_PALETTE = list(Viridis8)
 
 #: frames kept for "download trajectory (GSD)": one every RECORD_EVERY shown frames, the last
@@ -76,28 +79,6 @@ def bridge_text(n_steps=LIVE_N_STEPS):
     return f"constant force, {n_steps}-step staircase"
 
 
-def bridge_polyline(a, b):
-    """Segments from ``a[i]`` to ``b[i]`` (arrays (M, 2)) as one float32 polyline with NaN
-    breaks: ``{"x": [a0x, b0x, nan, a1x, b1x, nan, ...], "y": ...}``."""
-    m = len(a)
-    out = {}
-    for k, col in (("x", 0), ("y", 1)):
-        v = np.empty(3 * m, dtype=np.float32)
-        v[0::3], v[1::3], v[2::3] = a[:, col], b[:, col], np.nan
-        out[k] = v
-    return out
-
-
-def bridge_ends(pos, pairs, box):
-    """End points ``a``, ``b`` (arrays (M, 2)) of the bridges ``pairs`` of discs at ``pos`` in a
-    periodic ``box`` (Lx, Ly), without the bridges that cross a box edge (drawn in the box, they
-    would span it)."""
-    Lx, Ly = box
-    a, b = pos[pairs[:, 0]], pos[pairs[:, 1]]
-    keep = (np.abs(a[:, 0] - b[:, 0]) < 0.5 * Lx) & (np.abs(a[:, 1] - b[:, 1]) < 0.5 * Ly)
-    return a[keep], b[keep]
-
-
 class LivePanel:
     def __init__(self, dash):
         self.dash = dash
@@ -112,6 +93,7 @@ class LivePanel:
         self.skipped = 0
         self.waiting = 0
         self.tick_ms = 0.0
+        self.advance_cpu_ms = 0.0      # CPU time in the engine's advance, summed over this session's frames
         self._t_start = None
         self._frames_start = 0
         self.fps = 0.0
@@ -127,34 +109,18 @@ class LivePanel:
         self.dt_w = pn.widgets.FloatSlider(**label("MD time per frame [d √(m/E_cb)]"), start=0.01, end=0.5,
                                            step=0.01, value=0.1, css_classes=["wg-slider-dt"], width=260)
         self.status = TextHTML("", css_classes=["wg-sim-status"], sizing_mode="stretch_width", height=64)
-        self.discs = ColumnDataSource({"x": [], "y": [], "r": [], "c": [], "nb": []}, name="sim_discs")
-        # the bridges as one polyline with NaN breaks (x0, x1, NaN, ...): two columns per frame and
-        # one canvas stroke, where a segment glyph strokes each of ~4,300 bridges (N = 2000) alone
-        self.bridges = ColumnDataSource({"x": [], "y": []}, name="sim_bridges")
         self.traces = ColumnDataSource({"t": [], "T": [], "P": [], "K": []}, name="sim_traces")
-        # the browser acknowledges each drawn frame (after the next animation frame)
-        self.ack = ColumnDataSource({"n": [0]}, name="sim_ack")
-        self.discs.js_on_change("data", CustomJS(args={"ack": self.ack}, code="""
-            requestAnimationFrame(() => { ack.data = {n: [ack.data.n[0] + 1]}; });"""))
-        self.ack.on_change("data", self._on_ack)
         self.sent = 0
         self.acked = 0
         self.backpressure = bool(self.doc is not None and getattr(self.doc, "session_context", None))
-        self.mapper = LinearColorMapper(palette=CLUSTER_PALETTE, low=-1.5, high=19.5)
-        f = figure(title="Event-driven MD (discs to scale, bridges as segments)", match_aspect=True,
-                   tools="pan,wheel_zoom,reset,save", name="fig_sim", width=560, height=560,
-                   sizing_mode="scale_width", max_width=560, min_width=280,
-                   x_range=Range1d(0, 1), y_range=Range1d(0, 1), x_axis_label="x [d]", y_axis_label="y [d]")
-        # discs and bridges on the overlay level: a frame repaints that layer only, not the axes and
-        # grid of the primary layer (their tick labels are measured on every repaint)
-        lvl = dict(level="overlay")
-        f.circle("x", "y", radius="r", source=self.discs, fill_color={"field": "c", "transform": self.mapper},
-                 line_color="#333333", line_width=0.5, **lvl)
-        # 1 px wide: Skia draws strokes up to one device pixel wide as hairlines, much cheaper to
-        # rasterise without a GPU than the 1.6 px strokes before (~4 ms per frame at N = 2000)
-        f.line("x", "y", source=self.bridges, line_color="#b00020", line_width=1.0, **lvl)
-        f.add_tools(HoverTool(tooltips=[("bonds", "@nb")], renderers=[f.renderers[0]]))
-        self.fig = f
+        self._sent_colours = self._sent_bonds = None     # what the picture holds (sent only when changed)
+        # the disc picture: a custom component on its own canvas (wgdash.livecanvas), fed the
+        # positions as one float32 buffer per frame; the browser acknowledges each drawn frame
+        self.canvas = DiscCanvas(on_drawn=self._on_drawn, on_ready=self._on_ready,
+                                 caption="Event-driven MD (discs to scale, bridges as segments)",
+                                 palette=CLUSTER_PALETTE, css_classes=["wg-plot-sim"],
+                                 sizing_mode="stretch_width", min_width=280, max_width=560, height=580,
+                                 margin=(5, 10))
         self.spans = {}
         self.trace_figs = []
         # one x range for the three traces, moved on the server with each streamed window (a
@@ -203,8 +169,7 @@ class LivePanel:
         controls = pn.FlexBox(self.play, self.reset, self.color_w, self.gsd_w, flex_wrap="wrap",
                               sizing_mode="stretch_width")
         sliders = pn.FlexBox(self.n_w, self.dt_w, flex_wrap="wrap", sizing_mode="stretch_width")
-        left = pn.Column(controls, sliders, pn.pane.Bokeh(self.fig, css_classes=["wg-plot-sim"],
-                                                          sizing_mode="stretch_width", max_width=580), self.status)
+        left = pn.Column(controls, sliders, self.canvas, self.status)
         right = pn.Column(*[pn.pane.Bokeh(tf, sizing_mode="stretch_width", css_classes=[f"wg-plot-trace-{i}"])
                             for i, tf in enumerate(self.trace_figs)], self.note, self.measure.layout())
         return wrap(left, right, basis=520, css_classes=["wg-live"])
@@ -252,9 +217,6 @@ class LivePanel:
         self.traces.data = {"t": [], "T": [], "P": [], "K": []}
         self.trace_x.update(start=0.0, end=1.0)
         if self.sim is not None:
-            Lx, Ly = self.sim.box
-            self.fig.x_range.start, self.fig.x_range.end = 0.0, Lx
-            self.fig.y_range.start, self.fig.y_range.end = 0.0, Ly
             self.draw()
         self._update_reference()
         self._status()
@@ -291,36 +253,34 @@ class LivePanel:
             sp.data = {"t": [float(t0), float(t1)], "v": [v, v] if np.isfinite(v) else [0.0, 0.0]}
 
     def _on_color(self, event):
-        if event.new == "cluster":
-            self.mapper.update(palette=CLUSTER_PALETTE, low=-1.5, high=19.5)
-        else:
-            self.mapper.update(palette=BOND_PALETTE, low=-0.5, high=7.5)
         self.draw()
 
     def draw(self):
+        """Send the current frame: its positions every time; diameters and box with a new
+        simulation, colours and bridges only when they changed."""
         snap = self.sim.snapshot()
         pos = snap["positions"]
-        nb = snap["bonds_per_particle"]
         if self.color_w.value == "cluster":
             lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
-            c = np.where(sizes[lab] > 1, lab % 20, -1)
+            c, palette = np.where(sizes[lab] > 1, lab % 20 + 1, 0), CLUSTER_PALETTE
         else:
-            c = nb
-        a, b = bridge_ends(pos, snap["bridges"], snap["box"])
-        f32 = np.float32
-        c32, nb32 = c.astype(f32), nb.astype(np.int32)
+            c, palette = np.minimum(snap["bonds_per_particle"], len(BOND_PALETTE) - 1), BOND_PALETTE
+        colours = as_bytes(c, np.uint8)
+        bonds = as_bytes(snap["bridges"], np.uint32)
         with pn.io.hold(self.doc):
-            self.sent += 1
-            cols = {"x": pos[:, 0].astype(f32), "y": pos[:, 1].astype(f32)}
-            full = self._frame_sim is not self.sim or len(self.discs.data.get("x", ())) != len(pos)
-            if full:    # a new simulation: radii too (they never change within one)
+            if self._frame_sim is not self.sim:     # a new simulation: radii and box too
                 self._frame_sim = self.sim
-                self.discs.data = {**cols, "r": (0.5 * snap["diameters"]).astype(f32), "c": c32, "nb": nb32}
-            else:       # positions every frame, colours and bond counts only when they changed
-                if not (np.array_equal(c32, self.discs.data["c"]) and np.array_equal(nb32, self.discs.data["nb"])):
-                    cols.update(c=c32, nb=nb32)
-                self.discs.data.update(cols)
-            self.bridges.data = bridge_polyline(a, b)
+                self.canvas.param.update(diameters=as_bytes(snap["diameters"], np.float32),
+                                         box=[float(v) for v in snap["box"]])
+            if colours != self._sent_colours or self.canvas.palette != palette:
+                self._sent_colours = colours
+                self.canvas.param.update(colours=colours, palette=palette)
+            if bonds != self._sent_bonds:
+                self._sent_bonds = bonds
+                self.canvas.bonds = bonds
+            self.sent += 1
+            self._frame_pos = pos
+            self.canvas.send_frame(self.sent, pos)
 
     def _gsd_bytes(self):
         """The recorded frames as a GSD file (HOOMD-blue schema; bridges as bonds)."""
@@ -329,13 +289,19 @@ class LivePanel:
             return io.BytesIO(b"")
         return io.BytesIO(self.recorder.to_bytes())
 
-    def _on_ack(self, attr, old, new):
+    def _on_drawn(self, n):
         try:
             # an acknowledgement never counts frames that were not sent (a forged one cannot
             # switch the backpressure off)
-            self.acked = max(0, min(int(new["n"][0]), self.sent))
-        except (KeyError, IndexError, TypeError, ValueError):
+            self.acked = max(0, min(int(n), self.sent))
+        except (TypeError, ValueError, OverflowError):
             pass
+
+    def _on_ready(self):
+        """A page (re)rendered the picture: it gets the current frame."""
+        if getattr(self, "_frame_pos", None) is not None:
+            self.sent += 1
+            self.canvas.send_frame(self.sent, self._frame_pos)
 
     def tick(self):
         if self._busy:          # never run two ticks at once
@@ -352,7 +318,9 @@ class LivePanel:
             now = time.perf_counter()
             if self._t_start is None:
                 self._t_start, self._frames_start = now, self.frame
+            c0 = time.thread_time()
             self.sim.advance(float(self.dt_w.value))
+            self.advance_cpu_ms += 1e3 * (time.thread_time() - c0)   # the engine's share, apart
             self.frame += 1
             if self.recorder is not None and self.frame % RECORD_EVERY == 0:
                 self.recorder.record(self.sim)
@@ -388,7 +356,8 @@ class LivePanel:
             f'<div style="font-size:0.85em">N = {self.sim.n}, box {self.sim.box[0]:.1f} × {self.sim.box[1]:.1f} d, '
             f'MD time {self.sim.time:.1f}; frame <span class="wg-frame">{self.frame}</span>; '
             f'<span class="wg-sim-state">{state}</span>; frames/s {self.fps:.1f} '
-            f'(server <span class="wg-tick-ms">{self.tick_ms:.1f}</span> ms per frame)</div>')
+            f'(server <span class="wg-tick-ms">{self.tick_ms:.1f}</span> ms per frame)'
+            f'<span class="wg-advance-cpu" style="display:none">{self.advance_cpu_ms:.3f} {self.frame}</span></div>')
 
     def _release_slot(self):
         if self.slot is not None:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import re
 import socket
 import subprocess
 import sys
@@ -297,65 +296,3 @@ def roots_walk_each():
     for _ in range(3):
         doc.add_root(Div())
     return len(walks) >= 3, f"3 roots added: {len(walks)} walks over the model graph"
-
-
-# ---------------------------------------------------------------- BokehJS (read from bokeh.js)
-_SOURCE = []
-
-
-def _bokehjs():
-    if not _SOURCE:
-        from bokeh.util.paths import bokehjs_path
-
-        _SOURCE.append((Path(bokehjs_path()) / "js" / "bokeh.js").read_text(encoding="utf-8"))
-    return _SOURCE[0]
-
-
-def _method(cls, method):
-    """The body of ``cls.method`` in BokehJS's bundled source (the first of the classes of
-    that name, one per module, that defines it), or None."""
-    src = _bokehjs()
-    head = re.compile(rf"\n        (?:async )?{method}\([^)]*\) {{\n")
-    for start in re.finditer(rf"\n    class {cls}\b[^\n]*{{\n", src):
-        found = head.search(src, start.end(), src.find("\n    }\n", start.end()))
-        if found is not None:
-            return src[found.end():src.find("\n        }\n", found.end())]
-    return None
-
-
-def _read(cls, method, present, problem):
-    body = _method(cls, method)
-    if body is None:
-        return None, f"BokehJS has no {cls}.{method} (the shim's part is skipped there): cannot tell"
-    still = present(body)
-    return still, f"BokehJS's {cls}.{method} {problem if still else 'no longer does so'} (read from bokeh.js)"
-
-
-def css_variable_lookup():
-    return _read("VisualProperties", "_get_css_value", lambda b: "getComputedStyle" in b,
-                 "calls getComputedStyle on every read")
-
-
-def stylesheet_rewrite():
-    return _read("InlineStyleSheet", "_update", lambda b: "textContent = css" in b and "==" not in b,
-                 "sets the text without comparing it")
-
-
-def eager_spatial_index():
-    return _read("GlyphView", "set_data", lambda b: "this.index_data()" in b,
-                 "builds the spatial index on every data change")
-
-
-def circle_styles_per_circle():
-    return _read("CircleView", "_paint", lambda b: "fill.apply(ctx, i)" in b,
-                 "sets the fill and line styles per circle")
-
-
-def bitset_select_copies():
-    return _read("BitSet", "select", lambda b: "this.ones()" in b and "slice" not in b,
-                 "copies through the list of the set's indices")
-
-
-def renderer_positions():
-    return None, ("a cost of every paint in the browser (a style recalculation and layout per frame), "
-                  "seen in a profile, not in the source: benchmarks/live_frame_browser.py measures it")

@@ -14,12 +14,13 @@ Three kinds, by what installing does:
 * an *apply* entry is a per-object step that the dashboard's code asks for through
   ``apply(name, ...)``: while installed the entry's ``apply`` runs, otherwise its public
   ``fallback`` (or nothing);
-* a *browser* entry is one part of the BokehJS paint shim (``wgdash.paintshim``), which
-  the served page gets while the entry is installed.
+* a *browser* entry replaces a BokehJS internal in the served page while it is installed
+  (``side="browser"``; ``browser_parts`` lists the active ones).  None is registered: the
+  dashboard replaces no BokehJS method (``tests/test_ui_workarounds.py`` checks ``app/``).
 
 The switch is one environment variable, ``WETGRAN_WORKAROUNDS``, read by ``switched_off``
 alone: unset, ``on``, ``all`` or ``1``: every workaround; ``off``, ``none`` or ``0``: none;
-otherwise a comma list of names, or ``fnmatch`` patterns such as ``paint_*``, to leave out.
+otherwise a comma list of names, or ``fnmatch`` patterns such as ``lazy_*``, to leave out.
 
 Two moments install: importing ``wgdash`` installs the entries with ``when="import"`` (what
 the dashboard's modules use wherever they run, the tests included); ``app/app.py`` installs
@@ -88,13 +89,6 @@ def _targets(*pairs):
             out.append((getattr(owner, cls) if cls else owner, attr))
         return out
     return resolve
-
-
-def _paint(name, part, behaviour, internal, probe, upstream=()):
-    return Workaround(
-        name=name, package="bokeh", tested=BOKEH, side="browser", behaviour=behaviour,
-        where=f"app/wgdash/paintshim.py, part {part} (BokehJS {internal})", probe=probe,
-        upstream=upstream)
 
 
 ENTRIES = (
@@ -201,22 +195,6 @@ ENTRIES = (
         where="app/app.py (servable inside wgdash._compat.models_frozen)", probe=probes.roots_walk_each,
         upstream=("https://github.com/bokeh/bokeh/issues/11707", "https://github.com/bokeh/bokeh/issues/14962"),
         apply=c.models_frozen, fallback=lambda doc: contextlib.nullcontext()),
-    # ---------------------------------------------------------------- the BokehJS paint shim
-    _paint("paint_css_variables", 1, "Every scalar visual property read first asks the CSS "
-           "cascade for a --bk-* variable (getComputedStyle), also where none is defined.",
-           "VisualProperties._get_css_value", probes.css_variable_lookup,
-           ("https://github.com/bokeh/bokeh/issues/15286",)),
-    _paint("paint_same_stylesheet", 2, "An inline stylesheet is rewritten also with its own "
-           "text, which dirties the page's styles.", "InlineStyleSheet._update", probes.stylesheet_rewrite),
-    _paint("paint_position_once", 3, "A glyph renderer's empty element is positioned at its "
-           "data's bounding box on every paint.", "GlyphRendererView.update_position", probes.renderer_positions),
-    _paint("paint_lazy_index", 4, "A glyph builds its spatial index on every data change, also "
-           "where nothing reads it.", "GlyphView.index_data, RangeManager._update_dataranges",
-           probes.eager_spatial_index),
-    _paint("paint_batch_circles", 5, "A circle glyph sets the canvas's fill and stroke styles "
-           "for each circle.", "CircleView._paint", probes.circle_styles_per_circle),
-    _paint("paint_fast_select", 6, "A column taken through an index set of every row is "
-           "copied element by element.", "BitSet.select", probes.bitset_select_copies),
 )
 REGISTRY = {w.name: w for w in ENTRIES}
 
@@ -324,7 +302,7 @@ def apply(name, *args):
 
 
 def browser_parts():
-    """The active parts of the BokehJS paint shim (their names), for ``wgdash.paintshim``."""
+    """The active browser entries' names (none is registered)."""
     return [n for n in active() if REGISTRY[n].side == "browser"]
 
 

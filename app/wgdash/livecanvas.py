@@ -1,0 +1,279 @@
+"""The live panel's disc picture: a component of Panel's public custom-component API
+(``panel.custom.JSComponent``) that draws on a canvas of its own.
+
+What it is fed, and how:
+
+* ``diameters`` (float32 per disc), ``colours`` (one uint8 palette index per disc),
+  ``palette`` (CSS colours), ``bonds`` (uint32 disc index pairs ``i0, j0, i1, j1, ...``) and
+  ``box`` (Lx, Ly): parameters, synced to the browser only when they change (binary, as Bokeh
+  sends ``bytes``);
+* the positions: one message per frame (``send_frame``, Panel's ``_send_msg``, read in the
+  browser with ``model.on("msg:custom", ...)``), ``{"n": frame number, "pos": float32 x0, y0,
+  x1, y1, ...}``, its buffer sent binary;
+* the browser answers each drawn frame with ``model.send_msg({drawn: n})`` after the canvas
+  was painted (``on_drawn``: the server's backpressure), and asks for the current frame with
+  ``{ready: true}`` when it renders (``on_ready``).
+
+The canvas draws the discs to scale (filled with their palette colour, 0.5 px dark outline),
+the bridges as 1 px segments (one path, without the bridges that cross a box edge, which drawn
+in the box would span it) and the box's axes on a second canvas below it, drawn again only
+when the box or the size changes.  Hovering a disc shows its number, diameter, bond count and
+colour class; a click keeps that disc marked and its text shown until the next click.
+
+``window.__wg_live`` holds what the page drew (frames received and drawn, discs and bridges of
+the last drawing and the arrays it drew them from, the canvas and its device pixels per d, the
+time per drawing) for the tests and benchmarks.
+"""
+from __future__ import annotations
+
+import numpy as np
+import param
+from panel.custom import JSComponent
+
+ESM = r"""
+const AXIS = {left: 46, bottom: 36, top: 8, right: 10};   // CSS px around the plot area
+
+function nice_step(span, target) {
+  const raw = span / Math.max(target, 1), p = Math.pow(10, Math.floor(Math.log10(raw)));
+  for (const m of [1, 2, 5, 10]) if (m * p >= raw) return m * p;
+  return 10 * p;
+}
+
+export function render({ model, el }) {
+  const st = window.__wg_live = {received: 0, drawn: 0, last_n: 0, discs: 0, bridges: 0, draw_ms: 0,
+                                 draw_ms_total: 0, ready: 0, colour_updates: 0, bond_updates: 0};
+  const root = document.createElement("div");
+  root.className = "wg-disc-root";
+  root.style.cssText = "position:relative;width:100%;height:100%;font:12px sans-serif;color:#333";
+  const title = document.createElement("div");
+  title.className = "wg-disc-title";
+  title.style.cssText = "font-weight:bold;height:18px;line-height:18px;white-space:nowrap;overflow:hidden";
+  const back = document.createElement("canvas"), front = document.createElement("canvas");
+  back.className = "wg-disc-axes";
+  front.className = "wg-disc-canvas";
+  back.style.cssText = "position:absolute;left:0;top:18px";
+  front.style.cssText = "position:absolute";
+  const tip = document.createElement("div");
+  tip.className = "wg-disc-tip";
+  tip.style.cssText = "position:absolute;display:none;pointer-events:none;background:#fff;border:1px solid #999;" +
+                      "padding:2px 5px;white-space:nowrap;font-size:11px;z-index:2";
+  root.append(title, back, front, tip);
+  el.append(root);
+  const bctx = back.getContext("2d"), ctx = front.getContext("2d", {alpha: false});
+
+  let pos = null, diam = new Float32Array(0), col = new Uint8Array(0), bonds = new Uint32Array(0);
+  let nb = new Uint16Array(0), palette = [], box = [1, 1], order = null, groups = [];
+  let W = 0, H = 0, dpr = 1, scale = 1, pending = 0, queued = false, marked = -1, hovered = -1;
+
+  const buf = (v, T) => (v == null ? new T(0) : new T(v instanceof ArrayBuffer ? v : v.buffer));
+  function read_diameters() { diam = buf(model.diameters, Float32Array); }
+  function read_colours() {
+    col = buf(model.colours, Uint8Array);
+    palette = Array.from(model.palette);
+    // the discs grouped by colour: each colour's fill style set once per drawing
+    const n = col.length, count = new Uint32Array(256);
+    for (let i = 0; i < n; i++) count[col[i]]++;
+    const start = new Uint32Array(257);
+    for (let c = 0; c < 256; c++) start[c + 1] = start[c] + count[c];
+    order = new Uint32Array(n);
+    const fill = start.slice(0, 256);
+    for (let i = 0; i < n; i++) order[fill[col[i]]++] = i;
+    groups = [];
+    for (let c = 0; c < 256; c++) if (count[c]) groups.push([c, start[c], start[c + 1]]);
+    st.colours = col; st.palette = palette; st.colour_updates += 1;
+  }
+  function read_bonds() {
+    bonds = buf(model.bonds, Uint32Array);
+    nb = new Uint16Array(diam.length);
+    for (let k = 0; k < bonds.length; k++) if (bonds[k] < nb.length) nb[bonds[k]]++;
+    st.bonds = bonds; st.bond_updates += 1;
+  }
+  function read_box() { box = Array.from(model.box); }
+
+  function layout() {
+    const w = Math.max(el.clientWidth, 50), h = Math.max(el.clientHeight - 18, 50);
+    dpr = window.devicePixelRatio || 1;
+    const pw = Math.max(w - AXIS.left - AXIS.right, 10), ph = Math.max(h - AXIS.top - AXIS.bottom, 10);
+    scale = Math.min(pw / box[0], ph / box[1]);                // CSS px per d, the same on both axes
+    W = Math.max(1, Math.round(box[0] * scale)); H = Math.max(1, Math.round(box[1] * scale));
+    back.width = Math.round(w * dpr); back.height = Math.round(h * dpr);
+    back.style.width = w + "px"; back.style.height = h + "px";
+    front.width = Math.round(W * dpr); front.height = Math.round(H * dpr);
+    front.style.width = W + "px"; front.style.height = H + "px";
+    front.style.left = AXIS.left + "px"; front.style.top = (18 + AXIS.top) + "px";
+    draw_axes(w, h);
+    request();
+  }
+
+  function draw_axes(w, h) {
+    bctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    bctx.clearRect(0, 0, w, h);
+    bctx.strokeStyle = "#444"; bctx.fillStyle = "#333"; bctx.lineWidth = 1;
+    bctx.font = "11px sans-serif";
+    const x0 = AXIS.left, y0 = AXIS.top, x1 = x0 + W, y1 = y0 + H;
+    bctx.strokeRect(x0 - 0.5, y0 - 0.5, W + 1, H + 1);
+    bctx.beginPath();
+    const sx = nice_step(box[0], W / 70), sy = nice_step(box[1], H / 45);
+    bctx.textAlign = "center"; bctx.textBaseline = "top";
+    for (let v = 0; v <= box[0] + 1e-9; v += sx) {
+      const x = x0 + v * scale; bctx.moveTo(x, y1); bctx.lineTo(x, y1 + 5);
+      bctx.fillText(String(+v.toFixed(6)), x, y1 + 7);
+    }
+    bctx.textAlign = "right"; bctx.textBaseline = "middle";
+    for (let v = 0; v <= box[1] + 1e-9; v += sy) {
+      const y = y1 - v * scale; bctx.moveTo(x0, y); bctx.lineTo(x0 - 5, y);
+      bctx.fillText(String(+v.toFixed(6)), x0 - 7, y);
+    }
+    bctx.stroke();
+    bctx.textAlign = "center"; bctx.textBaseline = "bottom";
+    bctx.fillText("x [d]", x0 + W / 2, y1 + 34);
+    bctx.save(); bctx.translate(12, y0 + H / 2); bctx.rotate(-Math.PI / 2);
+    bctx.textBaseline = "middle"; bctx.fillText("y [d]", 0, 0); bctx.restore();
+  }
+
+  function draw() {
+    queued = false;
+    const t0 = performance.now();
+    const n = diam.length, k = scale * dpr, HH = front.height;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.fillStyle = "#ffffff";
+    ctx.fillRect(0, 0, front.width, HH);
+    let drawn = 0, nbr = 0;
+    if (pos && pos.length === 2 * n && col.length === n) {
+      ctx.lineWidth = 0.5 * dpr;
+      ctx.strokeStyle = "#333333";
+      for (const [c, a, b] of groups) {
+        ctx.fillStyle = palette[c] ?? palette[palette.length - 1] ?? "#888";
+        for (let q = a; q < b; q++) {
+          const i = order[q];
+          ctx.beginPath();
+          ctx.arc(pos[2 * i] * k, HH - pos[2 * i + 1] * k, 0.5 * diam[i] * k, 0, 2 * Math.PI);
+          ctx.fill();
+          ctx.stroke();
+        }
+        drawn += b - a;
+      }
+      const hx = 0.5 * box[0], hy = 0.5 * box[1];
+      ctx.beginPath();
+      for (let q = 0; q + 1 < bonds.length; q += 2) {
+        const i = bonds[q], j = bonds[q + 1];
+        if (i >= n || j >= n) continue;
+        const xi = pos[2 * i], yi = pos[2 * i + 1], xj = pos[2 * j], yj = pos[2 * j + 1];
+        if (Math.abs(xi - xj) >= hx || Math.abs(yi - yj) >= hy) continue;   // across a box edge
+        ctx.moveTo(xi * k, HH - yi * k);
+        ctx.lineTo(xj * k, HH - yj * k);
+        nbr++;
+      }
+      ctx.strokeStyle = "#b00020";
+      ctx.lineWidth = dpr;
+      ctx.stroke();
+      if (marked >= 0 && marked < n) {
+        ctx.beginPath();
+        ctx.arc(pos[2 * marked] * k, HH - pos[2 * marked + 1] * k, (0.5 * diam[marked] + 0.15) * k, 0, 2 * Math.PI);
+        ctx.lineWidth = 2 * dpr; ctx.strokeStyle = "#000000"; ctx.stroke();
+      }
+    }
+    st.n = n; st.discs = drawn; st.bridges = nbr; st.pos = pos; st.diameters = diam; st.box = box;
+    st.canvas = front; st.px_per_d = k;
+    st.draw_ms = performance.now() - t0;
+    st.draw_ms_total += st.draw_ms;
+    if (marked >= 0) show_tip(marked);
+    if (pending) {
+      const n_drawn = pending;
+      pending = 0;
+      // acknowledged once painted: after the next animation frame
+      requestAnimationFrame(() => { st.drawn += 1; model.send_msg({drawn: n_drawn}); });
+    }
+  }
+  function request() { if (!queued) { queued = true; requestAnimationFrame(draw); } }
+
+  function disc_at(ev) {
+    if (!pos) return -1;
+    const r = front.getBoundingClientRect();
+    const x = (ev.clientX - r.left) / scale, y = (r.bottom - ev.clientY) / scale;
+    let best = -1, bd = Infinity;
+    for (let i = 0; i < diam.length; i++) {
+      const dx = pos[2 * i] - x, dy = pos[2 * i + 1] - y, d2 = dx * dx + dy * dy;
+      if (d2 < bd) { bd = d2; best = i; }
+    }
+    return best >= 0 && bd <= 0.25 * diam[best] * diam[best] ? best : -1;
+  }
+  function show_tip(i) {
+    if (i < 0 || !pos || i >= diam.length) { tip.style.display = "none"; return; }
+    tip.textContent = `disc ${i} · d ${diam[i].toFixed(3)} · bonds: ${nb[i] ?? 0} · colour ${col[i] ?? "-"}`;
+    tip.style.display = "block";
+    tip.style.left = (AXIS.left + pos[2 * i] * scale + 8) + "px";
+    tip.style.top = (18 + AXIS.top + H - pos[2 * i + 1] * scale + 8) + "px";
+  }
+  front.addEventListener("mousemove", (ev) => {
+    hovered = disc_at(ev);
+    if (marked < 0) show_tip(hovered);
+  });
+  front.addEventListener("mouseleave", () => { hovered = -1; if (marked < 0) show_tip(-1); });
+  front.addEventListener("click", (ev) => {
+    const i = disc_at(ev);
+    marked = i === marked ? -1 : i;
+    st.marked = marked;
+    show_tip(marked >= 0 ? marked : hovered);
+    request();
+  });
+
+  model.on("msg:custom", (msg) => {
+    const get = (key) => (msg instanceof Map ? msg.get(key) : msg[key]);
+    pos = buf(get("pos"), Float32Array);
+    pending = get("n");
+    st.received += 1;
+    st.last_n = pending;
+    request();
+  });
+  model.on("diameters", () => { read_diameters(); read_bonds(); request(); });
+  model.on(["colours", "palette"], () => { read_colours(); request(); });
+  model.on("bonds", () => { read_bonds(); request(); });
+  model.on("box", () => { read_box(); layout(); });
+  model.on("caption", () => { title.textContent = model.caption; });
+  model.on("after_layout", layout);
+  model.on("resize", layout);
+  read_diameters(); read_colours(); read_bonds(); read_box();
+  title.textContent = model.caption;
+  st.ready += 1;
+  model.send_msg({ready: true});
+}
+"""
+
+
+class DiscCanvas(JSComponent):
+    """The disc picture (module docstring)."""
+
+    caption = param.String(default="")
+    box = param.List(default=[1.0, 1.0])
+    diameters = param.Bytes(default=b"")
+    colours = param.Bytes(default=b"")
+    palette = param.List(default=["#888888"])
+    bonds = param.Bytes(default=b"")
+
+    _esm = ESM
+
+    def __init__(self, on_drawn=None, on_ready=None, **params):
+        super().__init__(**params)
+        self._on_drawn, self._on_ready = on_drawn, on_ready
+
+    def send_frame(self, n, positions):
+        """Send frame ``n``'s ``positions`` ((N, 2), cast to float32) as one binary buffer."""
+        pos = np.ascontiguousarray(positions, dtype=np.float32)
+        self._send_msg({"n": int(n), "pos": pos.tobytes()})
+
+    def _handle_msg(self, data):
+        if not isinstance(data, dict):
+            return
+        if "drawn" in data and self._on_drawn is not None:
+            self._on_drawn(data["drawn"])
+        elif data.get("ready") and self._on_ready is not None:
+            self._on_ready()
+
+
+def as_bytes(a, dtype):
+    """``a`` cast to ``dtype``, C-contiguous, as bytes (what a ``param.Bytes`` of DiscCanvas holds)."""
+    return np.ascontiguousarray(a, dtype=dtype).tobytes()
+
+
+__all__ = ["DiscCanvas", "ESM", "as_bytes"]
