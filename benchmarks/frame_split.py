@@ -4,10 +4,11 @@
 
 The live panel's frame without a browser: ``advance(0.1)`` (the panel's default MD time per
 frame; constant-force bridges with the live n_steps, Andersen rate 1, seed 0, phi 0.8, T 0.3,
-s_crit 0.07, polydispersity 0.06), ``snapshot()``, setting the disc and bridge sources as the
-panel does (its ``hold`` only combines the events; here they reach the document's
-``on_change`` at once), and building the PATCH-DOC message from those events.  Means over 30
-frames after 10 warm-up frames.
+s_crit 0.07, polydispersity 0.06), ``snapshot()``, the panel's ``draw`` bookkeeping (colours
+and bridges as bytes, compared with what the picture holds; the positions and what changed sent
+as one message, ``wgdash.livecanvas``), and building the PATCH-DOC message from the document
+events that produced.  Means over 30 frames after 10
+warm-up frames.
 """
 import os
 import sys
@@ -18,39 +19,41 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "app"))
 import numpy as np  # noqa: E402
 from bokeh.document import Document  # noqa: E402
-from bokeh.models import ColumnDataSource  # noqa: E402
-from bokeh.plotting import figure  # noqa: E402
 from bokeh.protocol import Protocol  # noqa: E402
 
 from wetgran.md import Simulation  # noqa: E402
 from wetgran.tolerances import LIVE_N_STEPS  # noqa: E402
-from wgdash.live import bridge_ends, bridge_polyline  # noqa: E402
+from wgdash.livecanvas import DiscCanvas, as_bytes  # noqa: E402
 
 
 def main(n=2000, dt=0.1, frames=30, warm=10):
     sim = Simulation(n=n, phi=0.8, temperature=0.3, s_crit=0.07, bridge="constant-force",
                      n_steps=LIVE_N_STEPS, dry=False, delta=0.06, thermostat_rate=1.0, seed=0)
     sim.advance(1.0)
-    doc, fig = Document(), figure()
-    discs = ColumnDataSource({"x": np.zeros(n, np.float32), "y": np.zeros(n, np.float32)})
-    bridges = ColumnDataSource({"x": np.zeros(3, np.float32), "y": np.zeros(3, np.float32)})
-    fig.scatter("x", "y", source=discs)
-    fig.line("x", "y", source=bridges)
-    doc.add_root(fig)
+    doc, canvas = Document(), DiscCanvas()
+    doc.add_root(canvas.get_root(doc))
     events = []
     doc.on_change(lambda ev: events.append(ev))
     proto = Protocol()
-    tt = dict.fromkeys(("advance", "snapshot", "set sources", "PATCH-DOC"), 0.0)
+    sent = {"colours": None, "bonds": None}
+    changed = {"colours": 0, "bonds": 0}
+    tt = dict.fromkeys(("advance", "snapshot", "draw", "PATCH-DOC"), 0.0)
     for k in range(warm + frames):
         t0 = time.perf_counter()
         sim.advance(dt)
         t1 = time.perf_counter()
         snap = sim.snapshot()
         t2 = time.perf_counter()
-        pos, pairs = snap["positions"], snap["bridges"]
         events.clear()
-        discs.data.update({"x": pos[:, 0].astype(np.float32), "y": pos[:, 1].astype(np.float32)})
-        bridges.data = bridge_polyline(*bridge_ends(pos, pairs, snap["box"]))
+        lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
+        colours = as_bytes(np.where(sizes[lab] > 1, lab % 20 + 1, 0), np.uint8)
+        bonds = as_bytes(snap["bridges"], np.uint32)
+        now = {}
+        for key, v in (("colours", colours), ("bonds", bonds)):
+            if v != sent[key]:
+                sent[key] = now[key] = v
+                changed[key] += k >= warm
+        canvas.send_frame(k, snap["positions"], **now)
         t3 = time.perf_counter()
         msg = proto.create("PATCH-DOC", events)
         t4 = time.perf_counter()
@@ -59,7 +62,8 @@ def main(n=2000, dt=0.1, frames=30, warm=10):
                 tt[key] += dt_
     parts = ", ".join(f"{key} {1e3 * v / frames:.2f}" for key, v in tt.items())
     nbytes = sum(len(b_.to_bytes()) for b_ in msg.buffers)
-    print(f"N = {n}, MD time {dt} per frame: {parts} ms per frame; {len(pairs)} bridges, "
+    print(f"N = {n}, MD time {dt} per frame: {parts} ms per frame; {len(snap['bridges'])} bridges; "
+          f"colours changed in {changed['colours']}, bridges in {changed['bonds']} of {frames} frames; "
           f"{len(events)} events, {nbytes} B of buffers in the last message")
 
 

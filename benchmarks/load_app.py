@@ -217,7 +217,7 @@ def open_fresh(b, url):
     ctx.add_init_script(JS_WS_TRACE)
     page = ctx.new_page()
     ready_ms, _ = open_app(page, url)
-    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null",
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_traces') !== null",
                            timeout=120_000, polling="raf")
     return ctx, page, round(ready_ms), round(page.evaluate("() => performance.now()"))
 

@@ -66,12 +66,55 @@ TOOLTIP_SHOWN = deep("""(label) => {
                        && (e.shadowRoot ? e.shadowRoot.textContent : e.textContent).includes(label));
 }""")
 
-#: {x, y, width, height} on screen of the live panel's figure (the first square canvas at
-#: least 250 px wide)
-SIM_CANVAS_BOX = deep("""() => {
-  const c = wgAll().filter(e => e.tagName == 'CANVAS' && e.width >= 250 && e.width == e.height)[0].getBoundingClientRect();
+#: {x, y, width, height} on screen of the live panel's disc canvas
+SIM_CANVAS_BOX = """() => {
+  const c = window.__wg_live.canvas.getBoundingClientRect();
   return {x: c.x, y: c.y, width: c.width, height: c.height};
-}""")
+}"""
+
+#: What the live disc canvas shows, read from its pixels: {n, discs_ok, discs_wrong_palette,
+#: bridges, bridges_red, control_pairs, control_red}.  A disc is ``ok`` where one of 8 points
+#: at 0.45 of its radius from its centre has its palette colour (within 2 of 255 per channel;
+#: ``wrong_palette``: the same with the next palette colour, a control); a bridge (drawn, not
+#: across a box edge) is ``red`` where a pixel within 1 of its midpoint is red (red minus the
+#: larger of green and blue > 40: the bridges' #b00020 alone, anti-aliased, among the bond
+#: colours); the control: midpoints of neighbouring discs (closer than 1.2 d) without a bridge.
+LIVE_PIXELS = """() => {
+  const s = window.__wg_live, cv = s.canvas, k = s.px_per_d, W = cv.width, H = cv.height;
+  const img = cv.getContext('2d').getImageData(0, 0, W, H).data;
+  const px = (x, y) => { x = Math.round(x); y = Math.round(y);
+    if (x < 0 || y < 0 || x >= W || y >= H) return null; const o = 4 * (y * W + x); return [img[o], img[o + 1], img[o + 2]]; };
+  const hex = (c) => [1, 3, 5].map((i) => parseInt(c.slice(i, i + 2), 16));
+  const n = s.n, pos = s.pos, pal = s.palette.map(hex);
+  const near = (p, c) => p && p.every((v, j) => Math.abs(v - c[j]) <= 2);
+  let ok = 0, wrong = 0;
+  for (let i = 0; i < n; i++) {
+    const r = 0.5 * s.diameters[i] * k, c = pal[Math.min(s.colours[i], pal.length - 1)];
+    const w = pal[(Math.min(s.colours[i], pal.length - 1) + 1) % pal.length];
+    let a_ok = false, a_wrong = false;
+    for (let a = 0; a < 8; a++) {
+      const p = px(pos[2 * i] * k + 0.45 * r * Math.cos(a * Math.PI / 4), H - pos[2 * i + 1] * k + 0.45 * r * Math.sin(a * Math.PI / 4));
+      a_ok = a_ok || near(p, c); a_wrong = a_wrong || near(p, w);
+    }
+    ok += a_ok; wrong += a_wrong;
+  }
+  const red = (x, y) => { for (let dx = -1; dx <= 1; dx++) for (let dy = -1; dy <= 1; dy++) {
+    const p = px(x + dx, y + dy); if (p && p[0] - Math.max(p[1], p[2]) > 40) return true; } return false; };
+  const mid = (i, j) => [0.5 * (pos[2 * i] + pos[2 * j]) * k, H - 0.5 * (pos[2 * i + 1] + pos[2 * j + 1]) * k];
+  const bonded = new Set(), hx = 0.5 * s.box[0], hy = 0.5 * s.box[1];
+  let bridges = 0, bridges_red = 0, pairs = 0, pairs_red = 0;
+  for (let q = 0; q + 1 < s.bonds.length; q += 2) {
+    const i = s.bonds[q], j = s.bonds[q + 1];
+    bonded.add(i * 65536 + j); bonded.add(j * 65536 + i);
+    if (Math.abs(pos[2 * i] - pos[2 * j]) >= hx || Math.abs(pos[2 * i + 1] - pos[2 * j + 1]) >= hy) continue;
+    bridges++; bridges_red += red(...mid(i, j));
+  }
+  for (let i = 0; i < n && pairs < 400; i++) for (let j = i + 1; j < n; j++) {
+    const dx = pos[2 * i] - pos[2 * j], dy = pos[2 * i + 1] - pos[2 * j + 1];
+    if (dx * dx + dy * dy < 1.44 && !bonded.has(i * 65536 + j)) { pairs++; pairs_red += red(...mid(i, j)); }
+  }
+  return {n, discs_ok: ok, discs_wrong_palette: wrong, bridges, bridges_red, control_pairs: pairs, control_red: pairs_red};
+}"""
 
 #: [left, right, width] of every drawn plot canvas on screen
 PLOT_BOXES = deep("""() => {

@@ -290,26 +290,31 @@ def _play_then_pause(page, frames):
     page.wait_for_timeout(500)
 
 
+#: the live picture's disc count, and the first 40 of its drawn positions' coordinates
+JS_LIVE_N = "() => window.__wg_live && window.__wg_live.pos ? window.__wg_live.n : -1"
+JS_LIVE_POS = "() => Array.from(window.__wg_live.pos.slice(0, 40))"
+
+
 def test_simulation_plays_and_pauses(page, app_url, errors):
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
     assert _frame(page) == 0
-    x0 = cds(page, "sim_discs")["x"]
-    assert len(x0) == 500
+    wait_true(page, lambda: page.evaluate(JS_LIVE_N) == 500, what="500 discs in the picture")
+    x0 = page.evaluate(JS_LIVE_POS)
     page.locator(".wg-play button").first.click()
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 10, False, timeout=30)
-    assert cds(page, "sim_discs")["x"] != x0
+    assert page.evaluate(JS_LIVE_POS) != x0
     # the traces get a point every OBS_EVERY = 8 frames
     wait_true(page, lambda: len(cds(page, "sim_traces")["t"]) > 0, what="a trace point")
     page.locator(".wg-play button").first.click()
     wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
     page.wait_for_timeout(500)     # a frame already on its way when the pause arrived
     f1 = _frame(page)
-    x1 = cds(page, "sim_discs")["x"]
+    x1 = page.evaluate(JS_LIVE_POS)
     page.wait_for_timeout(1500)
     assert _frame(page) == f1
-    assert cds(page, "sim_discs")["x"] == x1
+    assert page.evaluate(JS_LIVE_POS) == x1
     # the full-page screenshot (Playwright resizes the viewport twice for it) is taken once
     # paused.  Right after it, or anywhere, a pause can go unanswered when Panel's patch
     # writer leaves the reply queued (handled by wgdash._compat.dispatch_orphaned_writes)
@@ -337,17 +342,15 @@ def test_every_pause_is_answered(page, app_url, errors):
     assert not errors, errors
 
 
-def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url, errors):
-    """A live frame changes the canvas only: no glyph renderer rewrites its position
-    stylesheet (the paint shim's third part) and no trace legend rebuilds its DOM (legend
-    proxies), each of which made the browser recalculate the page's styles on every frame.
-    The control, with the shim's position part switched off in the page, sees the rewrites."""
+def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
+    """A live frame changes the disc canvas's pixels only: no element of the picture (its
+    canvases, their size or style) and no trace legend's items (legend proxies) change, each
+    of which makes the browser recalculate the page's styles.  The control: a resize of the
+    window does change the canvases."""
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
-    page.wait_for_function("() => window.__wg_paintshim !== undefined", timeout=30_000)
     settle(page)                                # the tab's layout and first paint are done
-    assert page.evaluate("() => window.__wg_paintshim") == "applied"
 
     def frames(n_frames):
         page.evaluate(pagejs.MUTATION_WATCH)
@@ -355,161 +358,122 @@ def test_live_frames_rewrite_no_renderer_stylesheet_and_no_legend(page, app_url,
         return page.evaluate("() => window.__wgmut")
 
     t0 = len(cds(page, "sim_traces")["t"])
+    r0 = page.evaluate("() => window.__wg_live.received")
     seen = frames(30)                           # >= 3 trace windows of 8 frames
     assert len(cds(page, "sim_traces")["t"]) >= t0 + 3
-    assert not {k: v for k, v in seen.items() if "bk-GlyphRenderer" in k or "bk-Legend" in k}, seen
-    page.evaluate("() => { window.__wg_position_once = false; }")
-    seen = frames(10)
-    assert sum(v for k, v in seen.items() if k.endswith(" style in bk-GlyphRenderer")) >= 10, seen
+    assert page.evaluate("() => window.__wg_live.received") >= r0 + 30
+    # (a legend's own stylesheet text, rewritten as it is by BokehJS on a repaint, aside)
+    assert not {k: v for k, v in seen.items()
+                if " canvas in " in k or ("bk-Legend" in k and k != "childList  style in bk-Legend")}, seen
+    page.evaluate(pagejs.MUTATION_WATCH)
+    page.set_viewport_size({"width": 1300, "height": 1100})
+    settle(page)
+    page.wait_for_timeout(500)
+    seen = page.evaluate("() => window.__wgmut")
+    page.set_viewport_size({"width": 1500, "height": 1100})
+    assert any(" canvas in " in k for k in seen), seen
     assert not errors, errors
 
 
-JS_SIM_VIEWS = pagejs.with_views("""() => {
-  const plot = wgPlotView('fig_sim');
-  const out = {};
-  for (const [m, rv] of plot.renderer_views) if (rv.glyph) out[m.glyph.type] = rv.glyph._index != null;
-  return out;
-}""")
-
-
-def test_live_bridges_build_no_spatial_index_and_hover_finds_discs(page, app_url, errors):
-    """The paint shim's lazy index: while the simulation plays, the bridges' glyph (read by
-    no tool) builds no spatial index, the discs' glyph (culling, hover) does, and hovering a
-    disc still shows its tooltip."""
+def test_live_hover_and_click_identify_a_disc(page, app_url, errors):
+    """Hovering a disc of the live picture shows its number and bond count; a click keeps it
+    marked (its text stays when the mouse leaves) until the next click on it."""
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
     _play_then_pause(page, 10)
-    built = page.evaluate(JS_SIM_VIEWS)
-    assert built == {"Circle": True, "Line": False}, built
-    # hover a disc: the middle of the (dense, phi = 0.8) box
     box = page.evaluate(pagejs.SIM_CANVAS_BOX)
-    fig = [box["x"] + box["width"] / 2, box["y"] + box["height"] / 2]
-    assert not page.evaluate(pagejs.TOOLTIP_SHOWN, "bonds:")
-    page.mouse.move(fig[0] - 3, fig[1] - 3)
-    page.mouse.move(fig[0], fig[1])
-    wait_true(page, lambda: page.evaluate(pagejs.TOOLTIP_SHOWN, "bonds:"), what="disc tooltip")
-    assert not errors, errors
-
-
-JS_REPAINT_DISCS = pagejs.with_views("""async (batch) => {
-  window.__wg_batch_circles = batch;
-  const plot = wgPlotView('fig_sim');
-  const P = CanvasRenderingContext2D.prototype, fill = P.fill, stroke = P.stroke;
-  const fs = Object.getOwnPropertyDescriptor(P, 'fillStyle'), ss = Object.getOwnPropertyDescriptor(P, 'strokeStyle');
-  const n = {fills: 0, strokes: 0, fill_styles: 0, stroke_styles: 0};
-  P.fill = function (...a) { n.fills++; return fill.apply(this, a); };
-  P.stroke = function (...a) { n.strokes++; return stroke.apply(this, a); };
-  Object.defineProperty(P, 'fillStyle', {...fs, set(v) { n.fill_styles++; fs.set.call(this, v); }});
-  Object.defineProperty(P, 'strokeStyle', {...ss, set(v) { n.stroke_styles++; ss.set.call(this, v); }});
-  try {
-    for (const [m, rv] of plot.renderer_views) if (m.glyph && m.glyph.type === 'Circle') rv.request_paint();
-    await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
-    await new Promise(r => setTimeout(r, 300));
-  } finally {
-    P.fill = fill; P.stroke = stroke;
-    Object.defineProperty(P, 'fillStyle', fs); Object.defineProperty(P, 'strokeStyle', ss);
-    window.__wg_batch_circles = true;
-  }
-  return n;
-}""")
-
-
-def test_live_discs_drawn_colour_by_colour_and_unchanged(page, app_url, errors):
-    """The paint shim's fifth part: the live panel's discs are drawn colour by colour, with
-    the canvas's fill style set once per colour and the outline style once, in place of both
-    for every disc (BokehJS); every disc is still filled and outlined, and they look the same
-    as drawn one by one, in both colourings.  The expected counts come from the discs' own
-    colour column; the pixels from the same page drawn both ways."""
-    pil = pytest.importorskip("PIL.Image")
-    import io
-
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
-    assert page.evaluate("() => window.__wg_paintshim") == "applied"
-    _play_then_pause(page, 10)
+    k = page.evaluate("() => window.__wg_live.px_per_d / (window.devicePixelRatio || 1)")
+    x, y = page.evaluate("() => [window.__wg_live.pos[20], window.__wg_live.pos[21]]")   # disc 10
+    at = [box["x"] + x * k, box["y"] + box["height"] - y * k]
+    tip = page.locator(".wg-disc-tip").first
+    assert not tip.is_visible()
+    page.mouse.move(at[0] - 2, at[1] - 2)
+    page.mouse.move(at[0], at[1])
+    wait_true(page, lambda: tip.is_visible() and "disc 10 " in (tip.text_content() or ""), what="disc tooltip")
+    assert "bonds:" in tip.text_content()
+    page.mouse.click(at[0], at[1])
+    wait_true(page, lambda: page.evaluate("() => window.__wg_live.marked") == 10, what="disc marked")
     page.mouse.move(0, 0)
-    box = page.evaluate(pagejs.SIM_CANVAS_BOX)
-    for colouring in ("cluster", "bonds"):
-        if colouring == "bonds":
-            page.locator(".wg-colour button", has_text="bonds").first.click()
-            wait_true(page, lambda: cds(page, "sim_discs")["c"] == cds(page, "sim_discs")["nb"], what="bond colours")
-            settle(page)                        # drawn in the bond colours
-        d = cds(page, "sim_discs")
-        n = len(d["x"])
-        top = 7 if colouring == "bonds" else 19          # the colour mappers' last bins (app/wgdash/live.py)
-        colours = len({min(int(c), top) for c in d["c"]})
-        shots, counts = [], []
-        for batch in (True, False):
-            counts.append(page.evaluate(JS_REPAINT_DISCS, batch))
-            png = page.screenshot(clip=box)
-            shots.append(np.asarray(pil.open(io.BytesIO(png)).convert("RGB"), dtype=int))
-        pil.fromarray(np.uint8(shots[0])).save(ARTIFACTS / f"app-live-discs-{colouring}.png")
-        (b, one) = counts
-        assert one["fill_styles"] - b["fill_styles"] == n - colours, (colouring, n, colours, counts)
-        assert one["stroke_styles"] - b["stroke_styles"] == n - 1, (colouring, n, counts)
-        assert (one["fills"], one["strokes"]) == (b["fills"], b["strokes"]), counts
-        diff = np.abs(shots[0] - shots[1]).max(axis=2)
-        # One colour: the same order, the same pixels.  Where two discs of different colours
-        # touch, the one drawn later covers the other's outline's anti-aliased edge, and the
-        # order changes (bond colours, N = 500: 0.45 % of the pixels, by at most 16 of 255); a drawing that lost the outlines or mixed up the colours differs by far more
-        if colours == 1:
-            assert diff.max() == 0, (colouring, diff.max(), int((diff > 0).sum()))
-        assert diff.max() <= 64 and (diff > 0).mean() <= 0.02, (colouring, diff.max(), (diff > 0).mean())
+    page.wait_for_timeout(300)
+    assert tip.is_visible() and "disc 10 " in tip.text_content()
+    page.mouse.click(at[0], at[1])
+    page.mouse.move(0, 0)
+    wait_true(page, lambda: not tip.is_visible(), what="tooltip gone")
     assert not errors, errors
 
 
-JS_SELECT_CASES = """() => {
-  const BS = Bokeh.require("core/util/bitset").BitSet;
-  const a = Float32Array.of(1.5, 2.5, 3.5, 4.5, 5.5);
-  const full = BS.all_set(5).select(a), head = BS.all_set(3).select(a);
-  const part = BS.from_indices(5, [0, 3]).select(a), list = BS.all_set(4).select([7, 8, 9, 10, 11]);
-  return {full: Array.from(full), full_type: full.constructor.name, full_copy: full !== a,
-          head: Array.from(head), part: Array.from(part), list: Array.from(list), list_array: Array.isArray(list)};
+def test_live_canvas_shows_the_discs_bridges_and_colours(page, app_url, errors):
+    """The disc canvas's pixels: (almost) every disc filled with its colour at its position,
+    in both colourings, and the bridges drawn between bonded discs (checked in the bond
+    colours, none of which is red); the controls (the next palette colour, neighbouring discs
+    without a bridge) stay far below.  While the simulation plays, the bridges and the
+    colours are sent again as they change, and the bond colours match the bridges the
+    picture holds."""
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    wait_true(page, lambda: page.evaluate(JS_LIVE_N) == 500, what="500 discs in the picture")
+    u0 = page.evaluate("() => [window.__wg_live.bond_updates, window.__wg_live.colour_updates]")
+    _play_then_pause(page, 20)
+    u1 = page.evaluate("() => [window.__wg_live.bond_updates, window.__wg_live.colour_updates]")
+    assert u1[0] > u0[0] and u1[1] > u0[1], (u0, u1)       # bridges and clusters change as it runs
+    page.mouse.move(0, 0)
+    settle(page)
+    got = page.evaluate(pagejs.LIVE_PIXELS)
+    assert got["n"] == 500 and got["discs_ok"] >= 0.97 * 500, got
+    assert got["discs_wrong_palette"] <= 0.3 * 500, got
+    page.locator(".wg-colour button", has_text="bonds").first.click()
+    wait_true(page, lambda: page.evaluate("() => window.__wg_live.palette.length") == 8, what="bond colours")
+    settle(page)
+    page.wait_for_timeout(300)
+    got = page.evaluate(pagejs.LIVE_PIXELS)
+    assert got["discs_ok"] >= 0.97 * 500 and got["discs_wrong_palette"] <= 0.3 * 500, got
+    assert got["bridges"] > 300 and got["bridges_red"] >= 0.9 * got["bridges"], got
+    assert got["control_pairs"] > 20 and got["control_red"] <= 0.2 * got["control_pairs"], got
+    consistent = page.evaluate("""() => { const s = window.__wg_live, nb = new Uint16Array(s.n);
+      for (const i of s.bonds) nb[i]++;
+      return Array.from(nb).every((v, i) => Math.min(v, 7) === s.colours[i]); }""")
+    assert consistent
+    png = page.screenshot(clip=page.evaluate(pagejs.SIM_CANVAS_BOX))
+    (ARTIFACTS / "app-live-discs-bonds.png").write_bytes(png)
+    assert not errors, errors
+
+
+#: BokehJS classes whose methods a page-side shim would replace: every own method and
+#: accessor of their prototypes, as the page holds them, and the canvas's drawing calls
+JS_PROTOTYPES_UNTOUCHED = """() => {
+  const req = Bokeh.require, out = [];
+  const classes = [["core/visuals/visual", "VisualProperties"], ["core/dom", "InlineStyleSheet"],
+    ["models/renderers/glyph_renderer", "GlyphRendererView"], ["models/glyphs/glyph", "GlyphView"],
+    ["models/glyphs/circle", "CircleView"], ["core/util/bitset", "BitSet"],
+    ["models/plots/range_manager", "RangeManager"], ["models/plots/plot_canvas", "PlotView"]];
+  for (const [mod, name] of classes) {
+    const C = req(mod)[name];
+    if (!C) { out.push(name + " missing"); continue; }
+    for (const [key, d] of Object.entries(Object.getOwnPropertyDescriptors(C.prototype)))
+      for (const f of [d.value, d.get, d.set]) if (typeof f === "function" && /__wg|window\./.test(String(f)))
+        out.push(name + "." + key);
+  }
+  const P = CanvasRenderingContext2D.prototype;
+  for (const key of ["arc", "fill", "stroke", "moveTo", "lineTo", "fillRect", "beginPath"])
+    if (!/\[native code\]/.test(String(P[key]))) out.push("CanvasRenderingContext2D." + key);
+  return {replaced: out, shim: window.__wg_paintshim === undefined ? null : window.__wg_paintshim};
 }"""
 
-JS_SET_DATA_AGAIN = pagejs.with_views("""async (fast) => {
-  window.__wg_fast_select = fast;
-  const BS = Bokeh.require("core/util/bitset").BitSet, ones = BS.prototype.ones;
-  let calls = 0;
-  BS.prototype.ones = function (...a) { calls++; return ones.apply(this, a); };
-  const plot = wgPlotView('fig_sim');
-  try {
-    for (const [m, rv] of plot.renderer_views) if (m.glyph) rv.set_data(true);
-    await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
-    await new Promise(r => setTimeout(r, 300));
-  } finally { BS.prototype.ones = ones; window.__wg_fast_select = true; }
-  return calls;
-}""")
 
-
-def test_paint_shim_copies_whole_columns_at_once_with_the_same_values(page, app_url, errors):
-    """The paint shim's sixth part: a glyph's columns taken through an index set that holds
-    every row are copied in one go.  The cases' expected values are BitSet.select's
-    definition (the rows of the set, in order); the live figure, its data taken again, is
-    drawn pixel for pixel the same either way, and the element-by-element copy (which walks
-    the set's list of indices) is not used for it."""
-    pil = pytest.importorskip("PIL.Image")
-    import io
-
+def test_no_bokehjs_prototype_is_replaced_in_the_page(page, app_url, errors):
+    """The page runs BokehJS as shipped: no method of the classes a paint shim would replace
+    holds the dashboard's code, and no shim ran.  The control: a method replaced in the page
+    is found."""
     open_app(page, app_url)
-    assert page.evaluate("() => window.__wg_paintshim") == "applied"
-    got = page.evaluate(JS_SELECT_CASES)
-    assert got == {"full": [1.5, 2.5, 3.5, 4.5, 5.5], "full_type": "Float32Array", "full_copy": True,
-                   "head": [1.5, 2.5, 3.5], "part": [1.5, 4.5], "list": [7, 8, 9, 10], "list_array": True}, got
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
-    _play_then_pause(page, 10)
-    page.mouse.move(0, 0)
-    box = page.evaluate(pagejs.SIM_CANVAS_BOX)
-    shots, calls = [], []
-    for fast in (False, True):
-        calls.append(page.evaluate(JS_SET_DATA_AGAIN, fast))
-        png = page.screenshot(clip=box)
-        shots.append(np.asarray(pil.open(io.BytesIO(png)).convert("RGB"), dtype=int))
-    assert np.array_equal(shots[0], shots[1])
-    assert calls[0] > calls[1], calls          # the discs' x, y, radius and the bridges' x, y
+    _play_then_pause(page, 5)
+    assert page.evaluate(JS_PROTOTYPES_UNTOUCHED) == {"replaced": [], "shim": None}
+    page.evaluate("""() => { const B = Bokeh.require("core/util/bitset").BitSet, f = B.prototype.select;
+      B.prototype.select = function (a) { window.__wg_x = 1; return f.call(this, a); }; }""")
+    assert page.evaluate(JS_PROTOTYPES_UNTOUCHED)["replaced"] == ["BitSet.select"]
     assert not errors, errors
 
 
@@ -593,7 +557,7 @@ def test_closing_a_session_stops_its_simulation(browser, app_url):
 JS_CL_READY = ("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line'); const d = m.data;"
                " const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }")
 # the parts built after the first paint (live panel, hidden close-up) are in the document
-JS_DEFERRED_BUILT = ("() => ['sim_discs', 'fig_closeup'].every("
+JS_DEFERRED_BUILT = ("() => ['sim_traces', 'fig_closeup'].every("
                      "(n) => Bokeh.documents[0].get_model_by_name(n) !== null)")
 
 # properties whose change makes BokehJS lay out the page again (LayoutDOMView.connect_signals)
@@ -625,10 +589,8 @@ def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
     assert not errors, errors
 
 
-def test_legend_entry_hides_its_curve_and_paint_shim_is_applied(page, app_url, errors):
+def test_legend_entry_hides_its_curve(page, app_url, errors):
     open_app(page, app_url)
-    page.wait_for_function("() => window.__wg_paintshim !== undefined", timeout=30_000)
-    assert page.evaluate("() => window.__wg_paintshim") == "applied"
     # the legend shows a proxy renderer; clicking its entry hides the real (named) curve
     vis = lambda: page.evaluate("() => Bokeh.documents[0].get_model_by_name('fig_ks_T:K_frozen').visible")  # noqa: E731
     assert vis() is True
@@ -638,55 +600,6 @@ def test_legend_entry_hides_its_curve_and_paint_shim_is_applied(page, app_url, e
     item.click()
     wait_changed(page, vis, False)
     assert not errors, errors
-
-
-AA_PIXELS = 400     # pixels whose anti-aliasing may differ between two loads of one page
-
-
-def test_paint_shim_leaves_the_drawing_unchanged(app_url, browser):
-    """Same pixels with and without the BokehJS shim (a second server without it)."""
-    pil = pytest.importorskip("PIL.Image")
-    import io
-
-    port = free_port()
-    proc, url0 = start_server(port, {"WETGRAN_WORKAROUNDS": "paint_*",
-                                     "WGDASH_RESULTS": str(ARTIFACTS / "synthetic-results")})
-    try:
-        shots = []
-        for url in (app_url, url0):
-            ctx = browser.new_context(viewport={"width": 1500, "height": 1100})
-            pg = ctx.new_page()
-            cdn = []
-            pg.on("requestfailed", lambda r: cdn.append(r.url) if "cdn.holoviz.org" in r.url else None)
-            for _ in range(4):   # a page that got Panel's CDN stylesheets (see local_stylesheets) is drawn differently
-                cdn.clear()
-                open_app(pg, url)
-                pg.wait_for_function(JS_CL_READY, timeout=90_000)      # the critical line is computed
-                pg.wait_for_function(JS_DEFERRED_BUILT, timeout=60_000)
-                pg.wait_for_load_state("networkidle")
-                if not cdn:
-                    break
-                CDN_FAILURES.extend(cdn)
-            want = "applied" if url == app_url else None
-            assert pg.evaluate("() => window.__wg_paintshim ?? null") == want
-            pg.mouse.move(0, 0)
-            settle(pg)
-            png = wait_stable(pg, pg.screenshot, polls=2)      # the whole EOS tab view, drawn to the end
-            tag = "shim" if url == app_url else "noshim"
-            (ARTIFACTS / f"app-paintshim-{tag}.png").write_bytes(png)
-            shots.append([pil.open(io.BytesIO(png)).convert("RGB")])
-            ctx.close()
-        for a, b in zip(*shots):
-            assert a.size == b.size
-            d = np.abs(np.asarray(a, dtype=int) - np.asarray(b, dtype=int)).max(axis=2)
-            n_diff = int((d > 0).sum())
-            # Two loads can differ in the anti-aliasing of a few curve and text pixels (in about
-            # one run in three: 68 pixels of 1.65e6, by at most 68 of 255 in a channel, none
-            # visible, along the curves near jamming and in the K plot); a shim that changed what
-            # is drawn moves far more (one that reddens every colour: 683,378 pixels).
-            assert n_diff <= AA_PIXELS, f"{n_diff} pixels differ (max {d.max()}), allowed {AA_PIXELS}"
-    finally:
-        stop_server(proc)
 
 
 JS_VISIBLE = """(name) => { const out = [];
@@ -741,10 +654,8 @@ def test_first_view_defers_the_live_panel_and_the_closeup(page, app_url, errors)
     stays hidden until chosen); the live panel still follows the sidebar and the close-up the T
     slider. (That create_app leaves them out: test_ui_logic.test_closeup_figure_is_built_when_first_shown.)"""
     open_app(page, app_url)
-    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_discs') !== null", timeout=30_000)
-    page.wait_for_function("() => { const d = Bokeh.documents[0].get_model_by_name('sim_discs').data;"
-                           " const v = d instanceof Map ? d.get('x') : d['x']; return v.length === 500; }",
-                           timeout=30_000)
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('sim_traces') !== null", timeout=30_000)
+    page.wait_for_function(f"() => ({JS_LIVE_N})() === 500", timeout=30_000)
     ro = readout(page)
     press_slider(page, "wg-slider-T", "PageUp", times=1)
     T1 = float(wait_changed(page, lambda: readout(page)["temperature"], ro["temperature"]))

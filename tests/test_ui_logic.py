@@ -187,46 +187,44 @@ def test_validation_tables_render_from_shipped_results():
 
 @pytest.mark.slow
 def test_live_frame_sends_positions_as_one_float32_buffer_and_the_rest_when_changed(session, monkeypatch):
-    """A live frame sends one message: its number and the positions as float32 bytes; the
-    diameters and box go with a new simulation only, colours and bridges only when they
-    changed (their parameters are not set again otherwise)."""
+    """A live frame is one message: its number and the positions as float32 bytes, with the
+    diameters and box only for a new simulation, the colours (and palette) and bridges only
+    when they changed; a page that (re)renders the picture gets all of it."""
     from wgdash import live as live_mod
     from wgdash.livecanvas import DiscCanvas
 
     live = session.live
     assert isinstance(live.canvas, DiscCanvas)
     assert live_mod.PERIOD_MS <= 10      # below a frame's server time (tornado skips overrun periods)
-    msgs, sets = [], []
+    msgs = []
     monkeypatch.setattr(live.canvas, "_send_msg", msgs.append)
-    for name in ("diameters", "box", "colours", "bonds", "palette"):
-        live.canvas.param.watch(lambda e: sets.append(e.name), name)
     live.tick()
     (msg,) = msgs
-    assert set(msg) == {"n", "pos"} and msg["n"] == live.sent and isinstance(msg["pos"], bytes)
+    assert msg["n"] == live.sent and isinstance(msg["pos"], bytes)
+    assert "diameters" not in msg and "box" not in msg           # the same simulation as before
     pos = np.frombuffer(msg["pos"], dtype=np.float32).reshape(-1, 2)
     snap = live.sim.snapshot()
     np.testing.assert_array_equal(pos, snap["positions"].astype(np.float32))
-    assert "diameters" not in sets and "box" not in sets           # the same simulation
-    np.testing.assert_array_equal(np.frombuffer(live.canvas.diameters, np.float32),
-                                  snap["diameters"].astype(np.float32))
-    bonds = np.frombuffer(live.canvas.bonds, np.uint32).reshape(-1, 2)
+    held = live._held
+    np.testing.assert_array_equal(np.frombuffer(held["diameters"], np.float32), snap["diameters"].astype(np.float32))
+    assert held["box"] == [float(v) for v in snap["box"]]
+    bonds = np.frombuffer(held["bonds"], np.uint32).reshape(-1, 2)
     np.testing.assert_array_equal(bonds, snap["bridges"])
     assert len(bonds) > 0 and np.all(bonds < live.sim.n)
     lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
-    want = np.where(sizes[lab] > 1, lab % 20 + 1, 0)
-    np.testing.assert_array_equal(np.frombuffer(live.canvas.colours, np.uint8), want)
-    # nothing changed: a second drawing of the same state sends the positions alone
-    sets.clear()
-    live.draw()
-    assert sets == [] and len(msgs) == 2
+    np.testing.assert_array_equal(np.frombuffer(held["colours"], np.uint8), np.where(sizes[lab] > 1, lab % 20 + 1, 0))
+    live.draw()                                      # nothing changed: the positions alone
+    assert set(msgs[-1]) == {"n", "pos"}
     live.color_w.value = "bonds"                     # the colouring changes: colours and palette
-    assert set(sets) == {"colours", "palette"} and live.canvas.palette == live_mod.BOND_PALETTE
-    np.testing.assert_array_equal(np.frombuffer(live.canvas.colours, np.uint8),
+    assert set(msgs[-1]) == {"n", "pos", "colours", "palette"} and msgs[-1]["palette"] == live_mod.BOND_PALETTE
+    np.testing.assert_array_equal(np.frombuffer(msgs[-1]["colours"], np.uint8),
                                   np.minimum(snap["bonds_per_particle"], 7))
-    sets.clear()
+    live._on_ready()                                 # a page rendered the picture: everything
+    assert set(msgs[-1]) == {"n", "pos", "colours", "palette", "bonds", "diameters", "box"}
     live.n_w.value = 600
     live.n_w.param.trigger("value_throttled")        # a new simulation: diameters and box too
-    assert {"diameters", "box"} <= set(sets) and len(np.frombuffer(live.canvas.diameters, np.float32)) == 600
+    assert {"diameters", "box", "bonds"} <= set(msgs[-1])
+    assert len(np.frombuffer(msgs[-1]["diameters"], np.float32)) == 600
     live._on_drawn(10 ** 9)                          # an acknowledgement never counts unsent frames
     assert live.acked == live.sent
     live._on_drawn("x")

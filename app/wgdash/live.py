@@ -113,12 +113,13 @@ class LivePanel:
         self.sent = 0
         self.acked = 0
         self.backpressure = bool(self.doc is not None and getattr(self.doc, "session_context", None))
-        self._sent_colours = self._sent_bonds = None     # what the picture holds (sent only when changed)
+        self._held = {}            # what the picture holds besides the positions (sent when it changes)
+        self._frame_pos = None
         # the disc picture: a custom component on its own canvas (wgdash.livecanvas), fed the
         # positions as one float32 buffer per frame; the browser acknowledges each drawn frame
         self.canvas = DiscCanvas(on_drawn=self._on_drawn, on_ready=self._on_ready,
                                  caption="Event-driven MD (discs to scale, bridges as segments)",
-                                 palette=CLUSTER_PALETTE, css_classes=["wg-plot-sim"],
+                                 css_classes=["wg-plot-sim"],
                                  sizing_mode="stretch_width", min_width=280, max_width=560, height=580,
                                  margin=(5, 10))
         self.spans = {}
@@ -257,30 +258,24 @@ class LivePanel:
 
     def draw(self):
         """Send the current frame: its positions every time; diameters and box with a new
-        simulation, colours and bridges only when they changed."""
+        simulation (or to a page that asks for everything), colours and bridges only when
+        they changed."""
         snap = self.sim.snapshot()
-        pos = snap["positions"]
         if self.color_w.value == "cluster":
             lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
             c, palette = np.where(sizes[lab] > 1, lab % 20 + 1, 0), CLUSTER_PALETTE
         else:
             c, palette = np.minimum(snap["bonds_per_particle"], len(BOND_PALETTE) - 1), BOND_PALETTE
-        colours = as_bytes(c, np.uint8)
-        bonds = as_bytes(snap["bridges"], np.uint32)
-        with pn.io.hold(self.doc):
-            if self._frame_sim is not self.sim:     # a new simulation: radii and box too
-                self._frame_sim = self.sim
-                self.canvas.param.update(diameters=as_bytes(snap["diameters"], np.float32),
-                                         box=[float(v) for v in snap["box"]])
-            if colours != self._sent_colours or self.canvas.palette != palette:
-                self._sent_colours = colours
-                self.canvas.param.update(colours=colours, palette=palette)
-            if bonds != self._sent_bonds:
-                self._sent_bonds = bonds
-                self.canvas.bonds = bonds
-            self.sent += 1
-            self._frame_pos = pos
-            self.canvas.send_frame(self.sent, pos)
+        now = {"colours": as_bytes(c, np.uint8), "palette": palette, "bonds": as_bytes(snap["bridges"], np.uint32)}
+        if self._frame_sim is not self.sim:      # a new simulation: radii and box too
+            self._frame_sim = self.sim
+            self._held = {}
+            now.update(diameters=as_bytes(snap["diameters"], np.float32), box=[float(v) for v in snap["box"]])
+        changed = {k: v for k, v in now.items() if self._held.get(k) != v}
+        self._held.update(changed)
+        self._frame_pos = snap["positions"]
+        self.sent += 1
+        self.canvas.send_frame(self.sent, self._frame_pos, **changed)
 
     def _gsd_bytes(self):
         """The recorded frames as a GSD file (HOOMD-blue schema; bridges as bonds)."""
@@ -298,10 +293,10 @@ class LivePanel:
             pass
 
     def _on_ready(self):
-        """A page (re)rendered the picture: it gets the current frame."""
-        if getattr(self, "_frame_pos", None) is not None:
+        """A page (re)rendered the picture: it gets the current frame and all the rest."""
+        if self._frame_pos is not None:
             self.sent += 1
-            self.canvas.send_frame(self.sent, self._frame_pos)
+            self.canvas.send_frame(self.sent, self._frame_pos, **self._held)
 
     def tick(self):
         if self._busy:          # never run two ticks at once

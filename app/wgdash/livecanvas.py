@@ -1,18 +1,17 @@
 """The live panel's disc picture: a component of Panel's public custom-component API
 (``panel.custom.JSComponent``) that draws on a canvas of its own.
 
-What it is fed, and how:
-
-* ``diameters`` (float32 per disc), ``colours`` (one uint8 palette index per disc),
-  ``palette`` (CSS colours), ``bonds`` (uint32 disc index pairs ``i0, j0, i1, j1, ...``) and
-  ``box`` (Lx, Ly): parameters, synced to the browser only when they change (binary, as Bokeh
-  sends ``bytes``);
-* the positions: one message per frame (``send_frame``, Panel's ``_send_msg``, read in the
-  browser with ``model.on("msg:custom", ...)``), ``{"n": frame number, "pos": float32 x0, y0,
-  x1, y1, ...}``, its buffer sent binary;
-* the browser answers each drawn frame with ``model.send_msg({drawn: n})`` after the canvas
-  was painted (``on_drawn``: the server's backpressure), and asks for the current frame with
-  ``{ready: true}`` when it renders (``on_ready``).
+What it is fed, and how: one message per frame (``send_frame``, Panel's ``_send_msg``, read
+in the browser with ``model.on("msg:custom", ...)``), ``{"n": frame number, "pos": float32 x0,
+y0, x1, y1, ...}``, each array's bytes sent as a binary buffer (Bokeh sends ``bytes`` so), with,
+only in the frames where they changed, ``diameters`` (float32 per disc), ``box`` (Lx, Ly),
+``colours`` (one uint8 palette index per disc), ``palette`` (CSS colours) and ``bonds`` (uint32
+disc index pairs ``i0, j0, i1, j1, ...``).  Parameters would carry them too, but Panel's
+parameter-to-model path costs 3-7 ms of the server's CPU per change at N = 2000 (the bridges
+change in every frame), a message about 0.3 ms.  The browser answers each drawn frame with
+``model.send_msg({drawn: n})`` after the canvas was painted (``on_drawn``: the server's
+backpressure), and asks for everything with ``{ready: true}`` when it renders (``on_ready``:
+the server then sends the whole state in its next message).
 
 The canvas draws the discs to scale (filled with their palette colour, 0.5 px dark outline),
 the bridges as 1 px segments (one path, without the bridges that cross a box edge, which drawn
@@ -66,10 +65,10 @@ export function render({ model, el }) {
   let W = 0, H = 0, dpr = 1, scale = 1, pending = 0, queued = false, marked = -1, hovered = -1;
 
   const buf = (v, T) => (v == null ? new T(0) : new T(v instanceof ArrayBuffer ? v : v.buffer));
-  function read_diameters() { diam = buf(model.diameters, Float32Array); }
-  function read_colours() {
-    col = buf(model.colours, Uint8Array);
-    palette = Array.from(model.palette);
+  function read_diameters(v) { diam = buf(v, Float32Array); }
+  function read_colours(v, p) {
+    if (v != null) col = buf(v, Uint8Array);
+    if (p != null) palette = Array.from(p);
     // the discs grouped by colour: each colour's fill style set once per drawing
     const n = col.length, count = new Uint32Array(256);
     for (let i = 0; i < n; i++) count[col[i]]++;
@@ -82,17 +81,20 @@ export function render({ model, el }) {
     for (let c = 0; c < 256; c++) if (count[c]) groups.push([c, start[c], start[c + 1]]);
     st.colours = col; st.palette = palette; st.colour_updates += 1;
   }
-  function read_bonds() {
-    bonds = buf(model.bonds, Uint32Array);
+  function read_bonds(v) {
+    if (v != null) bonds = buf(v, Uint32Array);
     nb = new Uint16Array(diam.length);
     for (let k = 0; k < bonds.length; k++) if (bonds[k] < nb.length) nb[bonds[k]]++;
     st.bonds = bonds; st.bond_updates += 1;
   }
-  function read_box() { box = Array.from(model.box); }
 
+  let laid = "";
   function layout() {
     const w = Math.max(el.clientWidth, 50), h = Math.max(el.clientHeight - 18, 50);
     dpr = window.devicePixelRatio || 1;
+    const key = [w, h, dpr, box[0], box[1]].join(" ");
+    if (key === laid) return;          // the same size and box: the canvases stay as they are
+    laid = key;
     const pw = Math.max(w - AXIS.left - AXIS.right, 10), ph = Math.max(h - AXIS.top - AXIS.bottom, 10);
     scale = Math.min(pw / box[0], ph / box[1]);                // CSS px per d, the same on both axes
     W = Math.max(1, Math.round(box[0] * scale)); H = Math.max(1, Math.round(box[1] * scale));
@@ -220,20 +222,20 @@ export function render({ model, el }) {
 
   model.on("msg:custom", (msg) => {
     const get = (key) => (msg instanceof Map ? msg.get(key) : msg[key]);
+    const d = get("diameters"), b = get("box"), c = get("colours"), p = get("palette"), bo = get("bonds");
+    if (d != null) read_diameters(d);
+    if (c != null || p != null) read_colours(c, p);
+    if (bo != null || d != null) read_bonds(bo);
+    if (b != null) { box = Array.from(b); layout(); }
     pos = buf(get("pos"), Float32Array);
     pending = get("n");
     st.received += 1;
     st.last_n = pending;
     request();
   });
-  model.on("diameters", () => { read_diameters(); read_bonds(); request(); });
-  model.on(["colours", "palette"], () => { read_colours(); request(); });
-  model.on("bonds", () => { read_bonds(); request(); });
-  model.on("box", () => { read_box(); layout(); });
   model.on("caption", () => { title.textContent = model.caption; });
   model.on("after_layout", layout);
   model.on("resize", layout);
-  read_diameters(); read_colours(); read_bonds(); read_box();
   title.textContent = model.caption;
   st.ready += 1;
   model.send_msg({ready: true});
@@ -245,11 +247,6 @@ class DiscCanvas(JSComponent):
     """The disc picture (module docstring)."""
 
     caption = param.String(default="")
-    box = param.List(default=[1.0, 1.0])
-    diameters = param.Bytes(default=b"")
-    colours = param.Bytes(default=b"")
-    palette = param.List(default=["#888888"])
-    bonds = param.Bytes(default=b"")
 
     _esm = ESM
 
@@ -257,10 +254,12 @@ class DiscCanvas(JSComponent):
         super().__init__(**params)
         self._on_drawn, self._on_ready = on_drawn, on_ready
 
-    def send_frame(self, n, positions):
-        """Send frame ``n``'s ``positions`` ((N, 2), cast to float32) as one binary buffer."""
+    def send_frame(self, n, positions, **changed):
+        """Send frame ``n``: its ``positions`` ((N, 2), as float32 bytes) and what ``changed``
+        holds (``diameters``, ``colours``, ``bonds``: bytes as the module docstring says;
+        ``box``, ``palette``: lists)."""
         pos = np.ascontiguousarray(positions, dtype=np.float32)
-        self._send_msg({"n": int(n), "pos": pos.tobytes()})
+        self._send_msg({"n": int(n), "pos": pos.tobytes(), **changed})
 
     def _handle_msg(self, data):
         if not isinstance(data, dict):
@@ -272,7 +271,7 @@ class DiscCanvas(JSComponent):
 
 
 def as_bytes(a, dtype):
-    """``a`` cast to ``dtype``, C-contiguous, as bytes (what a ``param.Bytes`` of DiscCanvas holds)."""
+    """``a`` cast to ``dtype``, C-contiguous, as bytes (what a DiscCanvas message holds)."""
     return np.ascontiguousarray(a, dtype=dtype).tobytes()
 
 
