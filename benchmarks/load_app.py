@@ -346,13 +346,16 @@ def open_live(page, url, n):
     """Open the app on its live tab with an ``n``-disc simulation (a multiple of 100) built."""
     open_app(page, url)
     page.locator(".bk-tab", has_text="Live simulation").first.click()
-    page.wait_for_function(f"{JS_DISCS.replace('() =>', '() => (')}) > 0", timeout=60_000)
+    page.wait_for_function(f"() => ({JS_DISCS})() > 0", timeout=60_000)
     handle = page.locator(".wg-slider-N .noUi-handle").first
     handle.focus()
-    handle.press("Home")
-    for _ in range((n - 100) // 100):
-        handle.press("ArrowRight")
-    page.wait_for_function(f"{JS_DISCS.replace('() =>', '() => (')}) === {n}", timeout=60_000)
+    if n >= 2000:           # the slider's end (capacity.N_RANGE): one step, one rebuild
+        handle.press("End")
+    else:
+        handle.press("Home")
+        for _ in range((n - 100) // 100):
+            handle.press("ArrowRight")
+    page.wait_for_function(f"() => ({JS_DISCS})() === {n}", timeout=120_000)
 
 
 def _advance(page):

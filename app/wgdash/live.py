@@ -23,7 +23,7 @@ from . import capacity, prebuild, workarounds
 from ._compat import LABEL, TextHTML, label
 from .livecanvas import DiscCanvas, as_bytes
 from .measurepanel import MeasurePanel
-from .plots import add
+from .plots import StickyRange, add
 from .simparams import SIM_DELTA, SIM_RATE
 
 #: period of the live callback [ms].  Tornado skips the periods a callback overran, so the
@@ -127,13 +127,20 @@ class LivePanel:
         # one x range for the three traces, moved on the server with each streamed window (a
         # browser DataRange1d on the still empty traces gives BokehJS "could not set initial ranges")
         self.trace_x = Range1d(0.0, 1.0, name="sim_trace_x")
+        # the y ranges fitted on the server too, moved only when the data leave them (StickyRange),
+        # and the measured curves on the overlay level: a streamed window repaints that layer
+        # alone, not the axes, whose tick labels are measured on every repaint
+        self.trace_y = {}
         for col, lab in (("T", "m⟨v_x²⟩ [E_cb]"), ("P", "P [E_cb/d²]"), ("K", "bridges per particle K")):
+            y = Range1d(0.0, 1.0, name=f"sim_trace_y_{col}")
+            self.trace_y[col] = StickyRange(y, fill=0.3)
             tf = figure(height=175, sizing_mode="stretch_width", min_width=300, tools="pan,wheel_zoom,reset,save",
                         name=f"fig_trace_{col}", x_axis_label="MD time", y_axis_label=lab, x_range=self.trace_x,
-                        toolbar_location="right")
+                        y_range=y, toolbar_location="right")
             # legend entries drawn by proxies (plots.add): a legend whose renderers' sources
             # change re-renders its DOM, every streamed window otherwise
-            add(tf, "line", "t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured")
+            add(tf, "line", "t", col, source=self.traces, line_width=1.8, color="#1f77b4", legend_label="measured",
+                level="overlay")
             sp = ColumnDataSource({"t": [0.0, 1.0], "v": [1.0, 1.0]}, name=f"sim_ref_{col}")
             add(tf, "line", "t", "v", source=sp, color="#d62728", line_dash="dashed", line_width=2,
                 legend_label="theory")
@@ -217,6 +224,8 @@ class LivePanel:
             self.gsd_w.disabled = self.sim is None
         self.traces.data = {"t": [], "T": [], "P": [], "K": []}
         self.trace_x.update(start=0.0, end=1.0)
+        for sr in self.trace_y.values():
+            sr.bounds = None
         if self.sim is not None:
             self.draw()
         self._update_reference()
@@ -326,9 +335,7 @@ class LivePanel:
                 self.sim.reset_measurements()
                 self.traces.stream({"t": [obs["time"]], "T": [obs["temperature"]], "P": [obs["pressure"]],
                                     "K": [obs["bridges_per_particle"]]}, rollover=TRACE_LEN)
-                t = self.traces.data["t"]
-                t0, t1 = float(t[0]), float(t[-1])   # the axis follows the measured data only
-                self.trace_x.update(start=t0, end=t1 if t1 > t0 else t0 + 1.0)
+                self._fit_traces()
                 if (self.frame // OBS_EVERY) % REF_EVERY == 0:
                     self._draw_reference()
                 el = now - self._t_start
@@ -339,6 +346,19 @@ class LivePanel:
                 self._status()
         finally:
             self._busy = False
+
+    def _fit_traces(self):
+        """Move the traces' axes only where the measured data leave them: the time axis starts
+        at the first point shown and ends a quarter of its span (at least four windows) ahead
+        of the last; each y axis holds its data and the theory's value."""
+        d = self.traces.data
+        t = d["t"]
+        t0, t1 = float(t[0]), float(t[-1])
+        start, end = self.trace_x.start, self.trace_x.end
+        if t1 > end or t0 - start > 0.2 * (end - start):      # (the start moves once the traces roll over)
+            self.trace_x.update(start=t0, end=t1 + max(0.25 * (t1 - t0), 4 * OBS_EVERY * float(self.dt_w.value)))
+        for col, sr in self.trace_y.items():
+            sr.fit(d[col], [self.ref[col]])
 
     def _status(self):
         if self.sim is None:

@@ -62,7 +62,7 @@ export function render({ model, el }) {
 
   let pos = null, diam = new Float32Array(0), col = new Uint8Array(0), bonds = new Uint32Array(0);
   let nb = new Uint16Array(0), palette = [], box = [1, 1], order = null, groups = [];
-  let W = 0, H = 0, dpr = 1, scale = 1, pending = 0, queued = false, marked = -1, hovered = -1;
+  let W = 0, H = 0, dpr = 1, scale = 1, pending = 0, queued = false, marked = -1, hovered = -1, stale = false;
 
   const buf = (v, T) => (v == null ? new T(0) : new T(v instanceof ArrayBuffer ? v : v.buffer));
   function read_diameters(v) { diam = buf(v, Float32Array); }
@@ -137,11 +137,17 @@ export function render({ model, el }) {
     queued = false;
     const t0 = performance.now();
     const n = diam.length, k = scale * dpr, HH = front.height;
-    ctx.setTransform(1, 0, 0, 1, 0, 0);
-    ctx.fillStyle = "#ffffff";
-    ctx.fillRect(0, 0, front.width, HH);
     let drawn = 0, nbr = 0;
-    if (pos && pos.length === 2 * n && col.length === n) {
+    // in a hidden tab nothing is drawn (the frame is still acknowledged); it is drawn when shown
+    const shown = el.getClientRects().length > 0;
+    if (!shown) stale = true;
+    else {
+      stale = false;
+      ctx.setTransform(1, 0, 0, 1, 0, 0);
+      ctx.fillStyle = "#ffffff";
+      ctx.fillRect(0, 0, front.width, HH);
+    }
+    if (shown && pos && pos.length === 2 * n && col.length === n) {
       ctx.lineWidth = 0.5 * dpr;
       ctx.strokeStyle = "#333333";
       for (const [c, a, b] of groups) {
@@ -175,7 +181,8 @@ export function render({ model, el }) {
         ctx.lineWidth = 2 * dpr; ctx.strokeStyle = "#000000"; ctx.stroke();
       }
     }
-    st.n = n; st.discs = drawn; st.bridges = nbr; st.pos = pos; st.diameters = diam; st.box = box;
+    st.n = n;
+    if (shown) { st.discs = drawn; st.bridges = nbr; } st.pos = pos; st.diameters = diam; st.box = box;
     st.canvas = front; st.px_per_d = k;
     st.draw_ms = performance.now() - t0;
     st.draw_ms_total += st.draw_ms;
@@ -234,6 +241,8 @@ export function render({ model, el }) {
     request();
   });
   model.on("caption", () => { title.textContent = model.caption; });
+  // shown again (a tab switch): draw what a hidden tab skipped
+  new IntersectionObserver((es) => { if (stale && es.some((e) => e.isIntersecting)) { layout(); request(); } }).observe(front);
   model.on("after_layout", layout);
   model.on("resize", layout);
   title.textContent = model.caption;
