@@ -1,7 +1,8 @@
 """Live event-driven MD panel: one :class:`wetgran.md.Simulation` per browser session.
 
-The periodic callback (every PERIOD_MS) advances the simulation, replaces the disc and
-bridge sources in place and streams the traces.  A busy flag prevents a tick from starting
+The periodic callback (every PERIOD_MS) advances the simulation, sends the frame to the disc
+picture (``wgdash.livecanvas``: one message, the positions as a float32 buffer) and streams
+the traces.  A busy flag prevents a tick from starting
 while the previous one still runs; the callback is stopped on pause, on reset and when
 the session is destroyed.
 """

@@ -7,8 +7,8 @@ y0, x1, y1, ...}``, each array's bytes sent as a binary buffer (Bokeh sends ``by
 only in the frames where they changed, ``diameters`` (float32 per disc), ``box`` (Lx, Ly),
 ``colours`` (one uint8 palette index per disc), ``palette`` (CSS colours) and ``bonds`` (uint32
 disc index pairs ``i0, j0, i1, j1, ...``).  Parameters would carry them too, but Panel's
-parameter-to-model path costs 3-7 ms of the server's CPU per change at N = 2000 (the bridges
-change in every frame), a message about 0.3 ms.  The browser answers each drawn frame with
+parameter-to-model path costs about 4 ms of the server's CPU per change at N = 2000 (the
+bridges change in every frame), the frame's message about 0.3 ms.  The browser answers each drawn frame with
 ``model.send_msg({drawn: n})`` after the canvas was painted (``on_drawn``: the server's
 backpressure), and asks for everything with ``{ready: true}`` when it renders (``on_ready``:
 the server then sends the whole state in its next message).
@@ -43,20 +43,23 @@ export function render({ model, el }) {
                                  draw_ms_total: 0, ready: 0, colour_updates: 0, bond_updates: 0};
   const root = document.createElement("div");
   root.className = "wg-disc-root";
-  root.style.cssText = "position:relative;width:100%;height:100%;font:12px sans-serif;color:#333";
+  root.style.cssText = "display:flex;flex-direction:column;width:100%;height:100%;font:12px sans-serif;color:#333";
   const title = document.createElement("div");
   title.className = "wg-disc-title";
-  title.style.cssText = "font-weight:bold;height:18px;line-height:18px;white-space:nowrap;overflow:hidden";
+  title.style.cssText = "flex:none;font-weight:bold;line-height:18px";      // wraps on a narrow window
+  const area = document.createElement("div");                              // the axes and the picture
+  area.style.cssText = "position:relative;flex:1 1 auto;min-height:0";
   const back = document.createElement("canvas"), front = document.createElement("canvas");
   back.className = "wg-disc-axes";
   front.className = "wg-disc-canvas";
-  back.style.cssText = "position:absolute;left:0;top:18px";
+  back.style.cssText = "position:absolute;left:0;top:0";
   front.style.cssText = "position:absolute";
   const tip = document.createElement("div");
   tip.className = "wg-disc-tip";
   tip.style.cssText = "position:absolute;display:none;pointer-events:none;background:#fff;border:1px solid #999;" +
                       "padding:2px 5px;white-space:nowrap;font-size:11px;z-index:2";
-  root.append(title, back, front, tip);
+  area.append(back, front, tip);
+  root.append(title, area);
   el.append(root);
   const bctx = back.getContext("2d"), ctx = front.getContext("2d", {alpha: false});
 
@@ -90,7 +93,7 @@ export function render({ model, el }) {
 
   let laid = "";
   function layout() {
-    const w = Math.max(el.clientWidth, 50), h = Math.max(el.clientHeight - 18, 50);
+    const w = Math.max(area.clientWidth, 50), h = Math.max(area.clientHeight, 50);
     dpr = window.devicePixelRatio || 1;
     const key = [w, h, dpr, box[0], box[1]].join(" ");
     if (key === laid) return;          // the same size and box: the canvases stay as they are
@@ -102,7 +105,7 @@ export function render({ model, el }) {
     back.style.width = w + "px"; back.style.height = h + "px";
     front.width = Math.round(W * dpr); front.height = Math.round(H * dpr);
     front.style.width = W + "px"; front.style.height = H + "px";
-    front.style.left = AXIS.left + "px"; front.style.top = (18 + AXIS.top) + "px";
+    front.style.left = AXIS.left + "px"; front.style.top = AXIS.top + "px";
     draw_axes(w, h);
     request();
   }
@@ -212,7 +215,7 @@ export function render({ model, el }) {
     tip.textContent = `disc ${i} · d ${diam[i].toFixed(3)} · bonds: ${nb[i] ?? 0} · colour ${col[i] ?? "-"}`;
     tip.style.display = "block";
     tip.style.left = (AXIS.left + pos[2 * i] * scale + 8) + "px";
-    tip.style.top = (18 + AXIS.top + H - pos[2 * i + 1] * scale + 8) + "px";
+    tip.style.top = (AXIS.top + H - pos[2 * i + 1] * scale + 8) + "px";
   }
   front.addEventListener("mousemove", (ev) => {
     hovered = disc_at(ev);
@@ -245,6 +248,7 @@ export function render({ model, el }) {
   new IntersectionObserver((es) => { if (stale && es.some((e) => e.isIntersecting)) { layout(); request(); } }).observe(front);
   model.on("after_layout", layout);
   model.on("resize", layout);
+  new ResizeObserver(() => layout()).observe(area);
   title.textContent = model.caption;
   st.ready += 1;
   model.send_msg({ready: true});
