@@ -189,38 +189,50 @@ def test_validation_tables_render_from_shipped_results():
     assert len(col) > 5
 
 
-def test_bridge_polyline_breaks_every_segment_with_nan():
-    from wgdash.live import bridge_polyline
-
-    a = np.array([[0.0, 1.0], [2.0, 3.0]])
-    b = np.array([[0.5, 1.5], [2.5, 3.5]])
-    d = bridge_polyline(a, b)
-    assert d["x"].dtype == np.float32 and d["y"].dtype == np.float32
-    np.testing.assert_array_equal(d["x"][[0, 1, 3, 4]], [0.0, 0.5, 2.0, 2.5])
-    np.testing.assert_array_equal(d["y"][[0, 1, 3, 4]], [1.0, 1.5, 3.0, 3.5])
-    assert np.isnan(d["x"][2::3]).all() and np.isnan(d["y"][2::3]).all()
-    assert len(bridge_polyline(np.empty((0, 2)), np.empty((0, 2)))["x"]) == 0
-
-
 @pytest.mark.slow
-def test_live_frame_sends_positions_and_one_bridge_polyline(session):
-    """The live figure: discs and bridges on the overlay level (a frame repaints only that layer),
-    bridges one 1 px polyline; every bridge drawn joins two bonded discs (or wraps the box and is
-    left out)."""
-    live = session.live
-    f = live.fig
-    assert [r.level for r in f.renderers[:2]] == ["overlay", "overlay"]
-    assert type(f.renderers[1].glyph).__name__ == "Line" and f.renderers[1].glyph.line_width <= 1.0
+def test_live_frame_sends_positions_as_one_float32_buffer_and_the_rest_when_changed(session, monkeypatch):
+    """A live frame is one message: its number and the positions as float32 bytes, with the
+    diameters and box only for a new simulation, the colours (and palette) and bridges only
+    when they changed; a page that (re)renders the picture gets all of it."""
     from wgdash import live as live_mod
+    from wgdash.livecanvas import DiscCanvas
+
+    live = session.live
+    assert isinstance(live.canvas, DiscCanvas)
     assert live_mod.PERIOD_MS <= 10      # below a frame's server time (tornado skips overrun periods)
+    msgs = []
+    monkeypatch.setattr(live.canvas, "_send_msg", msgs.append)
     live.tick()
-    x, y = np.asarray(live.bridges.data["x"]), np.asarray(live.bridges.data["y"])
-    assert len(x) % 3 == 0 and len(x) > 0 and np.isnan(x[2::3]).all()
-    pos = np.stack([np.asarray(live.discs.data["x"]), np.asarray(live.discs.data["y"])], axis=1)
-    ends = np.stack([x[0::3], y[0::3]], axis=1)
-    # each start point is a disc centre (float32)
-    dmin = np.min(np.abs(ends[:, None, :] - pos[None, :, :]).sum(axis=2), axis=1)
-    assert dmin.max() < 1e-5
+    (msg,) = msgs
+    assert msg["n"] == live.sent and isinstance(msg["pos"], bytes)
+    assert "diameters" not in msg and "box" not in msg           # the same simulation as before
+    pos = np.frombuffer(msg["pos"], dtype=np.float32).reshape(-1, 2)
+    snap = live.sim.snapshot()
+    np.testing.assert_array_equal(pos, snap["positions"].astype(np.float32))
+    held = live._held
+    np.testing.assert_array_equal(np.frombuffer(held["diameters"], np.float32), snap["diameters"].astype(np.float32))
+    assert held["box"] == [float(v) for v in snap["box"]]
+    bonds = np.frombuffer(held["bonds"], np.uint32).reshape(-1, 2)
+    np.testing.assert_array_equal(bonds, snap["bridges"])
+    assert len(bonds) > 0 and np.all(bonds < live.sim.n)
+    lab, sizes = snap["cluster_labels"], snap["cluster_sizes"]
+    np.testing.assert_array_equal(np.frombuffer(held["colours"], np.uint8), np.where(sizes[lab] > 1, lab % 20 + 1, 0))
+    live.draw()                                      # nothing changed: the positions alone
+    assert set(msgs[-1]) == {"n", "pos"}
+    live.color_w.value = "bonds"                     # the colouring changes: colours and palette
+    assert set(msgs[-1]) == {"n", "pos", "colours", "palette"} and msgs[-1]["palette"] == live_mod.BOND_PALETTE
+    np.testing.assert_array_equal(np.frombuffer(msgs[-1]["colours"], np.uint8),
+                                  np.minimum(snap["bonds_per_particle"], 7))
+    live._on_ready()                                 # a page rendered the picture: everything
+    assert set(msgs[-1]) == {"n", "pos", "colours", "palette", "bonds", "diameters", "box"}
+    live.n_w.value = 600
+    live.n_w.param.trigger("value_throttled")        # a new simulation: diameters and box too
+    assert {"diameters", "box", "bonds"} <= set(msgs[-1])
+    assert len(np.frombuffer(msgs[-1]["diameters"], np.float32)) == 600
+    live._on_drawn(10 ** 9)                          # an acknowledgement never counts unsent frames
+    assert live.acked == live.sent
+    live._on_drawn("x")
+    assert live.acked == live.sent
     live.stop()
 
 
