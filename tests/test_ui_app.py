@@ -441,7 +441,7 @@ def test_live_canvas_shows_the_discs_bridges_and_colours(page, app_url, errors):
 
 #: BokehJS classes whose methods a page-side shim would replace: every own method and
 #: accessor of their prototypes, as the page holds them, and the canvas's drawing calls
-JS_PROTOTYPES_UNTOUCHED = """() => {
+JS_PROTOTYPES_UNTOUCHED = r"""() => {
   const req = Bokeh.require, out = [];
   const classes = [["core/visuals/visual", "VisualProperties"], ["core/dom", "InlineStyleSheet"],
     ["models/renderers/glyph_renderer", "GlyphRendererView"], ["models/glyphs/glyph", "GlyphView"],
