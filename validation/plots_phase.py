@@ -65,7 +65,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
             ages = g["age"][young]
             ax.plot(pd.concat([g["phi_gas"][young], g["phi_dense"][young]]), pd.concat([g["T_x"][young]] * 2),
                     mk, mfc="none", color="0.55", ms=5,
-                    label=f"MD separated, not shown stationary or without room, N = {n} (ages {ages.min():g}-{ages.max():g})")
+                    label=f"MD separated, not shown stationary or without room, N = {n} (ages {ages.min():g}" + (f"-{ages.max():g})" if ages.max() > ages.min() else ")"))
         gone = g["start"].isin(("slab", "loose")) & (g["separated"] == False) & (g["stationary"] == True)   # noqa: E712
         if gone.any():
             ax.plot(g["phi_mean"][gone], g["T_x"][gone], "x", color="0.3", ms=7,
@@ -95,9 +95,12 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
                         label=f"MD T_c ({m['method'][:34]}, N = {m.get('n')}): {m['T_c']:.3f} +- {m['T_c_err']:.3f}")
         lo, hi = (crit.get("bracket_T_x") or [None, None])[:2]
         if not crit.get("reached", False) and lo is not None:
-            ax.axhspan(lo, hi if hi is not None else 0.45, color="0.85", alpha=0.6,
+            top = ax.get_ylim()[1]      # an open end: the band runs to the top of the frame
+            ax.axhspan(lo, hi if hi is not None else top, color="0.85", alpha=0.6,
                        label=(f"MD: T_c above gas T_x = {lo:.3f}" if hi is None else
                               f"MD: T_c between gas T_x = {lo:.3f} and {hi:.3f}") + " (top not reached)")
+            if hi is None:
+                ax.set_ylim(top=top)
     ax.axhline(wg.reading("per-dof").md_temperature(0.273), color="k", ls=":", lw=0.8,
                label="paper's T_c = 0.273(5) read as T_sum (T_x = 0.137)")
     ax.axhline(0.273, color="k", ls="-.", lw=0.8, label="paper's T_c = 0.273(5) read as T_x")
