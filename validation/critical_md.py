@@ -228,12 +228,18 @@ def fits(pts: pd.DataFrame) -> list[dict]:
     return out
 
 
+def dissolved_slabs(c: pd.DataFrame) -> pd.Series:
+    """Which rows of ``c`` (verdicts as :func:`read_binodal` gives them) are slabs, started dense or
+    loose, that dissolved into a stationary single phase: the candidates for an upper end."""
+    return c["start"].isin(SLAB_STARTS) & (c["separated"] == False) & (c["stationary"] == True)  # noqa: E712
+
+
 def size_analysis(c: pd.DataFrame) -> dict:
     """The bound and the fits of one box size (rows of one N)."""
     n = int(c["n"].iloc[0])
     sep_ok = c[c["binodal_point"] == True]   # noqa: E712  (None is not a point)
     mobile = sep_ok[sep_ok["dense_diffusion"] >= DENSE_MOBILE_MIN].sort_values("T_x")
-    dissolved = c[c["start"].isin(SLAB_STARTS) & (c["separated"] == False) & (c["stationary"] == True)]  # noqa: E712
+    dissolved = c[dissolved_slabs(c)]
     ageing = c[~c.index.isin(sep_ok.index) & ~c.index.isin(dissolved.index)]
     lo = mobile.sort_values("T_target").tail(1)     # (an arrested dense slab keeps its start density)
     hi = dissolved.sort_values("T_target").head(1)
@@ -352,7 +358,6 @@ def analyze(root=None, binder=True):
                     m["acceptable"] = False     # one crossing of one size: reported, not the estimate
             out["methods"] += bm
     los = [s["bracket_T_x"][0] for s in out["sizes"] if s["bracket_T_x"][0] is not None]
-    his = [s["bracket_T_x"][1] for s in out["sizes"] if s["bracket_T_x"][1] is not None]
     lo_s = [s["bracket_T_sum"][0] for s in out["sizes"] if s["bracket_T_sum"][0] is not None]
     lo_t = [s["bracket_T_target"][0] for s in out["sizes"] if s["bracket_T_target"][0] is not None]
     # every size's lower end bounds T_c from below (a box can only lower the top it shows);

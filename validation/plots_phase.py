@@ -14,7 +14,7 @@ import pandas as pd  # noqa: E402
 
 import wetgran as wg  # noqa: E402
 
-from .critical_md import read_binodal  # noqa: E402
+from .critical_md import dissolved_slabs, read_binodal  # noqa: E402
 
 
 
@@ -66,7 +66,7 @@ def phase_diagram(c: pd.DataFrame, out, crit: dict | None = None, s_crit=0.07):
             ax.plot(pd.concat([g["phi_gas"][young], g["phi_dense"][young]]), pd.concat([g["T_x"][young]] * 2),
                     mk, mfc="none", color="0.55", ms=5,
                     label=f"MD separated, not shown stationary or without room, N = {n} (ages {ages.min():g}" + (f"-{ages.max():g})" if ages.max() > ages.min() else ")"))
-        gone = g["start"].isin(("slab", "loose")) & (g["separated"] == False) & (g["stationary"] == True)   # noqa: E712
+        gone = dissolved_slabs(g)
         if gone.any():
             ax.plot(g["phi_mean"][gone], g["T_x"][gone], "x", color="0.3", ms=7,
                     label=f"MD slab dissolved (stationary one phase), box T_x, N = {n}")

@@ -10,10 +10,10 @@ from the whole history (``s6_slabs_report``), never by the run itself.
 Model: constant-force bridges (the paper's model) on the converged staircase
 ``n_steps = wetgran.tolerances.MD_N_STEPS``, s_crit = 0.07, polydispersity 0.06, Andersen
 thermostat at rate 1 per particle per unit time, mean packing fraction :data:`PHI_MEAN`,
-aspect Lx/Ly = 6 (N = 2048: 166 x 28 d; N = 4096: 235 x 39 d).  Two starts: ``slab`` (a
+aspect Lx/Ly = 6 (N = 2048: 166 x 28 d; N = 4096: 235 x 39 d).  Three starts: ``slab`` (a
 disordered dense slab at phi 0.70 next to a gas at 0.03, which dissolves above the critical
-point) and ``mixed`` (a homogeneous fluid at the mean packing fraction, which condenses
-inside the spinodal), and ``loose`` (a dense slab started at phi :data:`PHI_LOOSE`, below the
+point), ``mixed`` (a homogeneous fluid at the mean packing fraction, which condenses
+inside the spinodal) and ``loose`` (a dense slab started at phi :data:`PHI_LOOSE`, below the
 coexisting liquid's density, so that the dense branch is approached from below as well as from
 the ``slab`` start's 0.70 above): near the top each state is reached from both sides.
 
