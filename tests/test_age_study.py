@@ -102,3 +102,16 @@ def test_rows_without_their_checkpoint_are_never_repaired_away(tiny):
     with pytest.raises(CampaignError, match="no checkpoint"):
         s0_age.ages()
     assert _rows(s0_age.BLOCKS_CSV) == rows
+
+
+def test_only_advances_the_runs_its_pattern_names(tiny, monkeypatch):
+    """``--only PATTERN`` advances the matching runs and leaves the others at their age; a
+    pattern that matches nothing is refused by the command line (exit 2) before any work."""
+    monkeypatch.setattr(s0_age, "STATES", [(0.6, 0.25, "auto"), (0.6, 0.5, "auto")])
+    assert s0_age.main(["--workers", "1", "--until", "1", "--only", "*T0.5*"]) == 0
+    age = s0_age.ages()
+    assert age == {"phi0.6_T0.25_auto_s0": 0.0, "phi0.6_T0.5_auto_s0": pytest.approx(1.0)}
+    with pytest.raises(SystemExit) as e:
+        s0_age.main(["--only", "nothing*"])
+    assert e.value.code == 2
+    assert s0_age.ages() == age

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import fnmatch
 import math
 import os
 import sys
@@ -116,11 +117,16 @@ def ages(c: Campaign, repair: bool = True) -> dict[str, float]:
     return out
 
 
-def next_run(c: Campaign, age: dict, until: float, busy: set):
+def selected(name: str, only) -> bool:
+    """Whether run ``name`` matches one of the shell patterns ``only`` (all runs when None)."""
+    return not only or any(fnmatch.fnmatchcase(name, p) for p in only)
+
+
+def next_run(c: Campaign, age: dict, until: float, busy: set, only=None):
     best, key = None, math.inf
     for r in c.runs():
         a = age[r["run"]]
-        if r["run"] in busy or a >= until - 1e-9:
+        if r["run"] in busy or a >= until - 1e-9 or not selected(r["run"], only):
             continue
         k = a * c.pace(r)
         if k < key:
@@ -128,9 +134,9 @@ def next_run(c: Campaign, age: dict, until: float, busy: set):
     return best
 
 
-def run(c: Campaign, workers: int, until: float, hours: float | None = None) -> None:
-    """Advance every run to age ``until`` [time units], chunk by chunk; stop submitting chunks
-    after ``hours`` of wall time."""
+def run(c: Campaign, workers: int, until: float, hours: float | None = None, only=None) -> None:
+    """Advance every run (or those whose names match a shell pattern of ``only``) to age
+    ``until`` [time units], chunk by chunk; stop submitting chunks after ``hours`` of wall time."""
     ckdir = Path(c.checkpoints)
     ckdir.mkdir(parents=True, exist_ok=True)
     Path(c.rows_csv).parent.mkdir(parents=True, exist_ok=True)
@@ -140,7 +146,7 @@ def run(c: Campaign, workers: int, until: float, hours: float | None = None) -> 
         # one worker: the chunks run in this process (no fork of a process whose libraries may
         # already hold threads, e.g. freud's TBB pool inside a test run)
         while time.time() < t_stop:
-            r = next_run(c, age, until, set())
+            r = next_run(c, age, until, set(), only)
             if r is None:
                 return
             ck = ckdir / f"{r['run']}.npz"
@@ -153,7 +159,7 @@ def run(c: Campaign, workers: int, until: float, hours: float | None = None) -> 
     with ProcessPoolExecutor(max_workers=workers) as ex:
         while True:
             while len(busy) < workers and time.time() < t_stop:
-                r = next_run(c, age, until, {v["run"] for v in busy.values()})
+                r = next_run(c, age, until, {v["run"] for v in busy.values()}, only)
                 if r is None:
                     break
                 ck = ckdir / f"{r['run']}.npz"
@@ -184,11 +190,16 @@ def main(spec: Callable[[], Campaign], argv=None, *, prog: str, workers: int, un
     ap.add_argument("--workers", type=int, default=workers)
     ap.add_argument("--until", type=float, default=until, help="age to reach [time units]")
     ap.add_argument("--hours", type=float, default=None, help="stop submitting chunks after this wall time")
+    ap.add_argument("--only", action="append", default=None, metavar="PATTERN",
+                    help="advance only the runs whose names match this shell pattern (repeatable)")
     ap.add_argument("--status", action="store_true", help="print each run's age and exit")
     a = ap.parse_args(argv)
     if a.status:
         for k, v in ages(spec(), repair=False).items():
             print(f"{k:28s} {v:8.1f}")
         return 0
-    run(spec(), a.workers, a.until, a.hours)
+    names = [r["run"] for r in spec().runs()]
+    if a.only and not any(selected(n, a.only) for n in names):
+        ap.error(f"--only {' '.join(a.only)}: matches none of the {len(names)} runs (see --status)")
+    run(spec(), a.workers, a.until, a.hours, a.only)
     return 0
