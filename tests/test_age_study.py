@@ -22,6 +22,7 @@ def tiny(tmp_path, monkeypatch):
     monkeypatch.setattr(s0_age, "CHUNK", 1.0)
     monkeypatch.setattr(s0_age, "STATES", [(0.6, 0.25, "auto")])
     monkeypatch.setattr(s0_age, "SEEDS", (0,))
+    monkeypatch.setattr(s0_age, "RATE_STATES", [])
     monkeypatch.setattr(s0_age, "BLOCKS_CSV", tmp_path / "raw" / "blocks.csv")
     monkeypatch.setattr(s0_age, "CHECKPOINTS", tmp_path / "ck")
     return tmp_path
@@ -115,3 +116,18 @@ def test_only_advances_the_runs_its_pattern_names(tiny, monkeypatch):
         s0_age.main(["--only", "nothing*"])
     assert e.value.code == 2
     assert s0_age.ages() == age
+
+
+def test_a_rate_state_runs_at_its_own_thermostat_rate(tiny, monkeypatch):
+    """A state of RATE_STATES is a run of its own (name ending in _r5) whose engine and rows
+    carry its rate; the rate-1 run of the same (phi, T_target) keeps rate 1."""
+    from wetgran.md import Simulation
+    monkeypatch.setattr(s0_age, "RATE_STATES", [(0.6, 0.25, "auto", 5.0)])
+    names = [r["run"] for r in s0_age.runs()]
+    assert names == ["phi0.6_T0.25_auto_s0", "phi0.6_T0.25_auto_s0_r5"]
+    s0_age.campaign(workers=1, until=0.5)
+    rows = _rows(s0_age.BLOCKS_CSV)
+    assert {(x["run"], float(x["thermostat_rate"])) for x in rows} == {
+        ("phi0.6_T0.25_auto_s0", 1.0), ("phi0.6_T0.25_auto_s0_r5", 5.0)}
+    sim = Simulation.load(tiny / "ck" / "phi0.6_T0.25_auto_s0_r5.npz")
+    assert sim.thermostat_rate == 5.0

@@ -101,12 +101,14 @@ def test_advance_synchronises_and_counts():
 
 def test_changing_thermostat_on_the_fly():
     sim = Simulation(n=200, phi=0.3, dry=True, temperature=1.0, thermostat_rate=5.0, seed=6)
+    assert sim.thermostat_rate == 5.0
     sim.set_temperature(3.0)
     sim.run(time=5.0)
     sim.reset_measurements()
     sim.run(time=10.0)
     assert sim.observables()["temperature"] == pytest.approx(3.0, rel=0.05)
     sim.set_thermostat_rate(0.0)
+    assert sim.thermostat_rate == 0.0
     sim.reset_measurements()
     sim.run(events=20_000)
     o = sim.observables()

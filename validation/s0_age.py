@@ -8,7 +8,11 @@ whether its states are stationary at the age it measures them.
 Model: constant-force bridges (the paper's model) on the converged staircase
 ``n_steps = wetgran.tolerances.MD_N_STEPS``, s_crit = 0.07, polydispersity 0.06, N = 512,
 Andersen thermostat at rate 1 per particle per unit time; lattice-born starts (``init="auto"``)
-and, at phi = 0.8, amorphous (random insertion + growth) starts.
+and, at phi = 0.8, amorphous (random insertion + growth) starts.  :data:`RATE_STATES` adds runs
+at thermostat rate 5 whose targets give the T_x of a rate-1 state (calibrated by short runs: at
+phi 0.75 rate 5 targets 0.235 and 0.285 give T_x of about 0.207 and 0.232, the rate-1 targets
+0.3 and 0.5 at ages 300-900; at phi 0.8 target 0.22 gives about 0.197, the rate-1 target 0.25),
+to ask whether T_x alone fixes the state; their run names end in ``_r5``.
 
 Resumable and interruptible: each run keeps an engine checkpoint (bitwise restart,
 :meth:`wetgran.md.Simulation.save`) under ``results/age_checkpoints/`` (kept in git with the rows, so that any checkout resumes), and
@@ -55,6 +59,8 @@ PACE = {0: 1.0, 1: 2.0}
 STATES = ([(0.75, t, "auto") for t in (0.05, 0.12, 0.25, 0.3, 0.5)]
           + [(phi, t, "auto") for phi in (0.6, 0.8, 0.85) for t in (0.12, 0.25)]
           + [(0.8, t, "random") for t in (0.12, 0.25)])
+#: (phi, T_target, init, thermostat rate): rate-5 states matched in T_x to rate-1 states
+RATE_STATES = [(0.75, 0.235, "auto", 5.0), (0.75, 0.285, "auto", 5.0), (0.8, 0.22, "auto", 5.0)]
 SEEDS = (0, 1)
 
 FIELDS = ("run", "phi", "T_target", "init", "seed", "n", "thermostat_rate", "bridge", "n_steps", "s_crit",
@@ -62,20 +68,21 @@ FIELDS = ("run", "phi", "T_target", "init", "seed", "n", "thermostat_rate", "bri
           "formations", "ruptures", "events", "collisions", "max_overlap", "wall_s")
 
 
-def run_id(phi, t, init, seed) -> str:
-    return f"phi{phi:g}_T{t:g}_{init}_s{seed}"
+def run_id(phi, t, init, seed, rate=RATE) -> str:
+    return f"phi{phi:g}_T{t:g}_{init}_s{seed}" + ("" if rate == RATE else f"_r{rate:g}")
 
 
 def runs():
-    """Every run of the study: dicts with run, phi, T_target, init, seed."""
-    return [dict(run=run_id(phi, t, init, s), phi=phi, T_target=t, init=init, seed=s)
-            for s in SEEDS for (phi, t, init) in STATES]
+    """Every run of the study: dicts with run, phi, T_target, init, seed, rate."""
+    states = [(phi, t, init, RATE) for (phi, t, init) in STATES] + list(RATE_STATES)
+    return [dict(run=run_id(phi, t, init, s, rate), phi=phi, T_target=t, init=init, seed=s, rate=rate)
+            for s in SEEDS for (phi, t, init, rate) in states]
 
 
 def _new_sim(r):
     from wetgran.md import Simulation
     return Simulation(n=N, phi=r["phi"], temperature=r["T_target"], s_crit=S_CRIT, delta=DELTA,
-                      thermostat_rate=RATE, seed=r["seed"], bridge="constant-force", n_steps=MD_N_STEPS,
+                      thermostat_rate=r.get("rate", RATE), seed=r["seed"], bridge="constant-force", n_steps=MD_N_STEPS,
                       init=r["init"])
 
 
@@ -95,7 +102,7 @@ def advance(r: dict, ckpt: str | None, target: float, out_ckpt: str) -> list[dic
         _, sizes = sim.clusters()
         pt = o["pressure_tensor"]
         rows.append(dict(run=r["run"], phi=r["phi"], T_target=r["T_target"], init=r["init"], seed=r["seed"], n=N,
-                         thermostat_rate=RATE, bridge=o["bridge"], n_steps=o["n_steps"], s_crit=S_CRIT,
+                         thermostat_rate=r.get("rate", RATE), bridge=o["bridge"], n_steps=o["n_steps"], s_crit=S_CRIT,
                          t_start=t0, t_end=sim.time, K=o["bridges_per_particle"],
                          K_end=o["bridges_per_particle_instant"], T_x=o["temperature"], T_sum=o["temperature_sum"],
                          P=o["pressure"], P_xx=pt[0][0], P_yy=pt[1][1], P_xy=pt[0][1],

@@ -252,6 +252,11 @@ class Simulation:
     def temperature_target(self) -> float:
         return float(self._st.fpar[K.F_T])
 
+    @property
+    def thermostat_rate(self) -> float:
+        """Andersen kick rate per particle [1/time unit] (0 without a thermostat)."""
+        return float(self._st.meta[3])
+
     # ------------------------------------------------------------------ running
     def run(self, events: int | None = None, time: float | None = None) -> int:
         """Run ``events`` events and/or up to ``time`` time units, whichever comes first.
