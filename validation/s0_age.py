@@ -59,8 +59,10 @@ PACE = {0: 1.0, 1: 2.0}
 STATES = ([(0.75, t, "auto") for t in (0.05, 0.12, 0.25, 0.3, 0.5)]
           + [(phi, t, "auto") for phi in (0.6, 0.8, 0.85) for t in (0.12, 0.25)]
           + [(0.8, t, "random") for t in (0.12, 0.25)])
-#: (phi, T_target, init, thermostat rate): rate-5 states matched in T_x to rate-1 states
-RATE_STATES = [(0.75, 0.235, "auto", 5.0), (0.75, 0.285, "auto", 5.0), (0.8, 0.22, "auto", 5.0)]
+#: (phi, rate-5 target, target of the rate-1 state of about the same T_x)
+RATE_PAIRS = ((0.75, 0.235, 0.3), (0.75, 0.285, 0.5), (0.8, 0.22, 0.25))
+#: (phi, T_target, init, thermostat rate): the rate-5 states of :data:`RATE_PAIRS`
+RATE_STATES = [(phi, t5, "auto", 5.0) for phi, t5, _ in RATE_PAIRS]
 SEEDS = (0, 1)
 
 FIELDS = ("run", "phi", "T_target", "init", "seed", "n", "thermostat_rate", "bridge", "n_steps", "s_crit",

@@ -103,6 +103,7 @@ def figure(blocks: pd.DataFrame, path: Path = FIGURE) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
+    blocks = blocks[blocks["thermostat_rate"] == 1.0]      # rate 5: validation.s0_rate_report
     states = blocks.groupby(["phi", "T_target", "init"], sort=True)
     cmap = plt.get_cmap("tab20")
     for i, ((phi, t, init), g) in enumerate(states):
