@@ -87,6 +87,7 @@ def sections(root=None) -> dict:
 
     t = rd("s0_age")
     if t is not None:
+        t = t[t["thermostat_rate"] == 1.0] if "thermostat_rate" in t else t    # rate 5: the s0r table
         out["s0a"] = (md_table(t, [
             ("phi", lambda r: f"{r.phi:g}"), ("T target", lambda r: f"{r.T_target:g}"),
             ("start", lambda r: "amorphous" if r.init == "random" else "lattice"), ("seed", lambda r: f"{int(r.seed)}"),
@@ -97,6 +98,20 @@ def sections(root=None) -> dict:
             ("P, ages 15-45", lambda r: f"{r.P_15_45:.3f}"), ("P, last 10 %", lambda r: f"{r.P_last:.3f}"),
             ("P_xy, last 10 %", lambda r: f"{r.P_xy_last:+.3f}"),
             ("psi6 at the end", lambda r: f"{r.psi6_last:.2f}")]))
+    t = rd("s0_rate")
+    if t is not None:
+        out["s0r"] = (md_table(t, [
+            ("phi", lambda r: f"{r.phi:g}"), ("T target rate 1 / 5", lambda r: f"{r.T_target_rate1:g} / {r.T_target_rate5:g}"),
+            ("ages", lambda r: f"{r.window_start:.0f}-{r.window_end:.0f}"),
+            ("seeds rate 1 / 5", lambda r: f"{r.seeds_rate1} / {r.seeds_rate5}"),
+            ("T_x rate 1", lambda r: _pm(r.T_x_rate1, r.T_x_rate1_err, 4)),
+            ("T_x rate 5", lambda r: _pm(r.T_x_rate5, r.T_x_rate5_err, 4)),
+            ("K rate 1", lambda r: _pm(r.K_rate1, r.K_rate1_err)), ("K rate 5", lambda r: _pm(r.K_rate5, r.K_rate5_err)),
+            ("dK (sigma)", lambda r: f"{r.dK:+.3f} ({r.dK_sigma:+.1f})"),
+            ("dK at the rate-1 T_x (sigma)", lambda r: f"{r.dK_at_Tx:+.3f} ({r.dK_at_Tx_sigma:+.1f})"
+             if np.isfinite(r.dK_at_Tx) else "–"),
+            ("P rate 1 / 5", lambda r: f"{r.P_rate1:.3f} / {r.P_rate5:.3f}"), ("dP (sigma)", lambda r: f"{r.dP_sigma:+.1f}"),
+            ("psi6 rate 1 / 5", lambda r: f"{r.psi6_rate1:.2f} / {r.psi6_rate5:.2f}")]))
     t = rd("s1_dry_eos")
     if t is not None:
         out["s1"] = (md_table(t.sort_values("phi"), [
