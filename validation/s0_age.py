@@ -9,10 +9,11 @@ Model: constant-force bridges (the paper's model) on the converged staircase
 ``n_steps = wetgran.tolerances.MD_N_STEPS``, s_crit = 0.07, polydispersity 0.06, N = 512,
 Andersen thermostat at rate 1 per particle per unit time; lattice-born starts (``init="auto"``)
 and, at phi = 0.8, amorphous (random insertion + growth) starts.  :data:`RATE_STATES` adds runs
-at thermostat rate 5 whose targets give the T_x of a rate-1 state (calibrated by short runs: at
-phi 0.75 rate 5 targets 0.235 and 0.285 give T_x of about 0.207 and 0.232, the rate-1 targets
-0.3 and 0.5 at ages 300-900; at phi 0.8 target 0.22 gives about 0.197, the rate-1 target 0.25),
-to ask whether T_x alone fixes the state; their run names end in ``_r5``.
+at thermostat rate 5 whose targets give about the T_x of a rate-1 state (chosen from 60-unit
+runs: at phi 0.75 rate-5 targets 0.235 and 0.285 against the rate-1 targets 0.3 and 0.5, T_x
+0.20-0.21 and 0.23; at phi 0.8 targets 0.2 and 0.22 bracket the rate-1 target 0.25, T_x
+0.19-0.20), to ask whether T_x alone fixes the state (:mod:`validation.s0_rate_report`); their
+run names end in ``_r5``.
 
 Resumable and interruptible: each run keeps an engine checkpoint (bitwise restart,
 :meth:`wetgran.md.Simulation.save`) under ``results/age_checkpoints/`` (kept in git with the rows, so that any checkout resumes), and
@@ -60,7 +61,7 @@ STATES = ([(0.75, t, "auto") for t in (0.05, 0.12, 0.25, 0.3, 0.5)]
           + [(phi, t, "auto") for phi in (0.6, 0.8, 0.85) for t in (0.12, 0.25)]
           + [(0.8, t, "random") for t in (0.12, 0.25)])
 #: (phi, rate-5 target, target of the rate-1 state of about the same T_x)
-RATE_PAIRS = ((0.75, 0.235, 0.3), (0.75, 0.285, 0.5), (0.8, 0.22, 0.25))
+RATE_PAIRS = ((0.75, 0.235, 0.3), (0.75, 0.285, 0.5), (0.8, 0.22, 0.25), (0.8, 0.2, 0.25))
 #: (phi, T_target, init, thermostat rate): the rate-5 states of :data:`RATE_PAIRS`
 RATE_STATES = [(phi, t5, "auto", 5.0) for phi, t5, _ in RATE_PAIRS]
 SEEDS = (0, 1)
