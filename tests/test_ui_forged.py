@@ -228,34 +228,61 @@ class Raw:
         return self.ws.close_code
 
     def close(self):
+        async def go():          # (in its own loop: tornado's close needs a running loop)
+            self.ws.close()
+            await asyncio.sleep(0.05)
         try:
-            _io(self.ws.close)
-            _run(self.loop, asyncio.sleep(0.05))
+            _run(self.loop, go())
         finally:
             _io(self.loop.close)
 
 
+class Model:
+    """One model of a pulled document, as the server serialised it: its ``id`` and the
+    attributes it sent (an attribute it did not send reads as None)."""
+
+    def __init__(self, rep):
+        self.id, self.type, self._attrs = rep["id"], rep.get("name"), rep.get("attributes", {})
+
+    def __getattr__(self, attr):
+        if attr.startswith("_"):
+            raise AttributeError(attr)
+        return self._attrs.get(attr)
+
+
 class Doc:
-    """The server's document of a session as it is now: pulled afresh by Bokeh's client."""
+    """The server's document of a session as it is now: pulled afresh over a websocket of its
+    own (Bokeh's PULL-DOC-REQ, what a page and Bokeh's client send) and read from the JSON the
+    server replies with, without building Python models of it (that took ~20 s for the app's
+    ~1300 models on 2 busy cores; the server's reply itself, ~1 s)."""
 
     def __init__(self, server, session_id):
-        import panel  # noqa: F401 - Panel's models, for the pulled document
-        import panel.models.katex  # noqa: F401 - the About tab's KaTeX model, which Panel loads lazily
-        from bokeh.client import pull_session
+        raw = Raw(server.port, session_id)
+        try:
+            reply = raw.reply(raw.send("PULL-DOC-REQ", {}))
+        finally:
+            raw.close()
+        assert reply is not None and reply[0]["msgtype"] == "PULL-DOC-REPLY", reply
+        found = {}
 
-        def pull():
-            session = pull_session(session_id=session_id, url=server.url)
-            try:
-                return list(session.document.models)
-            finally:
-                session.close()
-        self.models = _io(pull)
+        def walk(v):
+            if isinstance(v, dict):
+                if v.get("type") == "object" and "id" in v and "name" in v:
+                    found.setdefault(v["id"], Model(v))
+                for x in v.values():
+                    walk(x)
+            elif isinstance(v, list):
+                for x in v:
+                    walk(x)
+        walk(reply[2]["doc"])
+        self.models = list(found.values())
+        assert self.models, "the pulled document has no models"
 
     def find(self, title=None, label=None, css=None, name=None):
         for m in self.models:
-            if ((title is not None and getattr(m, "title", None) == title)
-                    or (label is not None and getattr(m, "label", None) == label)
-                    or (css is not None and css in (getattr(m, "css_classes", None) or ()))
+            if ((title is not None and m.title == title)
+                    or (label is not None and m.label == label)
+                    or (css is not None and css in (m.css_classes or ()))
                     or (name is not None and m.name == name)):
                 return m
         return None
