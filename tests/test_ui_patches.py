@@ -86,6 +86,13 @@ def _new_range(doc):
 CHANGES = {"a slider's value": _slider_to(0.123), "a source's data": _source_data, "a new model": _new_range}
 
 
+@pytest.fixture(scope="module")
+def payloads(app_json):
+    """The browser's PATCH-DOC payload after each of CHANGES, in order (one browser document
+    for them all: building one from the app's JSON takes ~15 s on 2 busy cores)."""
+    return _browser_patches(app_json, list(CHANGES.values()))
+
+
 def _applied(doc_json, payloads, lazy):
     """The document's state after each payload, with Bokeh's deserializer or the lazy one."""
     (_compat.lazy_patch_references if lazy else _compat.eager_patch_references)()
@@ -98,8 +105,7 @@ def _applied(doc_json, payloads, lazy):
 
 
 @pytest.mark.slow
-def test_incoming_patches_leave_the_same_document(app_json, monkeypatch):
-    payloads = _browser_patches(app_json, list(CHANGES.values()))
+def test_incoming_patches_leave_the_same_document(app_json, payloads, monkeypatch):
     made = []
     orig = _compat._DocRefs.__init__
     monkeypatch.setattr(_compat._DocRefs, "__init__", lambda self, m: (made.append(len(m)), orig(self, m))[1])
@@ -115,12 +121,12 @@ def test_incoming_patches_leave_the_same_document(app_json, monkeypatch):
 
 
 @pytest.mark.slow
-def test_an_unknown_reference_is_refused_the_same_way(app_json):
-    from bokeh.models import Plot
-
-    def change(doc):            # refers to a model the server's document never had
-        _first(doc, Plot).x_range = Range1d(0, 1)
-    content = json.loads(json.dumps(_browser_patches(app_json, [change])[0].content))
+def test_an_unknown_reference_is_refused_the_same_way(app_json, payloads):
+    # the browser's new x range of a plot (CHANGES' "a new model"), sent as a bare reference:
+    # a model the server's document never had
+    content = json.loads(json.dumps(payloads[list(CHANGES).index("a new model")].content))
+    assert [ev["kind"] for ev in content["events"]] == ["ModelChanged"], content["events"]
+    assert content["events"][0]["attr"] == "x_range" and "attributes" in content["events"][0]["new"]
     content["events"][0]["new"] = {"id": content["events"][0]["new"]["id"]}   # a bare reference
     doc = _clone(app_json)
     try:
