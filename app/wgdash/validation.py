@@ -25,12 +25,21 @@ _S5_RATE5 = [("T_target", "T target", None), ("phi", "φ", None), ("T_sim", "T M
 #: (title, csv file, figure or None, [(column, header, error column or None)]) of each study.
 STUDIES = [
     ("0a. Run-length chart: K, T_x, P and |Ψ6| against the age of a run (constant force, n_steps = 16, N = 512, "
-     "thermostat rate 1; start auto = lattice-born, random = amorphous; 'ageing' = no steady value at the age "
-     "reached)", "s0_age.csv", "val-age.png",
-     [("phi", "φ", None), ("T_target", "T target", None), ("init", "start", None), ("seed", "seed", None),
+     "thermostat rate 1, and rate 5 where the rate column says so; start auto = lattice-born, random = amorphous; "
+     "'ageing' = no steady value at the age reached)", "s0_age.csv", "val-age.png",
+     [("phi", "φ", None), ("T_target", "T target", None), ("thermostat_rate", "rate", None),
+      ("init", "start", None), ("seed", "seed", None),
       ("age", "age reached", None), ("verdict", "verdict", None), ("K_15_45", "K, ages 15–45", None),
       ("K_last", "K, last 10 %", None), ("dK_dlnt", "dK/d ln t", "dK_dlnt_err"), ("P_last", "P, last 10 %", None),
       ("psi6_last", "|Ψ6| at the end", None)]),
+    ("0r. Thermostat rate 1 against rate 5 at about the same T_x (constant force, n_steps = 16, N = 512, lattice-born "
+     "starts): window means over the ages shown, seed means; dK moved to the rate-1 T_x along the rate-5 slope",
+     "s0_rate.csv", "val-rate.png",
+     [("phi", "φ", None), ("T_target_rate1", "T target rate 1", None), ("T_target_rate5", "T target rate 5", None),
+      ("window_start", "ages from", None), ("window_end", "to", None), ("T_x_rate1", "T_x rate 1", "T_x_rate1_err"),
+      ("T_x_rate5", "T_x rate 5", "T_x_rate5_err"), ("K_rate1", "K rate 1", "K_rate1_err"),
+      ("K_rate5", "K rate 5", "K_rate5_err"), ("dK_at_Tx", "dK at the rate-1 T_x", None),
+      ("dK_at_Tx_sigma", "in errors", None), ("agree", "T_x fixes K", None)]),
     ("0. Which staircase is the paper's constant-force bridge (K, P, T against n_steps)", "s0_staircase.csv",
      "md-staircase-dense.png",
      [("phi", "φ", None), ("T_target", "T target", None), ("n_steps", "n_steps", None), ("T_sim", "T_x MD", "T_sim_err"),
