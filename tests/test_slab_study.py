@@ -79,3 +79,36 @@ def test_the_loose_start_puts_a_slab_below_the_liquid_density(tiny):
         return area[mid].sum() / (sim.box[0] / 4 * sim.box[1])
     loose, dense = middle("loose"), middle("slab")
     assert loose == pytest.approx(s6_slabs.PHI_LOOSE, abs=0.05) and dense > loose + 0.07
+
+
+def _chunks(n=12, ramp_from=None, ramp=0.05, seed=0):
+    """Synthetic chunk rows of an N 2048 aspect-6 slab (gas 0.05, dense 0.65, noise 0.002, room
+    for its interfaces); from chunk ``ramp_from`` on the dense plateau falls by ``ramp`` per
+    chunk, 25 noise widths."""
+    import numpy as np
+    g = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        drop = ramp * (k - ramp_from + 1) if ramp_from is not None and k >= ramp_from else 0.0
+        out.append(dict(run="r", n=2048, phi_mean=0.35, aspect=6.0, t_start=100.0 * k, t_end=100.0 * (k + 1),
+                        phi_gas=0.05 + 0.002 * g.standard_normal(), phi_dense=0.65 - drop + 0.002 * g.standard_normal(),
+                        P_xx=0.1 + 0.001 * g.standard_normal(), T_gas=0.3 + 0.002 * g.standard_normal(),
+                        T_gas_sum=0.6, T_dense=0.28, T_dense_sum=0.56, T_box=0.29, psi6_dense=0.2,
+                        dense_diffusion=0.01, K=1.5, xi=2.0, half_width=30.0))
+    return out
+
+
+def test_binodal_ages_follow_the_verdict_at_each_age():
+    """The history lists exactly the judged ages at which the run, cut there, is a binodal
+    point: a slab whose dense plateau starts to fall after chunk 8 is one at some ages before
+    and at none of the last three; ages before the third chunk are not judged.  Reference:
+    synthetic chunk rows (noise 0.002, a fall of 25 noise widths per chunk); the verdict at
+    each age is the table's own (``_verdict`` of the rows cut there)."""
+    from validation import s6_slabs_report as rep
+    rows = _chunks(ramp_from=8)
+    falling = rep.binodal_ages(rows)
+    assert falling == [float(rows[k - 1]["t_end"]) for k in range(3, 13) if rep._verdict(rows[:k])[1]]
+    assert falling and max(falling) <= 900.0
+    steady = rep.binodal_ages(_chunks())
+    assert steady and min(steady) >= 300.0
+    assert rep.binodal_ages(_chunks(n=2)) == []

@@ -4,7 +4,11 @@ Each run's chunk rows are judged by :class:`wetgran.md.slab_history.SlabHistory`
 half of its age: separated (density contrast against its honest error), room (gas and slab in
 interface widths, reported apart), stationary (no drift of the plateaus, P_xx or T_gas), and the
 window's means with honest errors.  A row is a binodal point only when it is separated,
-stationary and has room (``binodal_point``); every row states its age.
+stationary and has room (``binodal_point``); every row states its age.  ``binodal_at`` lists
+every chunk age (from the third chunk on) at which the run, judged the same way over the second
+half of that age, would have been a binodal point (``;``-separated, empty when none): a verdict
+that holds at one age and not at the next is a slow drift caught by a short window, not a
+steady state.
 
 The table is the simulated binodal, ``results/coexistence.csv`` (one row per run).  Its
 temperature columns name their phase: ``T_x`` is the gas's m<v_x^2> of a separated (or undecided) run
@@ -49,6 +53,20 @@ def box_length(n: int, phi_mean: float, aspect: float = ASPECT, delta: float = 0
     return aspect * math.sqrt(area / aspect)
 
 
+def _verdict(rr: list) -> tuple[dict, bool]:
+    first = rr[0]
+    res = SlabHistory().compute(rr, box_length(int(first["n"]), float(first["phi_mean"]),
+                                               float(first["aspect"]))).result
+    return res, bool(res["separated"] is True and res["room"] and res["stationary"] is True)
+
+
+def binodal_ages(rr: list, first_chunks: int = 3) -> list[float]:
+    """The chunk ages [time units] at which run ``rr`` (its chunk rows in order), cut there, is a
+    binodal point; ages before its ``first_chunks``-th chunk are not judged."""
+    rr = sorted(rr, key=lambda r: float(r["t_end"]))
+    return [float(rr[k - 1]["t_end"]) for k in range(first_chunks, len(rr) + 1) if _verdict(rr[:k])[1]]
+
+
 def table(path: Path | None = None) -> pd.DataFrame:
     rows = read_chunks(path if path is not None else CHUNKS_CSV)
     out = []
@@ -57,8 +75,7 @@ def table(path: Path | None = None) -> pd.DataFrame:
         by_run.setdefault(r["run"], []).append(r)
     for run, rr in by_run.items():
         first = rr[0]
-        res = SlabHistory().compute(rr, box_length(int(first["n"]), float(first["phi_mean"]),
-                                                   float(first["aspect"]))).result
+        res, point = _verdict(rr)
         row = {k: first[k] for k in KEYS}
         sep = res["separated"] is True
         kind = "box" if res["separated"] is False else "gas"     # (undecided: its gas, as a separated run's)
@@ -67,9 +84,10 @@ def table(path: Path | None = None) -> pd.DataFrame:
                    T_x_kind=kind,
                    dense_phase=classify_dense(res["psi6_dense"], res["dense_diffusion"], sep))
         row.update({k: res.get(k) for k in COLUMNS})
-        row["binodal_point"] = bool(res["separated"] is True and res["room"] and res["stationary"] is True)
+        row["binodal_point"] = point
+        row["binodal_at"] = ";".join(f"{a:g}" for a in binodal_ages(rr))
         out.append(row)
-    return pd.DataFrame(out, columns=list(KEYS) + list(COLUMNS) + ["binodal_point"])
+    return pd.DataFrame(out, columns=list(KEYS) + list(COLUMNS) + ["binodal_point", "binodal_at"])
 
 
 def main(argv=None) -> int:
