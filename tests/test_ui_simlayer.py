@@ -190,13 +190,19 @@ def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
     per = reading.simulation_verdict("per-dof", tmp_path)
     times = 2 * 0.2 / wg.critical_point(0.07, "per-dof").T_c
     assert f"P 2-41 × the dry pressure where the MD's is at most 0.31 of it" in per and f"{times:.1f} × this" in per
-    assert "while the MD coexists up to T_x = 0.200 (stationary slabs)" in \
+    assert "while the MD holds two phases up to T_x = 0.200 (stationary slabs)" in \
         reading.simulation_verdict("literal", tmp_path)
-    # without a stationary point: the hottest separated run, as still ageing, with its age
+    # the hottest two-phase slab is quoted with its own verdict and age, above a binodal point
     (tmp_path / "critical_point_md.json").write_text(
-        '{"bridge": "constant-force", "highest_separated_T_x": null, '
-        '"highest_separated_any": {"T_x": 0.34, "age": 600.0}}')
-    assert "coexists up to T_x = 0.340 (slabs not yet shown stationary, age 600)" in \
+        '{"bridge": "constant-force", "highest_separated_T_x": 0.2, '
+        '"highest_separated_any": {"T_x": 0.34, "age": 600.0, "stationary": false}}')
+    assert mr.verdict_figures(tmp_path)["coexist_T_x"] == 0.34
+    assert "holds two phases up to T_x = 0.340 (slabs not yet shown stationary, age 600)" in \
+        reading.simulation_verdict("literal", tmp_path)
+    (tmp_path / "critical_point_md.json").write_text(
+        '{"bridge": "constant-force", "highest_separated_T_x": 0.34, '
+        '"highest_separated_any": {"T_x": 0.34, "age": 900.0, "stationary": true}}')
+    assert "holds two phases up to T_x = 0.340 (stationary slabs, age 900)" in \
         reading.simulation_verdict("literal", tmp_path)
     empty = tmp_path / "none"
     empty.mkdir()

@@ -254,9 +254,12 @@ def verdict_figures(folder=None):
 
     * ``perdof_ratio``: (min, max) of the per-dof theory's P/P_dry on study 5's isotherms;
     * ``md_ratio_max``: the MD's largest P/P_dry there below the jamming wall (phi < 0.88);
-    * ``coexist_T_x``: the highest gas T_x of a stationary binodal point over all box sizes
-      (critical_point_md.json) with ``coexist_stationary`` True; without one, the hottest
-      separated run that still ages, with ``coexist_stationary`` False and its ``coexist_age``."""
+    * ``coexist_T_x``: the highest gas T_x at which a slab holds two phases (critical_point_md.json's
+      ``highest_separated_any``), with ``coexist_stationary`` (that run's verdict) and its
+      ``coexist_age``; a table without that run gives the highest stationary binodal point
+      (``highest_separated_T_x``) with ``coexist_stationary`` True.  The hottest two-phase slab is
+      quoted because a pass of the stationarity test at one age is weak evidence at these window
+      lengths (docs/validation.md, study 6b)."""
     out = {}
     rows = read_rows("s5_isotherms.csv", folder)
     perdof = [v for v in (num(r.get("R_perdof")) for r in rows) if v is not None]
@@ -270,11 +273,11 @@ def verdict_figures(folder=None):
     if d is not None:
         top = num(d.get("highest_separated_T_x"))
         young = d.get("highest_separated_any") if isinstance(d.get("highest_separated_any"), dict) else {}
-        if top is not None:
+        if num(young.get("T_x")) is not None:
+            out["coexist_T_x"] = num(young["T_x"])
+            out["coexist_stationary"] = young.get("stationary") is True
+            out["coexist_age"] = num(young.get("age"))
+        elif top is not None:
             out["coexist_T_x"] = top
             out["coexist_stationary"] = True
-        elif num(young.get("T_x")) is not None:
-            out["coexist_T_x"] = num(young["T_x"])
-            out["coexist_stationary"] = False
-            out["coexist_age"] = num(young.get("age"))
     return out

@@ -25,7 +25,7 @@ def simulation_verdict(convention, folder=None):
     coexist = "" if tx is None else f"{tx:.3f}"
     age = f.get("coexist_age")
     steady = ("stationary slabs" if f.get("coexist_stationary") else
-              "slabs not yet shown stationary" + (f", age {age:.0f}" if age is not None else ""))
+              "slabs not yet shown stationary") + (f", age {age:.0f}" if age is not None else "")
     if convention == "literal":
         cp = th.safe_critical_point(STUDY_S_CRIT, "literal", False)
         loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
@@ -33,7 +33,7 @@ def simulation_verdict(convention, folder=None):
         return ("simulation (constant-force bridges): supports this reading's T = m⟨v_x²⟩ and wet P below dry P, "
                 f"but its P is too high where the MD's turns negative (dense states still ageing at the ages "
                 f"measured), and {loop}"
-                + (f", while the MD coexists up to T_x = {coexist} ({steady})" if coexist else "")
+                + (f", while the MD holds two phases up to T_x = {coexist} ({steady})" if coexist else "")
                 + " (docs/validation.md).")
     pr, mx = f.get("perdof_ratio"), f.get("md_ratio_max")
     ratio = (f"P {pr[0]:.0f}-{pr[1]:.0f} × the dry pressure" if pr else "P far above the dry pressure")
