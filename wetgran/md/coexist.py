@@ -366,7 +366,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
 
     # thermostat drag: the Andersen kicks exert -rate * (momentum density) on the mean flow; its
     # integral from the far gas (x = 0 or Lx) to the slab centre is the jump of P_xx it supports
-    rate_pp = float(st.meta[3])
+    rate_pp = sim.thermostat_rate
     mom_mean = np.array(mom_b).mean(0)
     half = xc < Lx / 2
     dxb = Lx / nb
@@ -387,7 +387,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         psi6_dense=psi6, psi6_dense_local=psi6l, dense_phase=classify_dense(psi6, diff, sep), dense_diffusion=diff,
         interface_width=float(xi), slab_half_width=float(h), bridges_per_particle=_mean(k_b),
         n=n, aspect=float(Lx / Ly), box=[Lx, Ly], s_crit=sim.s_crit, temperature_target=sim.temperature_target,
-        thermostat_rate=float(st.meta[3]), bridge=sim.bridge, n_steps=sim.n_steps, seed=int(st.meta[8]),
+        thermostat_rate=sim.thermostat_rate, bridge=sim.bridge, n_steps=sim.n_steps, seed=int(st.meta[8]),
         time_measured=float(time), time_equilibrate=float(equilibrate), blocks=blocks, events=int(events),
         wall_s=_time.perf_counter() - t0,
         profile_x=xc.tolist(), profile_phi=mean_prof.tolist(),

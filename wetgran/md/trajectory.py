@@ -61,7 +61,7 @@ def _centred(pos64: np.ndarray, L: np.ndarray) -> np.ndarray:
 
 def _params(sim) -> np.ndarray:
     meta = sim._st.meta
-    return np.array([sim.s_crit, sim.n_steps, float(sim.dry), sim.temperature_target, meta[3], meta[5], meta[8]])
+    return np.array([sim.s_crit, sim.n_steps, float(sim.dry), sim.temperature_target, sim.thermostat_rate, meta[5], meta[8]])
 
 
 def _frame(step, L, pos, vel, diam, mass, bonds, bond_steps, time, params, state=None):
