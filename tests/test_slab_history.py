@@ -67,3 +67,18 @@ def test_a_single_chunk_is_its_own_window():
     r = SlabHistory().compute(_rows(n=1), box_length=166.0).result
     assert r["chunks"] == 1 and r["window_start"] == 0.0 and r["age"] == 100.0
     assert r["stationary"] is None and r["separated"] is None      # undecided, not "one phase"
+
+
+def test_short_windows_are_calibrated():
+    """Steady synthetic slabs (four tested observables, white noise): a window of 3-5 chunks gets
+    no verdict (too short to tell), one of 6 or 8 chunks is called non-stationary about as often
+    as four tests at 1.7 % each (6.8 %; 400 seeds gave 7.8 % and 7.0 %, where the fixed limit of 3
+    gave 13 % and 9 %; here 150 seeds, binomial bound 13 %).  A dense phase drifting by about 24 of
+    its window-mean errors over a 6-chunk window is flagged in most seeds."""
+    for w in (3, 5):
+        assert all(SlabHistory().compute(_rows(n=2 * w, seed=s), 166.0).stationary is None for s in range(20))
+    for w in (6, 8):
+        flags = [SlabHistory().compute(_rows(n=2 * w, seed=s), 166.0).stationary is False for s in range(150)]
+        assert np.mean(flags) < 0.13, (w, np.mean(flags))
+    hit = [SlabHistory().compute(_rows(n=12, ramp=0.2, seed=s), 166.0).stationary is False for s in range(60)]
+    assert np.mean(hit) > 0.8

@@ -100,15 +100,17 @@ def _chunks(n=12, ramp_from=None, ramp=0.05, seed=0):
 
 def test_binodal_ages_follow_the_verdict_at_each_age():
     """The history lists exactly the judged ages at which the run, cut there, is a binodal
-    point: a slab whose dense plateau starts to fall after chunk 8 is one at some ages before
-    and at none of the last three; ages before the third chunk are not judged.  Reference:
-    synthetic chunk rows (noise 0.002, a fall of 25 noise widths per chunk); the verdict at
-    each age is the table's own (``_verdict`` of the rows cut there)."""
+    point: a slab whose dense plateau starts to fall after chunk 16 is one at some ages before
+    and at none once the fall has lasted three chunks (a step at the window's end is a weak
+    linear slope: -1.8 and -2.7 of its error after one and two chunks); no age before the window holds STATIONARY_MIN_BLOCKS (6) chunks, age
+    1200 (window 600-1200), is one.  Reference: synthetic chunk rows (noise 0.002, a fall of 25
+    noise widths per chunk); the verdict at each age is the table's own (``_verdict`` of the
+    rows cut there)."""
     from validation import s6_slabs_report as rep
-    rows = _chunks(ramp_from=8)
+    rows = _chunks(n=20, ramp_from=16)
     falling = rep.binodal_ages(rows)
-    assert falling == [float(rows[k - 1]["t_end"]) for k in range(3, 13) if rep._verdict(rows[:k])[1]]
-    assert falling and max(falling) <= 900.0
-    steady = rep.binodal_ages(_chunks())
-    assert steady and min(steady) >= 300.0
+    assert falling == [float(rows[k - 1]["t_end"]) for k in range(3, 21) if rep._verdict(rows[:k])[1]]
+    assert falling and min(falling) >= 1200.0 and max(falling) <= 1800.0
+    steady = rep.binodal_ages(_chunks(n=20))
+    assert steady and min(steady) >= 1200.0
     assert rep.binodal_ages(_chunks(n=2)) == []

@@ -83,6 +83,43 @@ def test_drift_threshold_false_alarms_and_detection_on_ten_blocks():
         assert lo < hit <= hi, (scatters, hit)
 
 
+def test_drift_limit_is_student_t_at_the_reference_tail():
+    """drift_limit: the reference limit at 10 blocks and above; below, the Student-t quantile
+    (n - 2 degrees of freedom) of the tail that 3 has with 8 degrees of freedom.  Reference
+    numbers from scipy.stats.t directly: t_4 at that tail is 3.93, t_1 is 37.3."""
+    from scipy.stats import t as student_t
+    tail = student_t.sf(STATIONARY_DRIFT_SIGMA, 8)
+    assert stats.drift_limit(10) == stats.drift_limit(40) == STATIONARY_DRIFT_SIGMA
+    for n in (3, 4, 6, 8, 9):
+        assert student_t.sf(stats.drift_limit(n), n - 2) == pytest.approx(tail, rel=1e-9)
+    assert stats.drift_limit(6) == pytest.approx(3.93, abs=0.01)
+    assert stats.drift_limit(2) == math.inf
+
+
+@pytest.mark.parametrize("n", [6, 8])
+def test_short_windows_keep_the_false_alarm_rate(n):
+    """A fixed limit of 3 flags white-noise windows of 6 blocks 4 % of the time per observable
+    (t_4 tail) instead of 1.7 %; the calibrated limit keeps about 1.7 % (binomial 2-sigma band of
+    2000 windows: under 3 %), with the slope error inflated by sqrt(g) making it smaller still."""
+    rng = np.random.default_rng(11)
+    t = np.arange(float(n)) + 0.5
+    sig = np.abs([stats.drift(t, row).sigma for row in rng.normal(size=(2000, n))])
+    assert np.mean(sig > stats.drift_limit(n)) < 0.03
+    flagged = [stats.stationarity(t, {"a": row})["stationary"] is False for row in rng.normal(size=(400, n))]
+    assert np.mean(flagged) < 0.04
+
+
+def test_too_few_blocks_give_no_verdict():
+    """Below STATIONARY_MIN_BLOCKS the verdict is None even for a clear ramp (a pass there would
+    be no evidence); the drift columns are still reported from 3 blocks on."""
+    from wetgran.tolerances import STATIONARY_MIN_BLOCKS
+    t = np.arange(float(STATIONARY_MIN_BLOCKS - 1))
+    st = stats.stationarity(t, {"a": 2.0 * t + 0.01 * np.sin(t)})
+    assert st["stationary"] is None and st["a_drift"] == pytest.approx(2.0 * t[-1], rel=0.01)
+    t6 = np.arange(float(STATIONARY_MIN_BLOCKS))
+    assert stats.stationarity(t6, {"a": 2.0 * t6 + 0.01 * np.sin(t6)})["stationary"] is False
+
+
 def test_stationarity_verdict():
     t = np.arange(10.0)
     rng = np.random.default_rng(4)
@@ -156,21 +193,21 @@ def test_bridge_balance_is_the_exact_change_of_instantaneous_k(wet_sim):
     k0 = sim.observables()["bridges_per_particle_instant"]
     sim.reset_measurements()
     rec = BlockRecorder(sim)
-    for _ in range(5):
+    for _ in range(6):
         sim.run(time=0.4)
         rec.record()
     out = rec.summary()
     k1 = sim.observables()["bridges_per_particle_instant"]
     assert out["K_balance"] == pytest.approx(k1 - k0, abs=1e-12)
-    assert out["blocks"] == 5 and out["age"] == pytest.approx(out["age_start"] + 2.0)
+    assert out["blocks"] == 6 and out["age"] == pytest.approx(out["age_start"] + 2.4)
     for k in ("K", "T_x", "P", "P_xy", "lcf"):
-        assert f"{k}_drift_sigma" in out and len(stats.text_to_blocks(out[f"{k}_blocks"])) == 5
+        assert f"{k}_drift_sigma" in out and len(stats.text_to_blocks(out[f"{k}_blocks"])) == 6
     assert out["stationary"] in (True, False)
 
 
 def test_md_run_rows_carry_stationarity_and_run_length():
     from wetgran.sweep.tasks import md_run
-    r = md_run(dict(n=96, phi=0.7, temperature=0.2, measure_time=2.0, equilibrate_time=0.5, blocks=5, seed=1))
+    r = md_run(dict(n=96, phi=0.7, temperature=0.2, measure_time=2.0, equilibrate_time=0.5, blocks=6, seed=1))
     assert r["age"] == pytest.approx(2.5) and r["age_start"] == pytest.approx(0.5)
     assert r["time_measured"] == pytest.approx(2.0)
     assert isinstance(r["stationary"], bool)

@@ -6,8 +6,9 @@ For each run the 10-unit blocks from age 10 on are analysed with :mod:`wetgran.s
 * the steady window starts where ``pymbar.timeseries.detect_equilibration`` puts it in the K
   series (the slowest observable); the run has a **plateau** when that window holds at least
   half of the run's age and 10 blocks, no observable (K, T_x, P, P_xy) drifts in it by more
-  than :data:`wetgran.tolerances.STATIONARY_DRIFT_SIGMA` of its error, and neither K nor T_x
-  has a slope against ln t over the last decade of ages beyond that many errors;
+  than :func:`wetgran.stats.drift_limit` of its error (:data:`wetgran.tolerances.STATIONARY_DRIFT_SIGMA`
+  from 10 blocks on), and neither K nor T_x has a slope against ln t over the last decade of
+  ages beyond that limit;
 * otherwise it **ages**, and its law is the slope of K against ln t over the last decade of
   ages [age/10, age] (``dK_dlnt`` with its error, correlated residuals accounted for);
 * ``K_15_45``, ``T_x_15_45``, ``P_15_45`` are the means over ages 15-45, the window of the
@@ -26,7 +27,6 @@ import numpy as np
 import pandas as pd
 
 from wetgran import stats
-from wetgran.tolerances import STATIONARY_DRIFT_SIGMA
 
 from .s0_age import RESULTS
 
@@ -78,7 +78,7 @@ def analyze_run(b: pd.DataFrame) -> dict:
     dt = stats.drift(np.log(0.5 * (dec["t_start"] + dec["t_end"]).to_numpy()), dec["T_x"].to_numpy())
     out["dTx_dlnt"], out["dTx_dlnt_err"] = dt.slope, dt.slope_err
     holds = (age - out["t_steady"]) >= 0.5 * age and len(steady) >= 10
-    flat = all(abs(x.sigma) <= STATIONARY_DRIFT_SIGMA for x in (d, dt) if not math.isnan(x.sigma))
+    flat = all(abs(x.sigma) <= stats.drift_limit(len(dec)) for x in (d, dt) if not math.isnan(x.sigma))
     out["verdict"] = "plateau" if (holds and st["stationary"] and flat) else "ageing"
     return out
 

@@ -13,8 +13,11 @@ block means of one observable (any unit [u]) at block mid-times [d sqrt(m/E_cb)]
   inflates the slope's error by sqrt(g) of the residuals).
 * :func:`bridge_balance` -- the exact net change of the bridge coordination K over a window,
   2 (formations - ruptures) / N, and its size against the instantaneous fluctuation of K.
-* :func:`stationarity` -- all of it for a set of observables, with the verdict of
-  :data:`wetgran.tolerances.STATIONARY_DRIFT_SIGMA`.
+* :func:`drift_limit` -- the largest |drift sigma| a stationary window of n blocks passes:
+  :data:`wetgran.tolerances.STATIONARY_DRIFT_SIGMA` at the reference length, the Student-t
+  quantile of the same tail probability for shorter windows.
+* :func:`stationarity` -- all of it for a set of observables, with the verdict (None below
+  :data:`wetgran.tolerances.STATIONARY_MIN_BLOCKS` blocks).
 * :func:`sign_test` -- whether many windows drift the same way (an ensemble that ages).
 """
 from __future__ import annotations
@@ -26,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .tolerances import STATIONARY_DRIFT_SIGMA
+from .tolerances import STATIONARY_DRIFT_SIGMA, STATIONARY_MIN_BLOCKS, STATIONARY_REFERENCE_BLOCKS
 
 _TS = None
 
@@ -151,21 +154,46 @@ def bridge_balance(formations: int, ruptures: int, n: int, k_ends=None) -> tuple
     return dk, dk / (math.sqrt(2.0) * sd)
 
 
-def stationarity(times, series: dict, threshold: float = STATIONARY_DRIFT_SIGMA) -> dict:
+def drift_limit(n_blocks: int) -> float:
+    """Largest |drift sigma| [-] that a stationary window of ``n_blocks`` block means passes.
+
+    The slope's t statistic of n blocks has n - 2 degrees of freedom.  At
+    :data:`~wetgran.tolerances.STATIONARY_REFERENCE_BLOCKS` blocks the limit is
+    :data:`~wetgran.tolerances.STATIONARY_DRIFT_SIGMA`; a shorter window gets the Student-t
+    quantile of the same two-sided tail probability (so a steady series is flagged equally
+    often whatever the window's length), a longer one keeps the reference limit.  inf below 3
+    blocks (no slope error)."""
+    n = int(n_blocks)
+    if n < 3:
+        return math.inf
+    if n >= STATIONARY_REFERENCE_BLOCKS:
+        return float(STATIONARY_DRIFT_SIGMA)
+    from scipy.stats import t as student_t
+    tail = student_t.sf(STATIONARY_DRIFT_SIGMA, STATIONARY_REFERENCE_BLOCKS - 2)
+    return float(student_t.isf(tail, n - 2))
+
+
+def stationarity(times, series: dict, limit: float | None = None,
+                 min_blocks: int = STATIONARY_MIN_BLOCKS) -> dict:
     """Drift columns of each observable of ``series`` ({name: block means}) and the verdict.
 
     Returns ``{name}_drift`` (net change over the window [u]), ``{name}_drift_sigma`` [-] and
     ``{name}_g`` (statistical inefficiency of the block means) for each name, and
-    ``stationary``: True when every finite |drift_sigma| is at most ``threshold``; False
-    otherwise; None when no observable could be tested (fewer than 3 blocks)."""
+    ``stationary``: True when every tested observable's |drift_sigma| is at most its limit
+    (``limit``, or :func:`drift_limit` of its number of finite blocks); False otherwise; None
+    when no observable has ``min_blocks`` finite blocks (too short to tell; the drift columns
+    are still given from 3 blocks on)."""
+    t_all = np.asarray(times, dtype=float).ravel()
     out, tested, ok = {}, 0, True
     for name, vals in series.items():
         d = drift(times, vals)
         out[f"{name}_drift"], out[f"{name}_drift_sigma"] = d.change, d.sigma
         out[f"{name}_g"] = statistical_inefficiency(vals)
-        if not math.isnan(d.sigma):
+        v = np.asarray(vals, dtype=float).ravel()
+        n = int(np.sum(np.isfinite(v) & np.isfinite(t_all))) if v.size == t_all.size else int(np.sum(np.isfinite(v)))
+        if not math.isnan(d.sigma) and n >= max(3, int(min_blocks)):
             tested += 1
-            ok = ok and abs(d.sigma) <= threshold
+            ok = ok and abs(d.sigma) <= (drift_limit(n) if limit is None else float(limit))
     out["stationary"] = (ok if tested else None)
     return out
 

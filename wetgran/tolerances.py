@@ -60,14 +60,26 @@ BINODAL_PTOL: float = 1e-11
 #: Relative tolerance used in tests for the equal-area condition (residual / (P_coex (v_g - v_d))).
 BINODAL_AREA_RTOL: float = 1e-8
 #: Stationarity verdict of an MD window (:func:`wetgran.stats.stationarity`): a window is
-#: stationary when no observable's block means drift by more than this many of the slope's
-#: own error [-].  With 10 blocks the slope's t statistic has 8 degrees of freedom, and a
-#: stationary series exceeds 3 with probability 0.017 per observable (about 8 % for the five
-#: observables of a wet row: K, T_x, P, P_xy, largest cluster), while 2 would flag 8 % per
-#: observable, a third of all stationary rows.  Its power: the net change's own error is
-#: sqrt(12) standard errors of the mean whatever the number of blocks, so one window
-#: flags a drift of about 10 SEM half the time and one of 20 SEM almost always; smaller
-#: drifts are told apart only by longer runs (the run-length chart, validation/s0_age.py) or
-#: by many windows together (:func:`wetgran.stats.sign_test`).  Both rates are checked on
-#: synthetic correlated series in tests/test_stats.py.
+#: stationary when no observable's block means drift by more than a limit in units of the
+#: slope's own error.  The limit is this value [-] at the reference window of
+#: :data:`STATIONARY_REFERENCE_BLOCKS` blocks, where the slope's t statistic has 8 degrees of
+#: freedom and a stationary series exceeds 3 with probability 0.017 per observable (about 8 %
+#: for the five observables of a wet row: K, T_x, P, P_xy, largest cluster), while 2 would flag
+#: 8 % per observable, a third of all stationary rows.  Shorter windows keep that false-alarm
+#: probability: their limit is the Student-t quantile of n - 2 degrees of freedom at the same
+#: tail (:func:`wetgran.stats.drift_limit`: 3.93 at 6 blocks, 3.27 at 8); longer windows keep
+#: the limit 3 (fewer false alarms, no verdict of a long window changed).  Its power: the net
+#: change's own error is about sqrt(12) standard errors of the mean whatever the number of
+#: blocks, so a window of 10 blocks flags a drift of about 10 SEM half the time and one of
+#: 20 SEM almost always (6 blocks: 18 % and 93 %); smaller drifts are told apart only by
+#: longer runs (the run-length chart, validation/s0_age.py) or by many windows together
+#: (:func:`wetgran.stats.sign_test`).  Both rates are checked on synthetic correlated series in
+#: tests/test_stats.py and on synthetic slab histories in tests/test_slab_history.py.
 STATIONARY_DRIFT_SIGMA: float = 3.0
+#: the window length [blocks] at which the drift limit is :data:`STATIONARY_DRIFT_SIGMA`
+STATIONARY_REFERENCE_BLOCKS: int = 10
+#: fewest blocks for a stationarity verdict [blocks]: below it the verdict is None (too short
+#: to tell).  With 5 blocks (3 degrees of freedom) the limit would be 4.8 and a drift of
+#: 10 SEM would be flagged 7 % of the time, with 4 blocks the limit is 7.6 and with 3 it is 37,
+#: a test that passes nearly everything; a pass there is no evidence of stationarity.
+STATIONARY_MIN_BLOCKS: int = 6

@@ -12,7 +12,11 @@ window (the second half of the run's age by default), three things apart:
   (2 atanh(0.8) xi = 2.197 xi); reported, never used to call a state one-phase (a box too short for
   its interfaces is a limit of the box, not a property of the state);
 * **stationary**: no drift of phi_gas, phi_dense, P_xx or T_gas over the window beyond
-  :data:`wetgran.tolerances.STATIONARY_DRIFT_SIGMA` of its error (:func:`wetgran.stats.stationarity`).
+  :func:`wetgran.stats.drift_limit` of its error (3 at 10 chunks, the Student-t quantile of the
+  same tail for fewer: 3.93 at 6), :func:`wetgran.stats.stationarity`; None (too short to
+  tell) below :data:`wetgran.tolerances.STATIONARY_MIN_BLOCKS` chunks in the window.  A steady
+  slab is so called non-stationary in about 7 % of windows of 6-10 chunks
+  (tests/test_slab_history.py).
 
 Results are read-only attributes after :meth:`SlabHistory.compute`.  Units: d = 1, E_cb = 1.
 """
