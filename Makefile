@@ -21,10 +21,13 @@ PIP_VERSION := 26.3.1
 
 # Everything is installed at the versions of requirements.lock (pip constraints; pyproject.toml
 # keeps the ranges), so a new Panel or Bokeh release changes nothing until `make lock` takes it.
+# Then the numba kernels are compiled into their cache (wetgran.md.warmup, 2-3 min on 2 cores),
+# so that the app's first simulation and the tests load them instead of compiling.
 $(STAMP): pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet 'pip==$(PIP_VERSION)'
 	$(BIN)/pip install --quiet -c requirements.lock -e '.[test,dev]'
+	$(BIN)/python -m wetgran.md.warmup
 	touch $(STAMP)
 
 setup: $(STAMP)
