@@ -814,6 +814,41 @@ def test_every_plot_whole_at_window_width(browser, app_url, width):
         ctx.close()
 
 
+#: in one task of the page: the close-up chosen (the view selector's ``active``) and, right after,
+#: a click on the live panel's Reset (a Bokeh event, as the disc canvas's frame messages are)
+JS_CLOSEUP_WITH_AN_EVENT = pagejs.deep("""() => {
+  const radio = [...Bokeh.documents[0].all_models].find((m) => m.css_classes && m.css_classes.includes('wg-iso-view'));
+  const host = wgAll().find((e) => e.classList && e.classList.contains('wg-reset'));
+  const button = host && (host.shadowRoot ?? host).querySelector('button');
+  if (!radio || !button) return false;
+  radio.active = 1;
+  button.click();
+  return true;
+}""")
+
+
+def test_closeup_chosen_together_with_a_bokeh_event(page, app_url, errors):
+    """The view selector's change and a Bokeh event (here Reset's click; in use the disc canvas's
+    frame messages) arrive together: Panel then processes the waiting change inside the event's
+    callback, without the document lock (app/wgdash/doclock.py).  The close-up must still get its
+    data and be shown, the simulation restarted, and the server must log no error (without
+    ``under_lock`` it logged "_pending_writes should be non-None ..." and the close-up never got
+    its data)."""
+    open_app(page, app_url)
+    _tab(page, "Live simulation")
+    page.wait_for_function(f"() => ({JS_LIVE_N})() === 500", timeout=30_000)
+    before = SERVER["log"].read_text().count("_pending_writes should be non-None")
+    assert page.evaluate(JS_CLOSEUP_WITH_AN_EVENT)
+    _tab(page, "Equation of state")
+    page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_family'); if (!m) return false;"
+                           " const d = m.data; const v = d instanceof Map ? d.get('xs') : d['xs']; return v.length > 0; }",
+                           timeout=60_000)
+    page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('fig_closeup').visible", timeout=30_000)
+    assert model_prop(page, "fig_isotherms", "visible") is False
+    assert SERVER["log"].read_text().count("_pending_writes should be non-None") == before
+    assert not errors
+
+
 def test_server_log_has_no_application_errors(app_url):
     """Runs last (the end of this file): no callback of any of this file's browser sessions raised on the server."""
     text = SERVER["log"].read_text()

@@ -12,6 +12,7 @@ import wetgran as wg
 from . import prebuild, responsive
 from . import theory as th
 from .dashboard import Dashboard
+from .doclock import under_lock
 from .live import LivePanel
 from .validation import validation_tab
 
@@ -231,9 +232,9 @@ def create_app():
                    ("About", about),
                    sizing_mode="stretch_width", css_classes=["wg-tabs"], dynamic=False,
                    stylesheets=[TABS_CSS])
-    tabs.param.watch(lambda e: build_live().show(True) if e.new == 1 else
-                     holder["live"].show(False) if "live" in holder else None, "active")
-    tabs.param.watch(lambda e: val.fill() if e.new == 3 else None, "active")
+    tabs.param.watch(under_lock(lambda e: build_live().show(True) if e.new == 1 else
+                                holder["live"].show(False) if "live" in holder else None), "active")
+    tabs.param.watch(under_lock(lambda e: val.fill() if e.new == 3 else None), "active")
     tabs.param.watch(lambda e: setattr(about, "object", about_html()) if e.new == 4 else None, "active")
     sidebar = [
         pn.pane.Markdown("#### State"), dash.s_w, dash.T_w, pn.Row(dash.T_fine), dash.phi_w, dash.notice,

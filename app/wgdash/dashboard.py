@@ -16,6 +16,7 @@ import wetgran as wg
 from . import prebuild, reading, responsive, workarounds
 from . import theory as th
 from ._compat import LABEL, TextHTML, label  # noqa: F401
+from .doclock import under_lock
 from .closeup import CloseupPlot
 from .plots import FAMILY_COLORS
 
@@ -125,7 +126,7 @@ class Dashboard:
         responsive.fit_on_change(self.plots.figs.values())
         self.sim_w = pn.widgets.Checkbox(**label("show simulation (constant-force MD)"), value=True,
                                          css_classes=["wg-show-sim"])
-        self.sim_w.param.watch(lambda e: self.simlayer.set_shown(e.new), "value")
+        self.sim_w.param.watch(under_lock(lambda e: self.simlayer.set_shown(e.new)), "value")
         self.readout = TextHTML("", css_classes=["wg-readout"], sizing_mode="stretch_width", height=400,
                                     stylesheets=[TABLE_CSS])
         # text-only updates, as tall as their text: on a narrow window a header line wraps and
@@ -149,7 +150,7 @@ class Dashboard:
         self.iso_view = pn.widgets.RadioButtonGroup(options=list(ISO_VIEWS), value=ISO_VIEWS[0],
                                                     css_classes=["wg-iso-view"], button_type="primary",
                                                     button_style="outline")
-        self.iso_view.param.watch(self._on_iso_view, "value")
+        self.iso_view.param.watch(under_lock(self._on_iso_view), "value")
         self._cu_T = None
         for w in (self.s_w, self.T_w, self.phi_w, self.conv_w, self.sc_w, self.T_fine, self.sim_w):
             # Panel waits 50 ms for more events by default; one key press is one event

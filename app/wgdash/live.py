@@ -22,6 +22,7 @@ from wetgran.tolerances import LIVE_N_STEPS
 
 from . import capacity, prebuild, workarounds
 from ._compat import LABEL, TextHTML, label
+from .doclock import under_lock
 from .livecanvas import DiscCanvas, as_bytes
 from .measurepanel import MeasurePanel
 from .plots import StickyRange, add
@@ -158,16 +159,17 @@ class LivePanel:
         self.gsd_w = pn.widgets.FileDownload(callback=self._gsd_bytes, filename="wetgran-live.gsd",
                                              label="download trajectory (GSD)", button_type="light",
                                              css_classes=["wg-gsd"], width=230, disabled=True)
-        self.play.param.watch(self._on_play, "value")
-        self.reset.on_click(lambda e: self.rebuild())
-        self.n_w.param.watch(lambda e: self.rebuild(), "value_throttled")
+        # (under_lock: these change Bokeh sources and the canvas; doclock.py says why)
+        self.play.param.watch(under_lock(self._on_play), "value")
+        self.reset.on_click(under_lock(lambda e: self.rebuild()))
+        self.n_w.param.watch(under_lock(lambda e: self.rebuild()), "value_throttled")
         self._dirty = False
         self.visible = False
-        self.color_w.param.watch(self._on_color, "value")
+        self.color_w.param.watch(under_lock(self._on_color), "value")
         for w in (dash.s_w, dash.T_w, dash.phi_w):
-            w.param.watch(lambda e: self.invalidate(), "value_throttled")
-        dash.conv_w.param.watch(lambda e: self.invalidate(), "value")
-        dash.sc_w.param.watch(lambda e: self._update_reference(), "value")
+            w.param.watch(under_lock(lambda e: self.invalidate()), "value_throttled")
+        dash.conv_w.param.watch(under_lock(lambda e: self.invalidate()), "value")
+        dash.sc_w.param.watch(under_lock(lambda e: self._update_reference()), "value")
         self.measure = MeasurePanel(dash, self)
         self.rebuild()
 

@@ -10,6 +10,7 @@ import panel as pn
 
 from . import capacity, prebuild
 from ._compat import TextHTML, label
+from .doclock import under_lock
 from .measure import Measurement, csv_text, table_html
 from .simparams import SIM_DELTA, SIM_RATE
 
@@ -40,8 +41,8 @@ class MeasurePanel:
         self.download = pn.widgets.FileDownload(callback=self.csv, filename="wetgran_measurements.csv",
                                                 label="Download measurements (CSV)", css_classes=["wg-meas-download"],
                                                 button_type="success", width=260)
-        self.start_b.on_click(lambda e: self.start())
-        self.cancel_b.on_click(lambda e: self.cancel())
+        self.start_b.on_click(under_lock(lambda e: self.start()))
+        self.cancel_b.on_click(under_lock(lambda e: self.cancel()))
 
     @staticmethod
     def _help():
