@@ -550,3 +550,34 @@ def test_the_live_frame_callback_counts_no_busy_event():
     assert len(seen["frame"]) >= 3 and set(seen["frame"]) == {0}
     assert len(seen["control"]) >= 3 and min(seen["control"]) >= 1     # the busy event the frames skip
     assert cb._background and cb.period == 10
+
+
+def test_under_lock_runs_at_once_outside_a_session_and_defers_inside_one():
+    """wgdash.doclock.under_lock: without a server session the handler runs at once (its
+    value returned); in one it goes into a next-tick callback of the session's document
+    (what Bokeh runs holding the lock) and runs only when that callback does."""
+    import panel as pn
+    from wgdash.doclock import under_lock
+    calls = []
+    h = under_lock(lambda x: calls.append(x) or x)
+    assert h(1) == 1 and calls == [1]
+
+    class Doc:                      # a session's document: what under_lock uses of it
+        session_context = object()
+
+        def __init__(self):
+            self.ticks = []
+
+        def add_next_tick_callback(self, cb):
+            self.ticks.append(cb)
+
+    doc = Doc()
+    old = pn.state.curdoc
+    pn.state.curdoc = doc
+    try:
+        assert h(2) is None and calls == [1]
+    finally:
+        pn.state.curdoc = old
+    assert len(doc.ticks) == 1
+    doc.ticks[0]()
+    assert calls == [1, 2]
