@@ -14,7 +14,9 @@ backpressure), and asks for everything with ``{ready: true}`` when it renders (`
 the server then sends the whole state in its next message).
 
 The canvas draws the discs to scale (filled with their palette colour, 0.5 px dark outline),
-the bridges as 1 px segments (one path, without the bridges that cross a box edge, which drawn
+written by the script into one ``ImageData`` and put on the canvas at once (``fill_discs``:
+Chromium without a GPU rasterizes canvas paths when it hands the canvas to the compositor,
+40-90 ms per frame for 2,000 arcs), the bridges as 1 px segments (one path, without the bridges that cross a box edge, which drawn
 in the box would span it) and the box's axes on a second canvas below it, drawn again only
 when the box or the size changes.  Hovering a disc shows its number, diameter, bond count and
 colour class; a click keeps that disc marked and its text shown until the next click.
@@ -61,10 +63,14 @@ export function render({ model, el }) {
   area.append(back, front, tip);
   root.append(title, area);
   el.append(root);
-  const bctx = back.getContext("2d"), ctx = front.getContext("2d", {alpha: false});
+  // willReadFrequently: a canvas drawn by the CPU.  Without a GPU Chromium otherwise backs a 2D
+  // canvas with a software-emulated GPU surface and rasterizes a frame's 2,000 discs there when
+  // it hands the canvas to the compositor (docs/performance-app.md)
+  const bctx = back.getContext("2d", {willReadFrequently: true});
+  const ctx = front.getContext("2d", {alpha: false, willReadFrequently: true});
 
   let pos = null, diam = new Float32Array(0), col = new Uint8Array(0), bonds = new Uint32Array(0);
-  let nb = new Uint16Array(0), palette = [], box = [1, 1], order = null, groups = [];
+  let nb = new Uint16Array(0), palette = [], box = [1, 1];
   let W = 0, H = 0, dpr = 1, scale = 1, pending = 0, queued = false, marked = -1, hovered = -1, stale = false;
 
   const buf = (v, T) => (v == null ? new T(0) : new T(v instanceof ArrayBuffer ? v : v.buffer));
@@ -72,16 +78,6 @@ export function render({ model, el }) {
   function read_colours(v, p) {
     if (v != null) col = buf(v, Uint8Array);
     if (p != null) palette = Array.from(p);
-    // the discs grouped by colour: each colour's fill style set once per drawing
-    const n = col.length, count = new Uint32Array(256);
-    for (let i = 0; i < n; i++) count[col[i]]++;
-    const start = new Uint32Array(257);
-    for (let c = 0; c < 256; c++) start[c + 1] = start[c] + count[c];
-    order = new Uint32Array(n);
-    const fill = start.slice(0, 256);
-    for (let i = 0; i < n; i++) order[fill[col[i]]++] = i;
-    groups = [];
-    for (let c = 0; c < 256; c++) if (count[c]) groups.push([c, start[c], start[c + 1]]);
     st.colours = col; st.palette = palette; st.colour_updates += 1;
   }
   function read_bonds(v) {
@@ -136,6 +132,61 @@ export function render({ model, el }) {
     bctx.textBaseline = "middle"; bctx.fillText("y [d]", 0, 0); bctx.restore();
   }
 
+
+  // The discs written into the canvas's pixels by this script (one ImageData, one putImageData)
+  // rather than drawn as canvas paths: without a GPU Chromium rasterizes a 2D canvas's paths
+  // when it hands the canvas to the compositor, 40-90 ms for 2,000 filled and outlined arcs on
+  // the 2-core machine, against a few ms here (docs/performance-app.md).  Each disc: its palette
+  // colour inside, a 0.5 px dark outline centred on its rim, anti-aliased by the pixel's
+  // distance to the rim; later discs over earlier ones, as paths would be.
+  let img = null, px = null, rgba = [], rgba_of = null;
+  const OUTLINE = 0x33, WHITE = 0xffffffff;
+  function packed(css) {             // "#rrggbb" -> the little-endian RGBA word of ImageData
+    const m = /^#([0-9a-f]{6})$/i.exec(css || "");
+    const v = m ? parseInt(m[1], 16) : 0x888888;
+    return (0xff << 24 | (v & 0xff) << 16 | (v >> 8 & 0xff) << 8 | v >> 16) >>> 0;
+  }
+  function fill_discs(n, k, HH) {
+    const PW = front.width;
+    if (!img || img.width !== PW || img.height !== HH) {
+      img = ctx.createImageData(PW, HH); px = new Uint32Array(img.data.buffer);
+    }
+    if (rgba_of !== palette) { rgba = palette.map(packed); rgba_of = palette; }
+    const grey = packed("#888888"), lw = 0.5 * dpr, hl = 0.5 * lw;
+    px.fill(WHITE);
+    for (let i = 0; i < n; i++) {
+      const f = rgba[col[i]] ?? rgba[rgba.length - 1] ?? grey;
+      const fr = f & 0xff, fg = f >> 8 & 0xff, fb = f >> 16 & 0xff;
+      const cx = pos[2 * i] * k, cy = HH - pos[2 * i + 1] * k, r = 0.5 * diam[i] * k, R = r + hl + 0.5;
+      const x0 = Math.max(0, Math.floor(cx - R)), x1 = Math.min(PW - 1, Math.ceil(cx + R));
+      const y0 = Math.max(0, Math.floor(cy - R)), y1 = Math.min(HH - 1, Math.ceil(cy + R));
+      const rin = Math.max(r - hl - 0.5, 0), rin2 = rin * rin, R2 = R * R;
+      for (let y = y0; y <= y1; y++) {
+        const dy = y + 0.5 - cy, dy2 = dy * dy, row = y * PW;
+        // the row's inside span (pixel centres within rin) in one fill, the rim pixels apart
+        let ia = x1 + 1, ib = x1;
+        if (dy2 < rin2) {
+          const hw = Math.sqrt(rin2 - dy2);
+          ia = Math.max(x0, Math.ceil(cx - hw - 0.5)); ib = Math.min(x1, Math.floor(cx + hw - 0.5));
+          if (ib >= ia) { for (let x = row + ia, e = row + ib; x <= e; x++) px[x] = f; } else { ia = x1 + 1; ib = x1; }
+        }
+        for (let x = x0; x <= x1; x++) {
+          if (x === ia) { x = ib; continue; }
+          const dx = x + 0.5 - cx, d2 = dx * dx + dy2;
+          if (d2 >= R2) continue;
+          const t = Math.sqrt(d2) - r;                           // signed distance to the rim
+          const a = Math.min(1, hl + 0.5 - t);                   // coverage of disc and outline
+          const w = Math.max(0, Math.min(lw, hl + 0.5 - Math.abs(t), a));   // of the outline
+          const p = px[row + x], b = 1 - a, u = a - w, o = OUTLINE * w;
+          px[row + x] = (0xff000000 | (b * (p >> 16 & 0xff) + u * fb + o) << 16 |
+                         (b * (p >> 8 & 0xff) + u * fg + o) << 8 | (b * (p & 0xff) + u * fr + o)) >>> 0;
+        }
+      }
+    }
+    ctx.putImageData(img, 0, 0);
+    return n;
+  }
+
   function draw() {
     queued = false;
     const t0 = performance.now();
@@ -147,23 +198,10 @@ export function render({ model, el }) {
     else {
       stale = false;
       ctx.setTransform(1, 0, 0, 1, 0, 0);
-      ctx.fillStyle = "#ffffff";
-      ctx.fillRect(0, 0, front.width, HH);
+      if (!(pos && pos.length === 2 * n && col.length === n)) { ctx.fillStyle = "#ffffff"; ctx.fillRect(0, 0, front.width, HH); }
     }
     if (shown && pos && pos.length === 2 * n && col.length === n) {
-      ctx.lineWidth = 0.5 * dpr;
-      ctx.strokeStyle = "#333333";
-      for (const [c, a, b] of groups) {
-        ctx.fillStyle = palette[c] ?? palette[palette.length - 1] ?? "#888";
-        for (let q = a; q < b; q++) {
-          const i = order[q];
-          ctx.beginPath();
-          ctx.arc(pos[2 * i] * k, HH - pos[2 * i + 1] * k, 0.5 * diam[i] * k, 0, 2 * Math.PI);
-          ctx.fill();
-          ctx.stroke();
-        }
-        drawn += b - a;
-      }
+      drawn = fill_discs(n, k, HH);
       const hx = 0.5 * box[0], hy = 0.5 * box[1];
       ctx.beginPath();
       for (let q = 0; q + 1 < bonds.length; q += 2) {
