@@ -257,7 +257,9 @@ def verdict_figures(folder=None):
     * ``coexist_T_x``: the highest gas T_x at which a slab holds two phases (critical_point_md.json's
       ``highest_separated_any``), with ``coexist_stationary`` (that run's verdict) and its
       ``coexist_age``; a table without that run gives the highest stationary binodal point
-      (``highest_separated_T_x``) with ``coexist_stationary`` True.  The hottest two-phase slab is
+      (``highest_separated_T_x``) with ``coexist_stationary`` True;
+    * ``binodal_T_x``: the highest stationary binodal point's gas T_x, when it lies below a hottest
+      two-phase slab that is not shown stationary.  The hottest two-phase slab is
       quoted because a pass of the stationarity test at one age is weak evidence at these window
       lengths (docs/validation.md, study 6b)."""
     out = {}
@@ -277,6 +279,8 @@ def verdict_figures(folder=None):
             out["coexist_T_x"] = num(young["T_x"])
             out["coexist_stationary"] = young.get("stationary") is True
             out["coexist_age"] = num(young.get("age"))
+            if top is not None and not out["coexist_stationary"] and top < out["coexist_T_x"]:
+                out["binodal_T_x"] = top
         elif top is not None:
             out["coexist_T_x"] = top
             out["coexist_stationary"] = True

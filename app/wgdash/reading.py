@@ -26,6 +26,8 @@ def simulation_verdict(convention, folder=None):
     age = f.get("coexist_age")
     steady = ("stationary slabs" if f.get("coexist_stationary") else
               "slabs not yet shown stationary") + (f", age {age:.0f}" if age is not None else "")
+    if f.get("binodal_T_x") is not None:
+        steady += f"; stationary two-phase slabs up to T_x = {f['binodal_T_x']:.3f}"
     if convention == "literal":
         cp = th.safe_critical_point(STUDY_S_CRIT, "literal", False)
         loop = (f"its critical point at s_crit = {STUDY_S_CRIT:g} is at T_c = {cp.T_c:.3f}" if cp.found
