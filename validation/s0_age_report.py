@@ -78,7 +78,7 @@ def analyze_run(b: pd.DataFrame) -> dict:
     dt = stats.drift(np.log(0.5 * (dec["t_start"] + dec["t_end"]).to_numpy()), dec["T_x"].to_numpy())
     out["dTx_dlnt"], out["dTx_dlnt_err"] = dt.slope, dt.slope_err
     holds = (age - out["t_steady"]) >= 0.5 * age and len(steady) >= 10
-    flat = all(abs(x.sigma) <= stats.drift_limit(len(dec)) for x in (d, dt) if not math.isnan(x.sigma))
+    flat = all(abs(x.sigma) <= stats.drift_limit(x.n) for x in (d, dt) if not math.isnan(x.sigma))
     out["verdict"] = "plateau" if (holds and st["stationary"] and flat) else "ageing"
     return out
 

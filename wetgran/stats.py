@@ -106,6 +106,7 @@ class Drift:
     slope_err: float    #: its error, inflated by sqrt(g) of the residuals [u per time unit]
     change: float       #: slope x window length: the net change over the window [u]
     sigma: float        #: slope / slope_err: the change in units of its error [-]
+    n: int = 0          #: finite blocks the fit used [-]
 
 
 def drift(times, values) -> Drift:
@@ -119,7 +120,7 @@ def drift(times, values) -> Drift:
     v = np.asarray(values, dtype=float).ravel()
     ok = np.isfinite(t) & np.isfinite(v)
     t, v = t[ok], v[ok]
-    nan = Drift(float("nan"), float("nan"), float("nan"), float("nan"))
+    nan = Drift(float("nan"), float("nan"), float("nan"), float("nan"), int(t.size))
     if t.size < 3 or np.ptp(t) == 0:
         return nan
     tc = t - t.mean()
@@ -130,8 +131,8 @@ def drift(times, values) -> Drift:
     err = math.sqrt(s2 / sxx) * math.sqrt(statistical_inefficiency(res))
     span = float(np.ptp(t))
     if err == 0.0:
-        return Drift(slope, 0.0, slope * span, 0.0 if slope == 0.0 else math.copysign(math.inf, slope))
-    return Drift(slope, err, slope * span, slope / err)
+        return Drift(slope, 0.0, slope * span, 0.0 if slope == 0.0 else math.copysign(math.inf, slope), int(t.size))
+    return Drift(slope, err, slope * span, slope / err, int(t.size))
 
 
 def bridge_balance(formations: int, ruptures: int, n: int, k_ends=None) -> tuple[float, float]:
@@ -173,27 +174,23 @@ def drift_limit(n_blocks: int) -> float:
     return float(student_t.isf(tail, n - 2))
 
 
-def stationarity(times, series: dict, limit: float | None = None,
-                 min_blocks: int = STATIONARY_MIN_BLOCKS) -> dict:
+def stationarity(times, series: dict) -> dict:
     """Drift columns of each observable of ``series`` ({name: block means}) and the verdict.
 
     Returns ``{name}_drift`` (net change over the window [u]), ``{name}_drift_sigma`` [-] and
     ``{name}_g`` (statistical inefficiency of the block means) for each name, and
-    ``stationary``: True when every tested observable's |drift_sigma| is at most its limit
-    (``limit``, or :func:`drift_limit` of its number of finite blocks); False otherwise; None
-    when no observable has ``min_blocks`` finite blocks (too short to tell; the drift columns
-    are still given from 3 blocks on)."""
-    t_all = np.asarray(times, dtype=float).ravel()
+    ``stationary``: True when every tested observable's |drift_sigma| is at most
+    :func:`drift_limit` of its number of finite blocks; False otherwise; None when no
+    observable has :data:`~wetgran.tolerances.STATIONARY_MIN_BLOCKS` finite blocks (too short
+    to tell; the drift columns are still given from 3 blocks on)."""
     out, tested, ok = {}, 0, True
     for name, vals in series.items():
         d = drift(times, vals)
         out[f"{name}_drift"], out[f"{name}_drift_sigma"] = d.change, d.sigma
         out[f"{name}_g"] = statistical_inefficiency(vals)
-        v = np.asarray(vals, dtype=float).ravel()
-        n = int(np.sum(np.isfinite(v) & np.isfinite(t_all))) if v.size == t_all.size else int(np.sum(np.isfinite(v)))
-        if not math.isnan(d.sigma) and n >= max(3, int(min_blocks)):
+        if not math.isnan(d.sigma) and d.n >= STATIONARY_MIN_BLOCKS:
             tested += 1
-            ok = ok and abs(d.sigma) <= (drift_limit(n) if limit is None else float(limit))
+            ok = ok and abs(d.sigma) <= drift_limit(d.n)
     out["stationary"] = (ok if tested else None)
     return out
 

@@ -260,8 +260,8 @@ def verdict_figures(folder=None):
       (``highest_separated_T_x``) with ``coexist_stationary`` True;
     * ``binodal_T_x``: the highest stationary binodal point's gas T_x, when it lies below a hottest
       two-phase slab that is not shown stationary.  The hottest two-phase slab is
-      quoted because a pass of the stationarity test at one age is weak evidence at these window
-      lengths (docs/validation.md, study 6b)."""
+      quoted beside it because the slabs above the binodal points still age (docs/validation.md,
+      study 6b)."""
     out = {}
     rows = read_rows("s5_isotherms.csv", folder)
     perdof = [v for v in (num(r.get("R_perdof")) for r in rows) if v is not None]
