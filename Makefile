@@ -16,6 +16,10 @@ ORIGIN  ?= localhost:$(PORT),127.0.0.1:$(PORT)
 MAX_MESSAGE_BYTES ?= 1048576
 comma  := ,
 PIP_VERSION := 26.3.1
+# pytest-xdist: one test process per core, at most 4 (each browser-test process runs its own
+# `panel serve` and chromium); a test waiting for one is stolen by an idle one.  No test may
+# depend on another having run before it.  XDIST= runs the tests in one process.
+XDIST ?= -n auto --maxprocesses 4 --dist worksteal
 
 .PHONY: setup lock test-latest chromium serve check test reproduce bench validate clean
 
@@ -68,20 +72,20 @@ reproduce: $(STAMP)
 # then the NUMBA_DISABLE_JIT=1 kernel pass without its slow tests.  `make test` runs them all.
 # pytest exit code 5 (no tests collected) is a failure, never a pass.
 check: $(STAMP)
-	@HYPOTHESIS_PROFILE=dev $(BIN)/python -m pytest -q -m "not slow and not ui"; rc=$$?; \
+	@HYPOTHESIS_PROFILE=dev $(BIN)/python -m pytest -q $(XDIST) -m "not slow and not ui"; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests"; exit 1; fi; \
 	[ $$rc -eq 0 ] || exit $$rc; \
-	HYPOTHESIS_PROFILE=dev NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -m "kernels and not slow" -p no:cacheprovider; rc=$$?; \
+	HYPOTHESIS_PROFILE=dev NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q $(XDIST) -m "kernels and not slow" -p no:cacheprovider; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
 	exit $$rc
 
 # Every test, with Hypothesis' "ci" profile (the full example counts); prints the 30 slowest.
 # pytest exit code 5 (no tests collected) is a failure, never a pass.
 test: $(STAMP) chromium
-	@HYPOTHESIS_PROFILE=ci $(BIN)/python -m pytest -q --durations=30; rc=$$?; \
+	@HYPOTHESIS_PROFILE=ci $(BIN)/python -m pytest -q $(XDIST) --durations=30; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests"; exit 1; fi; \
 	[ $$rc -eq 0 ] || exit $$rc; \
-	HYPOTHESIS_PROFILE=ci NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q -m kernels -p no:cacheprovider; rc=$$?; \
+	HYPOTHESIS_PROFILE=ci NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q $(XDIST) -m kernels -p no:cacheprovider; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
 	exit $$rc
 

@@ -54,3 +54,51 @@ def client():
     yield c
     c.close()
     cluster.close()
+
+
+class ServedApp:
+    """A ``panel serve`` of the dashboard on the synthetic result tables of
+    ``test_ui_support.write_synthetic_results``: ``url``, and ``log`` (the server's log file)."""
+
+    def __init__(self, url, log):
+        self.url, self.log = url, log
+
+    def application_errors(self):
+        """The first lines of the log's application errors: a callback or handler that raised.
+        (A message that reaches a session the server has already destroyed fails in Bokeh with
+        "assert self._session is not None": that is the browser's late patch, not an app error.)"""
+        blocks = self.log.read_text().split("\n20")
+        return [b.splitlines()[0] for b in blocks
+                if "Exception in callback" in b or "Error running application handler" in b
+                or "error handling message" in b and "WebSocketClosedError" not in b
+                and "assert self._session is not None" not in b]
+
+
+@pytest.fixture(scope="session")
+def served_app(browser):
+    """One server for every browser test that needs no server of its own (test_ui_app,
+    test_ui_widths, test_ui_valfigs; one per pytest-xdist worker).  One browser session is
+    opened before the tests (it fills the figure pool and the theory caches), so that they see
+    the server as its users do after start-up.  At the end no session of any of the tests may
+    have raised on the server, and none of the pages of this process's browser tests may
+    have asked Panel's CDN for a stylesheet (the teardown fails otherwise).  Without
+    wgdash._compat.local_stylesheets the second fails: a page whose session had been discarded
+    before its websocket connected gets a second session with CDN URLs
+    (test_ui_app.test_a_session_created_by_its_websocket_has_the_servers_stylesheets)."""
+    from test_ui_support import ARTIFACTS, free_port, open_app, start_server, stop_server, write_synthetic_results
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    port = free_port()
+    results = write_synthetic_results(ARTIFACTS / "synthetic-results")
+    proc, url = start_server(port, {"WGDASH_RESULTS": str(results)})
+    app = ServedApp(url, ARTIFACTS / f"panel-serve-{port}.log")
+    ctx = browser.new_context()
+    open_app(ctx.new_page(), url)
+    ctx.close()
+    yield app
+    stop_server(proc)
+    bad = app.application_errors()
+    assert not bad, "application errors in the server log:\n" + "\n".join(bad[:5])
+    from test_ui_support import CDN_FAILURES
+
+    assert not CDN_FAILURES, CDN_FAILURES[:3]

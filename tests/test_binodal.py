@@ -36,7 +36,7 @@ def test_equal_areas_by_independent_quadrature(bn):
         assert area == pytest.approx(p * (vg - vd), rel=BINODAL_AREA_RTOL)
         # the construction is not trivial: the loop itself encloses areas much larger than the residual
         v = np.linspace(vd, vg, 2001)
-        dev = np.array([_p_of_v(x, T) for x in v]) - p
+        dev = wg.pressure(np.pi / (4.0 * v), T, S, "per-dof") - p
         assert np.abs(dev).max() * (vg - vd) > 1e3 * BINODAL_AREA_RTOL * p * (vg - vd)
 
 
@@ -63,8 +63,10 @@ def test_ends_outside_the_spinodal_and_stable(bn, cp):
 @pytest.mark.slow
 def test_merges_at_the_critical_point_with_mean_field_exponent(cp):
     # Reference: wg.critical_point (dP/dphi = d2P/dphi2 = 0); an analytic EOS closes its binodal with
-    # the mean-field exponent 1/2: (phi_d - phi_g)^2 / (T_c - T) -> const.
-    b = wg.binodal(S, "per-dof", n_points=40, t_min=0.2, critical=cp)
+    # the mean-field exponent 1/2: (phi_d - phi_g)^2 / (T_c - T) -> const.  The temperatures
+    # crowd quadratically towards T_c (wg.spinodal), so 8 of them from T_c - 0.007 put the last
+    # three within 1.3e-3 of T_c.
+    b = wg.binodal(S, "per-dof", n_points=8, t_min=cp.T_c - 0.007, critical=cp)
     assert (b.temperature[-1], b.phi_gas[-1], b.phi_dense[-1], b.pressure[-1]) == (cp.T_c, cp.phi_c, cp.phi_c, cp.P_c)
     assert np.all(np.diff(b.temperature) > 0) and np.all(np.diff(b.phi_dense - b.phi_gas) < 0)
     dt = cp.T_c - b.temperature[-4:-1]

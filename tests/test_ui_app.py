@@ -13,9 +13,8 @@ from playwright.sync_api import expect
 
 import pagejs
 
-from test_ui_support import (ARTIFACTS, CDN_FAILURES, cds, console_watch, free_port, model_prop, open_app,
-                             press_slider, readout, settle, start_server, stop_server, text_of, wait_changed,
-                             wait_stable, wait_true, write_synthetic_results)
+from test_ui_support import (ARTIFACTS, cds, console_watch, model_prop, open_app, press_slider,
+                             readout, settle, text_of, wait_changed, wait_true)
 
 pytestmark = pytest.mark.ui
 
@@ -24,24 +23,11 @@ CURVES = ["iso_family", "iso_selected", "iso_dry", "iso_ideal", "pd_state", "ks_
           "ks_phi0", "cl_line", "cl_scaling", "gab"]
 
 
-SERVER = {}
-
-
 @pytest.fixture(scope="session")
-def app_url(browser):
-    ARTIFACTS.mkdir(exist_ok=True)
-    port = free_port()
-    # the main views show MD results from these synthetic constant-force tables (test_ui_support)
-    results = write_synthetic_results(ARTIFACTS / "synthetic-results")
-    proc, url = start_server(port, {"WGDASH_RESULTS": str(results)})
-    SERVER["log"] = ARTIFACTS / f"panel-serve-{port}.log"
-    # Open one browser session before the tests (it fills the figure pool and the theory
-    # caches), so that they see the server as its users do after start-up.
-    ctx = browser.new_context()
-    open_app(ctx.new_page(), url)
-    ctx.close()
-    yield url
-    stop_server(proc)
+def app_url(served_app):
+    """The URL of the shared server (tests/conftest.py), which shows MD results from the
+    synthetic constant-force tables of test_ui_support."""
+    return served_app.url
 
 
 @pytest.fixture
@@ -62,14 +48,15 @@ def browser_context_args(browser_context_args):
 
 @pytest.fixture(scope="module")
 def read_page(browser, app_url, browser_context_args):
-    """(page, errors): one page of the app at its default URL, opened once for the tests that
-    only read it (they change no widget: tabs, downloads, the window size); ``errors``: its
-    console errors from the load on."""
+    """(page, errors, warnings): one page of the app at its default URL, opened once for the
+    tests that only read it (they change no widget: tabs, downloads, the window size);
+    ``errors``: its console errors from the load on, ``warnings``: its warnings and errors."""
     ctx = browser.new_context(**browser_context_args)
     page = ctx.new_page()
     errors = console_watch(page, ("error",))
+    warnings = console_watch(page, ("warning", "error"))
     open_app(page, app_url)
-    yield page, errors
+    yield page, errors, warnings
     ctx.close()
 
 
@@ -85,7 +72,7 @@ JS_ABOUT_SHOWN = pagejs.deep("""() => {
 
 
 def test_page_loads_and_every_plot_renders(read_page):
-    page, errors = read_page
+    page, errors, _ = read_page
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line');"
                            " const d = m.data; const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }",
                            timeout=90_000)
@@ -262,7 +249,7 @@ def test_phi_bound_follows_s_crit(page, app_url, errors):
 
 
 def test_csv_download(read_page):
-    page, _ = read_page
+    page, _, _ = read_page
     with page.expect_download(timeout=30_000) as dl:
         page.locator(".wg-download a, .wg-download button").first.click()
     path = dl.value.path()
@@ -528,7 +515,7 @@ def test_two_sessions_are_independent(browser, app_url):
         ctx_b.close()
 
 
-def test_closing_a_session_stops_its_simulation(browser, app_url):
+def test_closing_a_session_stops_its_simulation(browser, app_url, served_app):
     import re
     import time
 
@@ -542,13 +529,13 @@ def test_closing_a_session_stops_its_simulation(browser, app_url):
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 60, False, timeout=90)
     f = _frame(page)
     pattern = r"wgdash: session destroyed, callback stopped after (\d+) frames"
-    before = len(re.findall(pattern, SERVER["log"].read_text()))
+    before = len(re.findall(pattern, served_app.log.read_text()))
     ctx.close()
     deadline = time.time() + 45
     new = []
     while time.time() < deadline and not any(n >= f for n in new):
         time.sleep(0.5)
-        new = [int(n) for n in re.findall(pattern, SERVER["log"].read_text())[before:]]
+        new = [int(n) for n in re.findall(pattern, served_app.log.read_text())[before:]]
     assert new, "the closed session was not destroyed"
     assert any(n >= f for n in new), (f, new)     # its callback ran up to the close, then stopped
 
@@ -607,15 +594,21 @@ JS_VISIBLE = """(name) => { const out = [];
   return out; }"""
 
 
-def test_no_console_warnings_on_load(page, app_url, warnings):
-    open_app(page, app_url)
+def test_no_console_warnings_on_load(read_page):
+    """No console warning or error from the load on, with every view drawn, in the first
+    view and the live simulation's tab (and whatever the other tests of the shared page did
+    before: they only read)."""
+    page, _, warnings = read_page
+    _tab(page, "Equation of state")
     page.wait_for_function(JS_CL_READY, timeout=90_000)
     page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)
     settle(page)                                # every view drawn: its warnings are in
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
     settle(page)
-    assert not warnings, warnings
+    # (chromium's own note when a test's screenshot reads the pixels of a WebGL canvas back)
+    own = [w for w in warnings if "GL Driver Message" not in w or "GPU stall due to ReadPixels" not in w]
+    assert not own, own
 
 
 def test_out_of_domain_url_values_render_clamped(page, app_url, warnings):
@@ -778,42 +771,6 @@ def test_a_session_created_by_its_websocket_has_the_servers_stylesheets(app_url)
     assert all(u.startswith("static/extensions/panel/") for u in urls), urls
 
 
-def test_no_stylesheet_from_the_cdn():
-    """Runs after the browser tests: none of their pages asked Panel's CDN for a stylesheet.
-    (Without wgdash._compat.local_stylesheets it fails: a page whose session had been discarded
-    before its websocket connected gets a second session with CDN URLs; see the test above.)"""
-    assert not CDN_FAILURES, CDN_FAILURES[:3]
-
-
-@pytest.mark.parametrize("width", [412, 1280, 1920])
-def test_every_plot_whole_at_window_width(browser, app_url, width):
-    """Screenshots at 412, 1280 and 1920 px (test-artifacts/app-width-*.png); no plot canvas
-    reaches past the window's right edge (the page does not scroll sideways)."""
-    ctx = browser.new_context(viewport={"width": width, "height": 1000})
-    page = ctx.new_page()
-    try:
-        open_app(page, app_url)
-        page.wait_for_function(JS_CL_READY, timeout=90_000)
-        page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)
-        for tab in ("Equation of state", "Live simulation"):
-            _tab(page, tab)
-            if tab == "Live simulation":
-                page.wait_for_selector(".wg-frame", timeout=30_000)
-            settle(page)
-            boxes = wait_stable(page, lambda: page.evaluate(pagejs.PLOT_BOXES))   # laid out
-            assert boxes, tab
-            cut = [b for b in boxes if b[1] > width + 1 or b[0] < -1]
-            page.set_viewport_size({"width": width, "height": 3000})
-            settle(page)
-            name = "eos" if tab.startswith("Eq") else "live"
-            page.screenshot(path=str(ARTIFACTS / f"app-width-{width}-{name}.png"), full_page=True)
-            page.set_viewport_size({"width": width, "height": 1000})
-            assert not cut, (tab, cut)
-            assert page.evaluate("() => document.documentElement.scrollWidth") <= width + 1, tab
-    finally:
-        ctx.close()
-
-
 #: in one task of the page: the close-up chosen (the view selector's ``active``) and, right after,
 #: a click on the live panel's Reset (a Bokeh event, as the disc canvas's frame messages are)
 JS_CLOSEUP_WITH_AN_EVENT = pagejs.deep("""() => {
@@ -827,7 +784,7 @@ JS_CLOSEUP_WITH_AN_EVENT = pagejs.deep("""() => {
 }""")
 
 
-def test_closeup_chosen_together_with_a_bokeh_event(page, app_url, errors):
+def test_closeup_chosen_together_with_a_bokeh_event(page, app_url, errors, served_app):
     """The view selector's change and a Bokeh event (here Reset's click; in use the disc canvas's
     frame messages) arrive together: Panel then processes the waiting change inside the event's
     callback, without the document lock (app/wgdash/doclock.py).  The close-up must still get its
@@ -837,7 +794,7 @@ def test_closeup_chosen_together_with_a_bokeh_event(page, app_url, errors):
     open_app(page, app_url)
     _tab(page, "Live simulation")
     page.wait_for_function(f"() => ({JS_LIVE_N})() === 500", timeout=30_000)
-    before = SERVER["log"].read_text().count("_pending_writes should be non-None")
+    before = served_app.log.read_text().count("_pending_writes should be non-None")
     assert page.evaluate(JS_CLOSEUP_WITH_AN_EVENT)
     _tab(page, "Equation of state")
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cu_family'); if (!m) return false;"
@@ -845,18 +802,5 @@ def test_closeup_chosen_together_with_a_bokeh_event(page, app_url, errors):
                            timeout=60_000)
     page.wait_for_function("() => Bokeh.documents[0].get_model_by_name('fig_closeup').visible", timeout=30_000)
     assert model_prop(page, "fig_isotherms", "visible") is False
-    assert SERVER["log"].read_text().count("_pending_writes should be non-None") == before
+    assert served_app.log.read_text().count("_pending_writes should be non-None") == before
     assert not errors
-
-
-def test_server_log_has_no_application_errors(app_url):
-    """Runs last (the end of this file): no callback of any of this file's browser sessions raised on the server."""
-    text = SERVER["log"].read_text()
-    # (a message that reaches a session the server has already destroyed fails in Bokeh with
-    # "assert self._session is not None": that is the browser's late patch, not an app error)
-    blocks = text.split("\n20")
-    bad = [b.splitlines()[0] for b in blocks
-           if "Exception in callback" in b or "Error running application handler" in b
-           or "error handling message" in b and "WebSocketClosedError" not in b
-           and "assert self._session is not None" not in b]
-    assert not bad, "\n".join(bad[:5])

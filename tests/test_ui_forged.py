@@ -439,6 +439,28 @@ def test_forged_measure_flood_is_rate_limited(server, forged):
 
 
 def test_forged_messages_leave_the_server_up_bounded_and_logged_once(server, forged):
+    """Forged messages of four kinds, each sent twice more here (on top of whatever the other
+    tests sent to this server, in whichever order pytest-xdist ran them): the server still
+    serves, its memory is bounded, and each kind of refusal is in its log once."""
+    from tornado.httpclient import HTTPClientError
+
+    phi = forged.doc.find(title="φ (packing fraction)")
+    for _ in range(2):
+        with pytest.raises(HTTPClientError):
+            Raw(server.port, "forged-origin-session", origin="http://evil.example")
+        raw = Raw(server.port, forged.id)
+        try:
+            raw.patch(phi.id, ["value", "value_throttled"], 2)
+            raw.patch(phi.id, ["value", "value_throttled"], {"type": "number", "value": "nan"})
+        finally:
+            raw.close()
+        raw = Raw(server.port, forged.id)
+        try:
+            raw.patch("p999999999", "value", 1)
+        finally:
+            raw.close()
+    sent = [capacity._REFUSAL_LINES[0][1], "outside its bounds", "not a finite number", capacity._REFUSAL_LINES[1][1]]
+    _until(lambda: all(server.refusals(k) for k in sent), 30, "each kind logged")
     with urllib.request.urlopen(server.url, timeout=BUILD_S) as r:
         assert r.status == 200
         page = r.read().decode(errors="replace")
@@ -447,5 +469,5 @@ def test_forged_messages_leave_the_server_up_bounded_and_logged_once(server, for
     assert server.rss_kb() < forged.rss0 + RSS_GROWTH_KB, (server.rss_kb(), forged.rss0)
     lines = server.refusals()
     kinds = [ln.split(":")[1] for ln in lines]
-    assert len(kinds) == len(set(kinds)) >= 5, lines
+    assert len(kinds) == len(set(kinds)) >= len(sent), lines
     assert "Traceback" not in server.log()

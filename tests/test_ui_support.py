@@ -41,7 +41,7 @@ CDN_FAILURES = []
 
 def console_watch(page, types):
     """Console messages of ``types`` and page errors, except the failed loads of Panel's CDN
-    stylesheets (a race in Panel, see ``test_no_stylesheet_from_the_cdn``), which are recorded
+    stylesheets (a race in Panel, see ``conftest.served_app``), which are recorded
     in CDN_FAILURES instead."""
     out, cdn = [], []
     page.on("requestfailed", lambda r: cdn.append(r.url) if "cdn.holoviz.org" in r.url else None)
@@ -200,6 +200,8 @@ def write_synthetic_results(folder):
     left out.  The values are made up; tests compare what is shown with these rows.  The
     tables that only the Validation tab reads (studies 0a-3) are copied from the shipped ones."""
     folder = Path(folder)
+    if folder.is_relative_to(ARTIFACTS):     # one folder per pytest-xdist worker: no two write one file
+        folder = folder.with_name(folder.name + os.environ.get("PYTEST_XDIST_WORKER", ""))
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "s5_isotherms.csv").write_text(
         "T_target,phi,T_sim,T_sim_err,P_sim,P_sim_err,K_sim,K_sim_err,P_dry,R_sim,R_sim_err,runs,events,bridge,n_steps\n"

@@ -18,7 +18,7 @@ from wgdash import paths  # noqa: E402
 from wgdash import validation as v  # noqa: E402
 from wgdash import valfigs as vf  # noqa: E402
 
-from test_ui_support import ARTIFACTS, free_port, open_app, start_server, stop_server, write_synthetic_results  # noqa: E402
+from test_ui_support import ARTIFACTS, open_app, write_synthetic_results  # noqa: E402
 
 #: K(T) rows of a synthetic s4 table (phi 0.75 from the study's fixed parameters):
 #: (T_sim, K_sim, stationary); one square-well row must be left out
@@ -143,11 +143,11 @@ def test_tab_shows_live_figures_in_place_of_their_images(results):
 
 
 @pytest.mark.ui
-def test_validation_tab_draws_the_live_figures_in_the_browser(browser, tmp_path):
-    folder = write_synthetic_results(ARTIFACTS / "synthetic-results-valfigs")
-    proc, url = start_server(free_port(), {"WGDASH_RESULTS": str(folder)})
+def test_validation_tab_draws_the_live_figures_in_the_browser(browser, served_app):
+    url = served_app.url          # the shared server (tests/conftest.py) on the synthetic tables
+    ctx = browser.new_context(viewport={"width": 1400, "height": 1000})
     try:
-        page = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
+        page = ctx.new_page()
         errors = []
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         open_app(page, url)
@@ -171,4 +171,4 @@ def test_validation_tab_draws_the_live_figures_in_the_browser(browser, tmp_path)
         page.screenshot(path=str(ARTIFACTS / "app-validation.png"), full_page=True)
         assert not errors, errors
     finally:
-        stop_server(proc)
+        ctx.close()

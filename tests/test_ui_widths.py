@@ -11,12 +11,11 @@ from __future__ import annotations
 import pytest
 
 import pagejs
-from test_ui_support import (ARTIFACTS, free_port, open_app, settle, start_server, stop_server, wait_stable,
-                             write_synthetic_results)
+from test_ui_support import ARTIFACTS, open_app, settle, wait_stable
 
 pytestmark = pytest.mark.ui
 
-WIDTHS = [412, 768, 1280, 2560]
+WIDTHS = [412, 768, 1280, 1920, 2560]
 #: tall enough that the whole tab is on screen (the template's main area scrolls inside)
 HEIGHT = 7000
 #: a text box overlaps another, or is cut, by more than this [px] (sub-pixel rounding aside)
@@ -24,12 +23,8 @@ TOL = 1.5
 
 
 @pytest.fixture(scope="module")
-def app_url():
-    ARTIFACTS.mkdir(exist_ok=True)
-    results = write_synthetic_results(ARTIFACTS / "synthetic-results")
-    proc, url = start_server(free_port(), {"WGDASH_RESULTS": str(results)})
-    yield url
-    stop_server(proc)
+def app_url(served_app):
+    return served_app.url          # the shared server (tests/conftest.py)
 
 
 #: the page's text lines: [{text, box: [left, top, right, bottom], cut, node}], each clipped by
@@ -179,17 +174,35 @@ def _check(page, width, tag):
     assert not problems, f"{len(problems)} at {width} px{tag}:\n" + "\n".join(problems)
 
 
+def _whole(page, width, tab):
+    """No plot canvas of the shown tab reaches past the window, and the page does not scroll
+    sideways."""
+    boxes = wait_stable(page, lambda: page.evaluate(pagejs.PLOT_BOXES))     # laid out
+    assert boxes, tab
+    cut = [b for b in boxes if b[1] > width + 1 or b[0] < -1]
+    assert not cut, (tab, cut)
+    assert page.evaluate("() => document.documentElement.scrollWidth") <= width + 1, tab
+
+
 @pytest.mark.parametrize("width", WIDTHS)
 def test_no_text_overlaps_no_title_cut_no_legend_on_data(browser, app_url, width):
     """At ``width`` px (test-artifacts/app-widths-<width>.png): the text boxes of the tab (its
     header lines, widget and tab labels, legend labels and the figures' titles) do not overlap,
-    no line is cut, every title fits its figure, every legend lies off its frame."""
+    no line is cut, every title fits its figure, every legend lies off its frame; on this tab
+    and on the live simulation's (test-artifacts/app-widths-<width>-live.png) no plot reaches
+    past the window and the page does not scroll sideways."""
     ctx = browser.new_context(viewport={"width": width, "height": HEIGHT})
     page = ctx.new_page()
     try:
         open_app(page, app_url)
         page.wait_for_function(JS_HAS_DATA, arg=["cl_line", "s"], timeout=90_000)
         _check(page, width, "")
+        _whole(page, width, "Equation of state")
+        page.locator(".bk-tab", has_text="Live simulation").first.click()
+        page.wait_for_selector(".wg-frame", timeout=30_000)
+        settle(page)
+        _whole(page, width, "Live simulation")
+        page.screenshot(path=str(ARTIFACTS / f"app-widths-{width}-live.png"), full_page=True)
     finally:
         ctx.close()
 
