@@ -14,7 +14,7 @@ from playwright.sync_api import expect
 import pagejs
 
 from test_ui_support import (ARTIFACTS, cds, console_watch, model_prop, open_app, press_slider,
-                             readout, settle, text_of, wait_changed, wait_true)
+                             readout, settle, show_tab, text_of, wait_changed, wait_true)
 
 pytestmark = pytest.mark.ui
 
@@ -61,7 +61,7 @@ def read_page(browser, app_url, browser_context_args):
 
 
 def _tab(page, name):
-    page.locator(".bk-tab", has_text=name).first.click()
+    show_tab(page, name)
 
 
 #: the About tab shows its text (which the server writes when the tab is first shown)

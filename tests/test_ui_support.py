@@ -137,6 +137,29 @@ def press_slider(page, css_class, key, times=1):
         handle.press(key)
 
 
+#: the title of the dashboard's active tab, as the page's Tabs model holds it
+JS_ACTIVE_TAB = """() => { for (const m of Bokeh.documents[0].all_models) {
+  if (m.css_classes && m.css_classes.includes('wg-tabs')) return m.tabs[m.active].title; }
+  return null; }"""
+
+
+def show_tab(page, name, timeout=30.0):
+    """Click the tab ``name`` until the page's Tabs model has it active (a click that lands
+    while the page still lays out is repeated, once a second)."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    deadline = time.time() + timeout
+    while True:
+        page.locator(".bk-tab", has_text=name).first.click()
+        try:
+            page.wait_for_function(f"() => ({JS_ACTIVE_TAB})() === {name!r}", timeout=1000)
+            return
+        except PlaywrightTimeout:
+            if time.time() > deadline:
+                raise AssertionError(f"tab {name!r} not shown within {timeout} s "
+                                     f"(active: {page.evaluate(JS_ACTIVE_TAB)!r})")
+
+
 #: true once every BokehJS view of the page has finished drawing (its first render, the
 #: images and the text it waits for)
 JS_DRAWN = "() => !!window.Bokeh && Object.values(Bokeh.index).every((v) => v.has_finished())"

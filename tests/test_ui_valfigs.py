@@ -18,7 +18,7 @@ from wgdash import paths  # noqa: E402
 from wgdash import validation as v  # noqa: E402
 from wgdash import valfigs as vf  # noqa: E402
 
-from test_ui_support import ARTIFACTS, open_app, write_synthetic_results  # noqa: E402
+from test_ui_support import ARTIFACTS, open_app, show_tab, write_synthetic_results  # noqa: E402
 
 #: K(T) rows of a synthetic s4 table (phi 0.75 from the study's fixed parameters):
 #: (T_sim, K_sim, stationary); one square-well row must be left out
@@ -151,7 +151,7 @@ def test_validation_tab_draws_the_live_figures_in_the_browser(browser, served_ap
         errors = []
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         open_app(page, url)
-        page.locator(".bk-tab", has_text="Validation").first.click()
+        show_tab(page, "Validation")
         page.wait_for_function("() => ['val_iso_s5', 'val_phase'].every((n) => "
                                "!!Bokeh.documents[0].get_model_by_name(n))", timeout=90_000)
         hover = page.evaluate("""() => { const out = [];

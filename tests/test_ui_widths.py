@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 import pagejs
-from test_ui_support import ARTIFACTS, open_app, settle, wait_stable
+from test_ui_support import ARTIFACTS, open_app, settle, show_tab, wait_stable
 
 pytestmark = pytest.mark.ui
 
@@ -198,7 +198,7 @@ def test_no_text_overlaps_no_title_cut_no_legend_on_data(browser, app_url, width
         page.wait_for_function(JS_HAS_DATA, arg=["cl_line", "s"], timeout=90_000)
         _check(page, width, "")
         _whole(page, width, "Equation of state")
-        page.locator(".bk-tab", has_text="Live simulation").first.click()
+        show_tab(page, "Live simulation")
         page.wait_for_selector(".wg-frame", timeout=30_000)
         settle(page)
         _whole(page, width, "Live simulation")
