@@ -79,12 +79,18 @@ check: $(STAMP)
 	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
 	exit $$rc
 
-# Every test, with Hypothesis' "ci" profile (the full example counts); prints the 30 slowest.
+# Every test, with Hypothesis' "ci" profile (the full example counts), in three passes: the
+# tests without a browser, the browser tests (`ui`: each process runs its own `panel serve` and
+# chromium), then the NUMBA_DISABLE_JIT=1 kernel pass.  A browser test that shares the 2 cores
+# with a numba test waits for both; apart, the passes took 3:13 + 6:10 of tests on a quiet
+# 2-core machine (docs/app.md, "Tests").  Each pass prints its 30 slowest tests.
 # pytest exit code 5 (no tests collected) is a failure, never a pass.
 test: $(STAMP) chromium
-	@HYPOTHESIS_PROFILE=ci $(BIN)/python -m pytest -q $(XDIST) --durations=30; rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests"; exit 1; fi; \
-	[ $$rc -eq 0 ] || exit $$rc; \
+	@for sel in "not ui" "ui"; do \
+	  HYPOTHESIS_PROFILE=ci $(BIN)/python -m pytest -q $(XDIST) -m "$$sel" --durations=30; rc=$$?; \
+	  if [ $$rc -eq 5 ]; then echo "ERROR: pytest collected no tests for -m '$$sel'"; exit 1; fi; \
+	  [ $$rc -eq 0 ] || exit $$rc; \
+	done; \
 	HYPOTHESIS_PROFILE=ci NUMBA_DISABLE_JIT=1 $(BIN)/python -m pytest -q $(XDIST) -m kernels -p no:cacheprovider; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "ERROR: no kernel tests collected for the NUMBA_DISABLE_JIT=1 pass"; exit 1; fi; \
 	exit $$rc
