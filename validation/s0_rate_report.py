@@ -36,7 +36,7 @@ HERE = Path(__file__).resolve().parent
 TABLE = s0_age.RESULTS / "s0_rate.csv"
 FIGURE = HERE.parent / "docs" / "img" / "val-rate.png"
 #: age windows compared [time units]
-WINDOWS = ((20.0, 50.0), (50.0, 100.0), (100.0, 200.0), (200.0, 400.0), (400.0, 900.0))
+WINDOWS = ((20.0, 50.0), (50.0, 100.0), (100.0, 200.0), (200.0, 400.0), (400.0, 900.0), (900.0, 2000.0))
 OBS = ("K", "T_x", "P")
 
 
