@@ -337,9 +337,9 @@ def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
     _tab(page, "Live simulation")
     page.wait_for_selector(".wg-frame", timeout=30_000)
     settle(page)                                # the tab's layout and first paint are done
-    # a few frames first: with two browser tests beside each other on 2 cores, the canvases were
-    # once laid out again during the watched frames (width and height set, style unchanged, as
-    # when a new simulation's box has the same pixel size); the watch is of the frames after
+    # a few frames first: the watched frames are those of a running picture whose canvases are
+    # laid out (with two browser tests on 2 cores, its first frames can still set the canvases'
+    # width and height, their style unchanged)
     _play_then_pause(page, 5)
     settle(page)
 
