@@ -102,3 +102,10 @@ def served_app(browser):
     from test_ui_support import CDN_FAILURES
 
     assert not CDN_FAILURES, CDN_FAILURES[:3]
+
+
+@pytest.fixture(scope="session")
+def app_url(served_app):
+    """The URL of :func:`served_app`, which shows MD results from the synthetic constant-force
+    tables of test_ui_support."""
+    return served_app.url

@@ -23,13 +23,6 @@ CURVES = ["iso_family", "iso_selected", "iso_dry", "iso_ideal", "pd_state", "ks_
           "ks_phi0", "cl_line", "cl_scaling", "gab"]
 
 
-@pytest.fixture(scope="session")
-def app_url(served_app):
-    """The URL of the shared server (tests/conftest.py), which shows MD results from the
-    synthetic constant-force tables of test_ui_support."""
-    return served_app.url
-
-
 @pytest.fixture
 def errors(page):
     return console_watch(page, ("error",))

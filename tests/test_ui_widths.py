@@ -22,11 +22,6 @@ HEIGHT = 7000
 TOL = 1.5
 
 
-@pytest.fixture(scope="module")
-def app_url(served_app):
-    return served_app.url          # the shared server (tests/conftest.py)
-
-
 #: the page's text lines: [{text, box: [left, top, right, bottom], cut, node}], each clipped by
 #: its clipping ancestors (through shadow hosts); ``cut``: a line that a box clips, neither
 #: wholly shown nor wholly hidden (an ellipsis that ends it on purpose aside); ``node``: which text node it is a line of (the lines
