@@ -343,12 +343,16 @@ def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
 
     t0 = len(cds(page, "sim_traces")["t"])
     r0 = page.evaluate("() => window.__wg_live.received")
+    laid = "() => [window.__wg_live.layouts, window.__wg_live.box_updates]"
+    laid0 = page.evaluate(laid)
     seen = frames(30)                           # >= 3 trace windows of 8 frames
     assert len(cds(page, "sim_traces")["t"]) >= t0 + 3
     assert page.evaluate("() => window.__wg_live.received") >= r0 + 30
-    # (a legend's own stylesheet text, rewritten as it is by BokehJS on a repaint, aside)
+    # (a legend's own stylesheet text, rewritten as it is by BokehJS on a repaint, aside; the
+    # message adds how often the picture was laid out and sent a box, before and after)
     assert not {k: v for k, v in seen.items()
-                if " canvas in " in k or ("bk-Legend" in k and k != "childList  style in bk-Legend")}, seen
+                if " canvas in " in k or ("bk-Legend" in k and k != "childList  style in bk-Legend")}, \
+        (seen, laid0, page.evaluate(laid))
     page.evaluate(pagejs.MUTATION_WATCH)
     page.set_viewport_size({"width": 1300, "height": 1100})
     settle(page)

@@ -23,7 +23,8 @@ colour class; a click keeps that disc marked and its text shown until the next c
 
 ``window.__wg_live`` holds what the page drew (frames received and drawn, discs and bridges of
 the last drawing and the arrays it drew them from, the canvas and its device pixels per d, the
-time per drawing) for the tests and benchmarks.
+time per drawing, how often the picture was laid out and how many boxes it was sent) for the
+tests and benchmarks.
 """
 from __future__ import annotations
 
@@ -42,7 +43,8 @@ function nice_step(span, target) {
 
 export function render({ model, el }) {
   const st = window.__wg_live = {received: 0, drawn: 0, last_n: 0, discs: 0, bridges: 0, draw_ms: 0,
-                                 draw_ms_total: 0, ready: 0, colour_updates: 0, bond_updates: 0};
+                                 draw_ms_total: 0, ready: 0, colour_updates: 0, bond_updates: 0,
+                                 layouts: 0, box_updates: 0};
   const root = document.createElement("div");
   root.className = "wg-disc-root";
   root.style.cssText = "display:flex;flex-direction:column;width:100%;height:100%;font:12px sans-serif;color:#333";
@@ -87,6 +89,13 @@ export function render({ model, el }) {
     st.bonds = bonds; st.bond_updates += 1;
   }
 
+  function size(c, pw, ph, cw, chh) {
+    if (c.width !== pw) c.width = pw;
+    if (c.height !== ph) c.height = ph;
+    if (c.style.width !== cw + "px") c.style.width = cw + "px";
+    if (c.style.height !== chh + "px") c.style.height = chh + "px";
+  }
+
   let laid = "";
   function layout() {
     const w = Math.max(area.clientWidth, 50), h = Math.max(area.clientHeight, 50);
@@ -97,10 +106,11 @@ export function render({ model, el }) {
     const pw = Math.max(w - AXIS.left - AXIS.right, 10), ph = Math.max(h - AXIS.top - AXIS.bottom, 10);
     scale = Math.min(pw / box[0], ph / box[1]);                // CSS px per d, the same on both axes
     W = Math.max(1, Math.round(box[0] * scale)); H = Math.max(1, Math.round(box[1] * scale));
-    back.width = Math.round(w * dpr); back.height = Math.round(h * dpr);
-    back.style.width = w + "px"; back.style.height = h + "px";
-    front.width = Math.round(W * dpr); front.height = Math.round(H * dpr);
-    front.style.width = W + "px"; front.style.height = H + "px";
+    st.layouts += 1;
+    // a canvas is resized (which clears it and makes the page recalculate styles) only when its
+    // pixel size changes: a new box that rounds to the same size keeps both canvases as they are
+    size(back, Math.round(w * dpr), Math.round(h * dpr), w, h);
+    size(front, Math.round(W * dpr), Math.round(H * dpr), W, H);
     front.style.left = AXIS.left + "px"; front.style.top = AXIS.top + "px";
     draw_axes(w, h);
     request();
@@ -274,7 +284,7 @@ export function render({ model, el }) {
     if (d != null) read_diameters(d);
     if (c != null || p != null) read_colours(c, p);
     if (bo != null || d != null) read_bonds(bo);
-    if (b != null) { box = Array.from(b); layout(); }
+    if (b != null) { box = Array.from(b); st.box_updates += 1; layout(); }
     pos = buf(get("pos"), Float32Array);
     pending = get("n");
     st.received += 1;
