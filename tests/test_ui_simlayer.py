@@ -200,6 +200,9 @@ def test_the_header_verdicts_quote_the_shipped_tables(tmp_path):
     assert mr.verdict_figures(tmp_path)["binodal_T_x"] == 0.2
     assert ("holds two phases up to T_x = 0.340 (slabs not yet shown stationary, age 600; stationary two-phase "
             "slabs up to T_x = 0.200)") in reading.simulation_verdict("literal", tmp_path)
+    # the per-dof line quotes the same slab with the same verdict (a young slab is no steady coexistence)
+    assert (f"{2 * 0.34 / wg.critical_point(0.07, 'per-dof').T_c:.1f} × this reading's T_c (slabs not yet shown "
+            "stationary, age 600;") in reading.simulation_verdict("per-dof", tmp_path)
     (tmp_path / "critical_point_md.json").write_text(
         '{"bridge": "constant-force", "highest_separated_T_x": 0.34, '
         '"highest_separated_any": {"T_x": 0.34, "age": 900.0, "stationary": true}}')

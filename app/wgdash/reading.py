@@ -45,7 +45,7 @@ def simulation_verdict(convention, folder=None):
         # the highest separating T_x, as this reading's T, against its T_c
         cp = th.safe_critical_point(STUDY_S_CRIT, "per-dof", False)
         times = wg.reading("per-dof").theory_temperature(tx) / float(cp.T_c) if cp.found else None
-        tc = "" if times is None else f"; the MD's coexistence reaches {times:.1f} × this reading's T_c"
+        tc = "" if times is None else f"; the MD's slabs hold two phases up to {times:.1f} × this reading's T_c ({steady})"
     return f"simulation (constant-force bridges): excluded: {ratio}{tc} (docs/validation.md)."
 
 
