@@ -82,8 +82,8 @@ check: $(STAMP)
 # Every test, with Hypothesis' "ci" profile (the full example counts), in three passes: the
 # tests without a browser, the browser tests (`ui`: each process runs its own `panel serve` and
 # chromium), then the NUMBA_DISABLE_JIT=1 kernel pass.  A browser test that shares the 2 cores
-# with a numba test waits for both; apart, the passes took 2:38-3:14 + 6:08-8:38 of tests
-# on a quiet 2-core machine (docs/app.md, "Tests").  Each pass prints its 30 slowest tests.
+# with a numba test waits for both, so they run apart (times: docs/app.md, "Tests").  Each pass
+# prints its 30 slowest tests.
 # pytest exit code 5 (no tests collected) is a failure, never a pass.
 test: $(STAMP) chromium
 	@for sel in "not ui" "ui"; do \
