@@ -61,12 +61,14 @@ BLOCKS = 4
 #: start at N = 2048; hotter still (targets 0.55, 0.7 and 1.0) a slab each at N = 2048, to look for the
 #: temperature at which a slab dissolves and so bound the top from above; a loose slab at the
 #: binodal point's target 0.3 and at the top's 0.45
-#: (N = 2048), to reach the dense branch from below
+#: (N = 2048), to reach the dense branch from below; a homogeneous start at the two lowest
+#: targets (N = 2048), to see whether the fluid condenses where the slabs hold the longest
 T_GRID = (0.25, 0.3, 0.34, 0.38)
 T_TOP = (0.34, 0.38)
 T_ABOVE = 0.45
 T_HOT = (0.55, 0.7, 1.0)
 T_LOOSE = (0.3, 0.45)
+T_MIXED_LOW = (0.25, 0.3)
 #: the loose start's dense slab [-] (the coexisting liquid is at 0.63-0.69 at targets 0.25-0.45)
 PHI_LOOSE = 0.58
 STATES = ([(2048, t, "slab", 0) for t in T_GRID]
@@ -75,7 +77,8 @@ STATES = ([(2048, t, "slab", 0) for t in T_GRID]
           + [(4096, t, "slab", 0) for t in T_GRID]
           + [(2048, T_ABOVE, "slab", 0), (2048, T_ABOVE, "mixed", 0)]
           + [(2048, t, "slab", 0) for t in T_HOT]
-          + [(2048, t, "loose", 0) for t in T_LOOSE])
+          + [(2048, t, "loose", 0) for t in T_LOOSE]
+          + [(2048, t, "mixed", 0) for t in T_MIXED_LOW])
 #: the pace of each size (a run is advanced when its age x pace is the smallest): N = 4096 costs
 #: twice as much per time unit, so it advances at half the pace
 PACE = {2048: 1.0, 4096: 2.0}
