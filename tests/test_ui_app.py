@@ -685,7 +685,7 @@ def test_closeup_shows_the_spinodal_points(page, app_url, errors):
                            " const d = m.data; const v = d instanceof Map ? d.get('phi') : d['phi']; return v.length > 0; }",
                            timeout=30_000)
     pts = cds(page, "cu_points")
-    x0, x1 = model_prop(page, "fig_closeup", "x_range") and page.evaluate(
+    x0, x1 = page.evaluate(
         "() => { const r = Bokeh.documents[0].get_model_by_name('fig_closeup').x_range; return [r.start, r.end]; }")
     assert all(x0 < x < x1 for x in pts["phi"])
     page.screenshot(path=str(ARTIFACTS / "app-closeup.png"), full_page=True)

@@ -116,8 +116,12 @@ def cds(page, name):
 
 
 def model_prop(page, name, prop):
-    return page.evaluate("([n, p]) => { const m = Bokeh.documents[0].get_model_by_name(n); return m ? m[p] : null; }",
-                         [name, prop])
+    """The property ``prop`` of the page's model ``name`` (None without that model).  A property
+    that holds a model comes back as its name, e.g. "Range1d(p1042)": handing Playwright the model
+    itself makes it serialize the model's whole document (tens of seconds)."""
+    return page.evaluate("([n, p]) => { const m = Bokeh.documents[0].get_model_by_name(n); if (!m) return null;"
+                         " const v = m[p]; return (v !== null && typeof v === 'object' && !Array.isArray(v))"
+                         " ? String(v) : v; }", [name, prop])
 
 
 def readout(page):
