@@ -343,13 +343,15 @@ def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
 
     t0 = len(cds(page, "sim_traces")["t"])
     r0 = page.evaluate("() => window.__wg_live.received")
-    laid = "() => [window.__wg_live.layouts, window.__wg_live.box_updates]"
+    laid = "() => [window.__wg_live.layouts, window.__wg_live.box_updates, window.__wg_live.layout_log]"
     laid0 = page.evaluate(laid)
     seen = frames(30)                           # >= 3 trace windows of 8 frames
     assert len(cds(page, "sim_traces")["t"]) >= t0 + 3
     assert page.evaluate("() => window.__wg_live.received") >= r0 + 30
     # (a legend's own stylesheet text, rewritten as it is by BokehJS on a repaint, aside; the
-    # message adds how often the picture was laid out and sent a box, before and after)
+    # message adds how often the picture was laid out and sent a box, before and after, and the
+    # last layouts' causes: box, after_layout, resize, area resized or shown, each with the frames
+    # received by then and its size key "w h dpr box_x box_y")
     assert not {k: v for k, v in seen.items()
                 if " canvas in " in k or ("bk-Legend" in k and k != "childList  style in bk-Legend")}, \
         (seen, laid0, page.evaluate(laid))
@@ -358,8 +360,10 @@ def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
     settle(page)
     page.wait_for_timeout(500)
     seen = page.evaluate("() => window.__wgmut")
+    cause, _, key = page.evaluate("() => window.__wg_live.layout_log.at(-1)")
     page.set_viewport_size({"width": 1500, "height": 1100})
     assert any(" canvas in " in k for k in seen), seen
+    assert cause in ("after_layout", "resize", "area resized") and key.split()[3:] != ["1", "1"], (cause, key)
     assert not errors, errors
 
 

@@ -44,7 +44,7 @@ function nice_step(span, target) {
 export function render({ model, el }) {
   const st = window.__wg_live = {received: 0, drawn: 0, last_n: 0, discs: 0, bridges: 0, draw_ms: 0,
                                  draw_ms_total: 0, ready: 0, colour_updates: 0, bond_updates: 0,
-                                 layouts: 0, box_updates: 0};
+                                 layouts: 0, box_updates: 0, layout_log: []};
   const root = document.createElement("div");
   root.className = "wg-disc-root";
   root.style.cssText = "display:flex;flex-direction:column;width:100%;height:100%;font:12px sans-serif;color:#333";
@@ -97,12 +97,15 @@ export function render({ model, el }) {
   }
 
   let laid = "";
-  function layout() {
+  function layout(cause) {
     const w = Math.max(area.clientWidth, 50), h = Math.max(area.clientHeight, 50);
     dpr = window.devicePixelRatio || 1;
     const key = [w, h, dpr, box[0], box[1]].join(" ");
     if (key === laid) return;          // the same size and box: the canvases stay as they are
     laid = key;
+    // what laid the picture out, and at which size (the last 20: the live-frame test prints them)
+    st.layout_log.push([cause, st.received, key]);
+    if (st.layout_log.length > 20) st.layout_log.shift();
     const pw = Math.max(w - AXIS.left - AXIS.right, 10), ph = Math.max(h - AXIS.top - AXIS.bottom, 10);
     scale = Math.min(pw / box[0], ph / box[1]);                // CSS px per d, the same on both axes
     W = Math.max(1, Math.round(box[0] * scale)); H = Math.max(1, Math.round(box[1] * scale));
@@ -284,7 +287,7 @@ export function render({ model, el }) {
     if (d != null) read_diameters(d);
     if (c != null || p != null) read_colours(c, p);
     if (bo != null || d != null) read_bonds(bo);
-    if (b != null) { box = Array.from(b); st.box_updates += 1; layout(); }
+    if (b != null) { box = Array.from(b); st.box_updates += 1; layout("box"); }
     pos = buf(get("pos"), Float32Array);
     pending = get("n");
     st.received += 1;
@@ -293,10 +296,10 @@ export function render({ model, el }) {
   });
   model.on("caption", () => { title.textContent = model.caption; });
   // shown again (a tab switch): draw what a hidden tab skipped
-  new IntersectionObserver((es) => { if (stale && es.some((e) => e.isIntersecting)) { layout(); request(); } }).observe(front);
-  model.on("after_layout", layout);
-  model.on("resize", layout);
-  new ResizeObserver(() => layout()).observe(area);
+  new IntersectionObserver((es) => { if (stale && es.some((e) => e.isIntersecting)) { layout("shown"); request(); } }).observe(front);
+  model.on("after_layout", () => layout("after_layout"));
+  model.on("resize", () => layout("resize"));
+  new ResizeObserver(() => layout("area resized")).observe(area);
   title.textContent = model.caption;
   st.ready += 1;
   model.send_msg({ready: true});
