@@ -9,6 +9,7 @@ is flat to the noise of 256 discs in 1-d bins, no bin above phi 0.8).
 from __future__ import annotations
 
 import csv
+import math
 
 import numpy as np
 import pytest
@@ -41,9 +42,25 @@ def test_resumed_slab_campaign_gives_the_rows_of_one_straight_run(tiny):
     want = [{k: str(v) for k, v in w.items() if k != "wall_s"} for w in straight]
     assert [g["t_end"] for g in got] == ["1.0", "2.0"]
     assert got == want
-    t = s6_slabs_report.table(s6_slabs.CHUNKS_CSV)
+    t = s6_slabs_report.table(s6_slabs.CHUNKS_CSV, s6_slabs.CHECKPOINTS)
     assert sorted(t["run"]) == sorted(x["run"] for x in s6_slabs.runs())
     assert (t["age"] == 2.0).all() and (t["chunks"] == 1).all()     # the second half of age 2
+    # the end state's bridge clusters, from the checkpoints at age 2 (recounted here from the
+    # saved bridge partners with scipy's connected components, independently of wetgran's)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from wetgran.md import Simulation
+    for _, row in t.iterrows():
+        sim = Simulation.load(s6_slabs.CHECKPOINTS / f"{row['run']}.npz")
+        bp = sim._st.bpart
+        i, j = np.nonzero(bp >= 0)
+        g = coo_matrix((np.ones(i.size), (i, bp[i, j])), shape=(sim.n, sim.n))
+        k, lab = connected_components(g, directed=False)
+        assert row["clusters_final"] == k
+        assert row["largest_cluster_final"] == pytest.approx(np.bincount(lab).max() / sim.n)
+    # a checkpoint at another age (or none) gives no census
+    assert math.isnan(s6_slabs_report.final_clusters(r["run"], 1.0, s6_slabs.CHECKPOINTS)["clusters_final"])
+    assert math.isnan(s6_slabs_report.final_clusters("no_such_run", 2.0, s6_slabs.CHECKPOINTS)["clusters_final"])
 
 
 def test_the_two_starts(tiny):

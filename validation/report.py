@@ -196,6 +196,8 @@ def sections(root=None) -> dict:
             ("T_x (gas, or box)", lambda r: _pm(r.T_x, r.T_x_err, 3)), ("T_x dense", lambda r: _pm(r.T_dense, r.T_dense_err, 3)),
             ("phi gas", lambda r: _pm(r.phi_gas, r.phi_gas_err, 3)), ("phi dense", lambda r: _pm(r.phi_dense, r.phi_dense_err, 3)),
             ("D dense", lambda r: f"{r.dense_diffusion:.1e}" if np.isfinite(r.dense_diffusion) else "–"),
+            ("largest bridge cluster at the end", lambda r: f"{r.largest_cluster_final:.2f}"
+             if np.isfinite(r.get("largest_cluster_final", np.nan)) else "–"),
             ("binodal point", lambda r: "yes" if str(r.binodal_point) == "True" else "no"),
             ("binodal point at ages", lambda r: str(r.binodal_at).replace(";", ", ")
              if "binodal_at" in r and isinstance(r.binodal_at, str) and r.binodal_at else "none")])

@@ -16,6 +16,10 @@ and the box's of a one-phase run (``T_x_kind`` says which), ``T_sum`` the same p
 ``T_dense_sum`` the dense phase's (the chunks record the box's T_x only, so a one-phase row has
 no ``T_sum``).  ``dense_phase`` is
 :func:`wetgran.md.coexist.classify_dense` of the window's |psi_6| and lateral diffusion.
+``largest_cluster_final`` and ``clusters_final`` describe the bridge graph of the run's checkpoint
+(:class:`wetgran.md.analysis.Clusters`), i.e. of its state at its final age (empty when the
+checkpoint is missing or has another age): a slab is one bridge cluster holding most of the discs,
+a box of many clusters, each far smaller than the box, shows no slab even where it is dense in places.
 
     python -m validation.s6_slabs_report          # writes results/coexistence.csv
 """
@@ -30,7 +34,7 @@ import pandas as pd
 from wetgran.md.coexist import classify_dense
 from wetgran.md.slab_history import SlabHistory
 
-from .s6_slabs import ASPECT, CHUNKS_CSV, RESULTS, read_chunks
+from .s6_slabs import ASPECT, CHECKPOINTS, CHUNKS_CSV, RESULTS, read_chunks
 
 TABLE = RESULTS / "coexistence.csv"
 KEYS = ("run", "n", "aspect", "phi_mean", "T_target", "start", "seed", "thermostat_rate", "bridge", "n_steps",
@@ -40,7 +44,7 @@ COLUMNS = ("age", "window_start", "chunks", "separated", "contrast", "contrast_e
            "T_x", "T_x_err", "T_sum", "T_x_kind", "T_gas", "T_gas_err", "T_gas_sum", "T_box", "T_box_err",
            "T_dense", "T_dense_err", "T_dense_sum", "dense_phase", "P_xx", "P_xx_err",
            "psi6_dense", "dense_diffusion", "K", "phi_gas_drift_sigma", "phi_dense_drift_sigma",
-           "P_xx_drift_sigma", "T_gas_drift_sigma")
+           "P_xx_drift_sigma", "T_gas_drift_sigma", "largest_cluster_final", "clusters_final")
 
 
 def box_length(n: int, phi_mean: float, aspect: float = ASPECT, delta: float = 0.06) -> float:
@@ -60,6 +64,23 @@ def _verdict(rr: list) -> tuple[dict, bool]:
     return res, bool(res["separated"] is True and res["room"] and res["stationary"] is True)
 
 
+def final_clusters(run: str, age: float, checkpoints: Path | None = None) -> dict:
+    """``largest_cluster_final`` (discs in the largest bridge cluster over N [-]) and
+    ``clusters_final`` (number of clusters, single discs included [-]) of run ``run``'s checkpoint,
+    when it is at age ``age`` [time units]; NaN otherwise."""
+    from wetgran.md import Simulation
+    from wetgran.md.analysis import Clusters
+    ck = Path(checkpoints if checkpoints is not None else CHECKPOINTS) / f"{run}.npz"
+    nan = {"largest_cluster_final": math.nan, "clusters_final": math.nan}
+    if not ck.exists():
+        return nan
+    sim = Simulation.load(ck)
+    if abs(sim.time - age) > 1e-6 * max(1.0, age):
+        return nan
+    c = Clusters().compute(sim)
+    return {"largest_cluster_final": c.largest_fraction, "clusters_final": c.num_clusters}
+
+
 def binodal_ages(rr: list, first_chunks: int = 3) -> list[float]:
     """The chunk ages [time units] at which run ``rr`` (its chunk rows in order), cut there, is a
     binodal point; ages before its ``first_chunks``-th chunk are not judged."""
@@ -67,7 +88,9 @@ def binodal_ages(rr: list, first_chunks: int = 3) -> list[float]:
     return [float(rr[k - 1]["t_end"]) for k in range(first_chunks, len(rr) + 1) if _verdict(rr[:k])[1]]
 
 
-def table(path: Path | None = None) -> pd.DataFrame:
+def table(path: Path | None = None, checkpoints: Path | None = None) -> pd.DataFrame:
+    """One row per run of the chunk table ``path`` (the study's by default), with the end-state
+    bridge clusters of the checkpoints in ``checkpoints`` (the study's by default)."""
     rows = read_chunks(path if path is not None else CHUNKS_CSV)
     out = []
     by_run: dict = {}
@@ -82,7 +105,8 @@ def table(path: Path | None = None) -> pd.DataFrame:
         # (the chunks record the box's T_x only: a one-phase row has no T_sum)
         res.update(T_x=res[f"T_{kind}"], T_x_err=res[f"T_{kind}_err"], T_sum=res.get(f"T_{kind}_sum", math.nan),
                    T_x_kind=kind,
-                   dense_phase=classify_dense(res["psi6_dense"], res["dense_diffusion"], sep))
+                   dense_phase=classify_dense(res["psi6_dense"], res["dense_diffusion"], sep),
+                   **final_clusters(run, float(res["age"]), checkpoints))
         row.update({k: res.get(k) for k in COLUMNS})
         row["binodal_point"] = point
         row["binodal_at"] = ";".join(f"{a:g}" for a in binodal_ages(rr))
