@@ -46,6 +46,17 @@ def test_no_contrast_is_one_phase_and_room_is_reported_apart():
     assert narrow.separated and not narrow.room          # a separated slab without room stays separated
 
 
+def test_a_fluctuating_homogeneous_box_is_not_two_phases():
+    """A contrast many errors above zero but of the size the homogeneous starts of study 6b show
+    (0.073 +- 0.005 at target 0.25, their largest; wetgran.tolerances.SLAB_CONTRAST_MIN) is one
+    phase; twice that, with the same noise, is two."""
+    from wetgran.tolerances import SLAB_CONTRAST_MIN
+    fluct = SlabHistory().compute(_rows(pg=0.306, pd=0.379, noise=0.005), box_length=166.0).result
+    assert fluct["contrast"] > 20 * fluct["contrast_err"] and fluct["separated"] is False
+    slab = SlabHistory().compute(_rows(pg=0.306, pd=0.306 + 2 * 0.073 + 0.01, noise=0.005), box_length=166.0)
+    assert slab.result["contrast"] > SLAB_CONTRAST_MIN and slab.separated
+
+
 def test_a_drifting_dense_phase_is_not_stationary():
     h = SlabHistory().compute(_rows(ramp=0.1), box_length=166.0)
     assert h.separated and h.stationary is False

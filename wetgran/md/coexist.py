@@ -7,7 +7,8 @@ thermostat; :func:`measure` then samples, in the frame of the slab's centre of m
 * the packing-fraction profile phi(x) (blocks -> standard errors); a two-interface tanh fit
   phi(x) = pg + (pd - pg)/2 [tanh((x - c + h)/xi) - tanh((x - c - h)/xi)] of each block gives
   the plateaus phi_gas = pg and phi_dense = pd (mean and standard error over blocks) and the
-  interface width xi; ``separated`` when pd - pg exceeds 0.05 and 5 errors and both the slab
+  interface width xi; ``separated`` when pd - pg exceeds
+  :data:`wetgran.tolerances.SLAB_CONTRAST_MIN` (0.15) and 5 errors and both the slab
   (h) and the gas (Lx/2 - h) are wider than two interface widths;
 * the kinetic temperature of each phase (T_x = m<v_x^2>, T_sum = <m v.v>): the dense phase
   dissipates more, so the two need not be equal; the state's T is the gas's;
@@ -27,6 +28,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..stats import sem
+from ..tolerances import SLAB_CONTRAST_MIN
 from .initial import maxwell, morton_order, slab_positions
 from .state import _check_int, _check_range
 from .analysis import SlabProfile, SubboxDensity, fit_tanh_profile
@@ -323,7 +325,7 @@ def measure(sim, time: float = 200.0, equilibrate: float | None = None, blocks: 
         gas_m = r > min(h + 2 * xi, 0.5 * (h + Lx / 2))
         gas_room = Lx / 2 - h
         contrast = pd_ - pg
-        sep = bool(np.isfinite(pd_e) and contrast > max(0.05, 5 * math.hypot(pd_e, pg_e))
+        sep = bool(np.isfinite(pd_e) and contrast > max(SLAB_CONTRAST_MIN, 5 * math.hypot(pd_e, pg_e))
                    and xi < h / 2 and xi < gas_room / 2)
     kx_b, ky_b, cnt_b = np.array(kx_b), np.array(ky_b), np.array(cnt_b)
 

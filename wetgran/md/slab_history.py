@@ -27,9 +27,11 @@ import math
 import numpy as np
 
 from ..stats import honest_error, stationarity
+from ..tolerances import SLAB_CONTRAST_MIN
 
-#: smallest density contrast called two phases [-] (as in wetgran.md.coexist.measure)
-CONTRAST_MIN = 0.05
+#: smallest density contrast called two phases [-] (as in wetgran.md.coexist.measure; its
+#: calibration: wetgran.tolerances.SLAB_CONTRAST_MIN)
+CONTRAST_MIN = SLAB_CONTRAST_MIN
 #: and its size in honest errors [-]
 CONTRAST_SIGMA = 5.0
 #: 10-90 % width of a tanh interface in units of its xi [-]
