@@ -90,7 +90,7 @@ STATIONARY_MIN_BLOCKS: int = 6
 #: docs/validation.md, study 6b (N = 2048, aspect 6, mean phi 0.35, targets 0.25-0.45, ages
 #: 2000-2800), which formed no slab (their largest bridge cluster holds 0.10-0.25 of the discs,
 #: a slab's 0.72-0.94), give window contrasts of 0.02-0.07 with errors of 0.002-0.017: the fit
-#: finds the box's long-wavelength density fluctuations, and 0.05 called two of them separated.
-#: 0.15, twice the largest, calls none of them two phases; every slab that holds one spanning
+#: finds the box's long-wavelength density fluctuations, and a threshold of 0.05 calls two of them
+#: separated.  0.15, twice the largest, calls none of them two phases; every slab that holds one spanning
 #: bridge cluster has 0.50-0.64.
 SLAB_CONTRAST_MIN: float = 0.15
