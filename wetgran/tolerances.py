@@ -87,10 +87,10 @@ STATIONARY_MIN_BLOCKS: int = 6
 #: smallest density contrast phi_dense - phi_gas of a slab profile's tanh plateaus called two
 #: phases [-] (wetgran.md.coexist.measure, wetgran.md.slab_history.SlabHistory), beside 5 of its
 #: errors.  Calibrated on the null the slab study itself has: the homogeneous starts of
-#: docs/validation.md, study 6b (N = 2048, aspect 6, mean phi 0.35, targets 0.25-0.45, ages
-#: 2000-2800), which formed no slab (their largest bridge cluster holds 0.10-0.25 of the discs,
-#: a slab's 0.72-0.94), give window contrasts of 0.02-0.07 with errors of 0.002-0.017: the fit
-#: finds the box's long-wavelength density fluctuations, and a threshold of 0.05 calls two of them
-#: separated.  0.15, twice the largest, calls none of them two phases; every slab that holds one spanning
-#: bridge cluster has 0.50-0.64.
+#: docs/validation.md, study 6b (N = 2048, aspect 6, mean phi 0.35, targets 0.25-0.45, age
+#: 3300), which formed no slab (their largest bridge cluster holds 0.07-0.24 of the discs, a
+#: slab's 0.76-0.94), give window contrasts of 0.04-0.08 (the largest 0.083 +- 0.024): the fit
+#: reads the box's long-wavelength density fluctuations, and a threshold of 0.05 calls two of
+#: them separated.  0.15, about twice the largest, calls none of them two phases and lies far
+#: below every slab that holds one spanning bridge cluster (0.48-0.64).
 SLAB_CONTRAST_MIN: float = 0.15
