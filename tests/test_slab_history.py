@@ -48,8 +48,9 @@ def test_no_contrast_is_one_phase_and_room_is_reported_apart():
 
 def test_a_fluctuating_homogeneous_box_is_not_two_phases():
     """A contrast many errors above zero but of the size the homogeneous starts of study 6b show
-    (0.073 +- 0.005 at target 0.25, their largest; wetgran.tolerances.SLAB_CONTRAST_MIN) is one
-    phase; twice that, with the same noise, is two."""
+    (0.073 +- 0.005 at target 0.25, age 2700, phi 0.306 / 0.379, which a threshold of 0.05 makes a
+    binodal point; their largest at age 3300 is 0.083 +- 0.024; wetgran.tolerances.SLAB_CONTRAST_MIN)
+    is one phase; twice that, with the same noise, is two."""
     from wetgran.tolerances import SLAB_CONTRAST_MIN
     fluct = SlabHistory().compute(_rows(pg=0.306, pd=0.379, noise=0.005), box_length=166.0).result
     assert fluct["contrast"] > 20 * fluct["contrast_err"] and fluct["separated"] is False
