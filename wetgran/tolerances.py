@@ -90,7 +90,8 @@ STATIONARY_MIN_BLOCKS: int = 6
 #: docs/validation.md, study 6b (N = 2048, aspect 6, mean phi 0.35, targets 0.25-0.45, age
 #: 3300), which formed no slab (their largest bridge cluster holds 0.07-0.24 of the discs, a
 #: slab's 0.76-0.94), give window contrasts of 0.04-0.08 (the largest 0.083 +- 0.024): the fit
-#: reads the box's long-wavelength density fluctuations, and a threshold of 0.05 calls two of
-#: them separated.  0.15, about twice the largest, calls none of them two phases and lies far
-#: below every slab that holds one spanning bridge cluster (0.48-0.64).
+#: reads the box's long-wavelength density fluctuations, and a threshold of 0.05 makes two of
+#: them (targets 0.25 and 0.34) stationary binodal points.  0.15, about twice the largest, calls
+#: none of them two phases and lies far below every slab that holds one spanning bridge cluster
+#: (0.48-0.64).
 SLAB_CONTRAST_MIN: float = 0.15
