@@ -49,6 +49,7 @@ def with_views(fn: str) -> str:
 #: ``window.__wgmutobs.disconnect()``.  Returns the number of roots watched.
 MUTATION_WATCH = deep("""() => {
   const roots = wgRoots();
+  if (window.__wgmutobs) window.__wgmutobs.disconnect();   // one watch at a time on a page
   const C = window.__wgmut = {};
   const obs = window.__wgmutobs = new MutationObserver((ms) => { for (const m of ms) {
     const t = m.target.nodeType == 1 ? m.target : m.target.parentElement;

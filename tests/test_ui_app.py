@@ -41,16 +41,57 @@ def browser_context_args(browser_context_args):
 
 @pytest.fixture(scope="module")
 def read_page(browser, app_url, browser_context_args):
-    """(page, errors, warnings): one page of the app at its default URL, opened once for the
-    tests that only read it (they change no widget: tabs, downloads, the window size);
-    ``errors``: its console errors from the load on, ``warnings``: its warnings and errors."""
+    """(page, errors, warnings, requests): one page of the app at its default URL, opened once
+    for the tests that only read it (they change no widget: tabs, downloads, the window size);
+    ``errors``: its console errors from the load on, ``warnings``: its warnings and errors,
+    ``requests``: the URL of every request the page made."""
     ctx = browser.new_context(**browser_context_args)
     page = ctx.new_page()
     errors = console_watch(page, ("error",))
     warnings = console_watch(page, ("warning", "error"))
+    requests = []
+    page.on("request", lambda r: requests.append(r.url))
     open_app(page, app_url)
-    yield page, errors, warnings
+    yield page, errors, warnings, requests
     ctx.close()
+
+
+class LivePage:
+    """A page of the app at its default URL with the live panel shown, opened once for the tests
+    that only play and pause its simulation and read what it shows (each restores what else it
+    changes: the colouring, the marked disc, the window size, a replaced method);
+    ``errors()``: the page's console errors since the current test began."""
+
+    def __init__(self, page, errors):
+        self.page, self._errors, self._since = page, errors, 0
+
+    def begin(self):
+        self._since = len(self._errors)
+        show_tab(self.page, "Live simulation")
+        self.page.wait_for_selector(".wg-frame", timeout=30_000)
+        play = self.page.locator(".wg-play button").first
+        assert (play.text_content() or "").strip() == "Play", "the shared live page is left playing"
+        return self.page
+
+    def errors(self):
+        return self._errors[self._since:]
+
+
+@pytest.fixture(scope="module")
+def live_page_shared(browser, app_url, browser_context_args):
+    ctx = browser.new_context(**browser_context_args)
+    page = ctx.new_page()
+    errors = console_watch(page, ("error",))
+    open_app(page, app_url)
+    yield LivePage(page, errors)
+    ctx.close()
+
+
+@pytest.fixture
+def live(live_page_shared):
+    """The shared :class:`LivePage`, its live panel shown and paused, its errors counted from now."""
+    live_page_shared.begin()
+    return live_page_shared
 
 
 def _tab(page, name):
@@ -65,7 +106,7 @@ JS_ABOUT_SHOWN = pagejs.deep("""() => {
 
 
 def test_page_loads_and_every_plot_renders(read_page):
-    page, errors, _ = read_page
+    page, errors, _, _ = read_page
     page.wait_for_function("() => { const m = Bokeh.documents[0].get_model_by_name('cl_line');"
                            " const d = m.data; const v = d instanceof Map ? d.get('s') : d['s']; return v && v.length > 0; }",
                            timeout=90_000)
@@ -114,12 +155,10 @@ JS_ABOUT_MATH = pagejs.deep("""() => {
 }""")
 
 
-def test_about_tab_typesets_its_math_with_katex_from_the_server(page, app_url, errors):
+def test_about_tab_typesets_its_math_with_katex_from_the_server(read_page, app_url):
     """The About tab's equations are typeset by KaTeX, whose scripts and stylesheet come from
     the server's static files (no CDN, no $ left untypeset)."""
-    requests = []
-    page.on("request", lambda r: requests.append(r.url))
-    open_app(page, app_url)
+    page, errors, _, requests = read_page
     _tab(page, "About")
     page.wait_for_function(pagejs.deep("""() => {
       const e = wgAll().find((x) => x.classList && x.classList.contains('wg-about'));
@@ -242,7 +281,7 @@ def test_phi_bound_follows_s_crit(page, app_url, errors):
 
 
 def test_csv_download(read_page):
-    page, _, _ = read_page
+    page, _, _, _ = read_page
     with page.expect_download(timeout=30_000) as dl:
         page.locator(".wg-download a, .wg-download button").first.click()
     path = dl.value.path()
@@ -260,11 +299,15 @@ def _frame(page):
 def _play_then_pause(page, frames):
     """Play the live panel until ``frames`` more frames are shown, pause it, and wait until
     a frame already on its way when the pause arrived has come."""
-    play = page.locator(".wg-play button").first
     f0 = _frame(page)
-    play.click()
+    page.locator(".wg-play button").first.click()
     wait_changed(page, lambda: _frame(page) >= f0 + frames, False, timeout=60)
-    play.click()
+    _pause(page)
+
+
+def _pause(page):
+    """Pause the playing live panel and wait until a frame already on its way has come."""
+    page.locator(".wg-play button").first.click()
     wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or ""), what="paused")
     page.wait_for_timeout(500)
 
@@ -301,14 +344,12 @@ def test_simulation_plays_and_pauses(page, app_url, errors):
     assert not errors, errors
 
 
-def test_every_pause_is_answered(page, app_url, errors):
+def test_every_pause_is_answered(live):
     """Play, pause, twelve times: each pause is answered by the button's label and the status
     within 10 s.  Before wgdash._compat.dispatch_orphaned_writes, Panel's patch writer left
     the reply to 1 pause in 10-40 queued until the next click (once in each of four
     24-40-cycle runs without it; 120 of 120 answered with it)."""
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page = live.page
     play = page.locator(".wg-play button").first
     for cycle in range(12):
         f0 = _frame(page)
@@ -318,17 +359,15 @@ def test_every_pause_is_answered(page, app_url, errors):
         wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or "")
                   and (play.text_content() or "").strip() == "Play", timeout=10.0,
                   what=f"pause {cycle + 1} answered")
-    assert not errors, errors
+    assert not live.errors(), live.errors()
 
 
-def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
+def test_live_frames_change_no_element_and_no_legend(live):
     """A live frame changes the disc canvas's pixels only: no element of the picture (its
     canvases, their size or style) and no trace legend's items (legend proxies) change, each
     of which makes the browser recalculate the page's styles.  The control: a resize of the
     window does change the canvases."""
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page = live.page
     settle(page)                                # the tab's layout and first paint are done
     # a few frames first: the watched frames are those of a running picture whose canvases are
     # laid out (with two browser tests on 2 cores, its first frames can still set the canvases'
@@ -362,17 +401,16 @@ def test_live_frames_change_no_element_and_no_legend(page, app_url, errors):
     seen = page.evaluate("() => window.__wgmut")
     cause, _, key = page.evaluate("() => window.__wg_live.layout_log.at(-1)")
     page.set_viewport_size({"width": 1500, "height": 1100})
+    page.evaluate("() => window.__wgmutobs.disconnect()")
     assert any(" canvas in " in k for k in seen), seen
     assert cause in ("after_layout", "resize", "area resized") and key.split()[3:] != ["1", "1"], (cause, key)
-    assert not errors, errors
+    assert not live.errors(), live.errors()
 
 
-def test_live_hover_and_click_identify_a_disc(page, app_url, errors):
+def test_live_hover_and_click_identify_a_disc(live):
     """Hovering a disc of the live picture shows its number and bond count; a click keeps it
     marked (its text stays when the mouse leaves) until the next click on it."""
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page = live.page
     _play_then_pause(page, 10)
     box = page.evaluate(pagejs.SIM_CANVAS_BOX)
     k = page.evaluate("() => window.__wg_live.px_per_d / (window.devicePixelRatio || 1)")
@@ -392,24 +430,26 @@ def test_live_hover_and_click_identify_a_disc(page, app_url, errors):
     page.mouse.click(at[0], at[1])
     page.mouse.move(0, 0)
     wait_true(page, lambda: not tip.is_visible(), what="tooltip gone")
-    assert not errors, errors
+    assert not live.errors(), live.errors()
 
 
-def test_live_canvas_shows_the_discs_bridges_and_colours(page, app_url, errors):
+def test_live_canvas_shows_the_discs_bridges_and_colours(live):
     """The disc canvas's pixels: (almost) every disc filled with its colour at its position,
     in both colourings, and the bridges drawn between bonded discs (checked in the bond
     colours, none of which is red); the controls (the next palette colour, neighbouring discs
     without a bridge) stay far below.  While the simulation plays, the bridges and the
     colours are sent again as they change, and the bond colours match the bridges the
     picture holds."""
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page = live.page
     wait_true(page, lambda: page.evaluate(JS_LIVE_N) == 500, what="500 discs in the picture")
-    u0 = page.evaluate("() => [window.__wg_live.bond_updates, window.__wg_live.colour_updates]")
-    _play_then_pause(page, 20)
-    u1 = page.evaluate("() => [window.__wg_live.bond_updates, window.__wg_live.colour_updates]")
-    assert u1[0] > u0[0] and u1[1] > u0[1], (u0, u1)       # bridges and clusters change as it runs
+    updates = "() => [window.__wg_live.bond_updates, window.__wg_live.colour_updates]"
+    u0 = page.evaluate(updates)
+    # bridges and clusters change as it runs, and are sent again (an aged state's clusters can
+    # keep their members for a few time units: play until both have come, at most 60 s)
+    page.locator(".wg-play button").first.click()
+    wait_true(page, lambda: (lambda u: u[0] > u0[0] and u[1] > u0[1])(page.evaluate(updates)), timeout=60,
+              what=f"bridges and colours sent again while playing (before: {u0})")
+    _pause(page)
     page.mouse.move(0, 0)
     settle(page)
     got = page.evaluate(pagejs.LIVE_PIXELS)
@@ -429,7 +469,9 @@ def test_live_canvas_shows_the_discs_bridges_and_colours(page, app_url, errors):
     assert consistent
     png = page.screenshot(clip=page.evaluate(pagejs.SIM_CANVAS_BOX))
     (ARTIFACTS / "app-live-discs-bonds.png").write_bytes(png)
-    assert not errors, errors
+    page.locator(".wg-colour button", has_text="cluster").first.click()      # the shared page's colouring
+    wait_true(page, lambda: page.evaluate("() => window.__wg_live.palette.length") != 8, what="cluster colours")
+    assert not live.errors(), live.errors()
 
 
 #: BokehJS classes whose methods a page-side shim would replace: every own method and
@@ -454,28 +496,27 @@ JS_PROTOTYPES_UNTOUCHED = r"""() => {
 }"""
 
 
-def test_no_bokehjs_prototype_is_replaced_in_the_page(page, app_url, errors):
+def test_no_bokehjs_prototype_is_replaced_in_the_page(live):
     """The page runs BokehJS as shipped: no method of the classes a paint shim would replace
     holds the dashboard's code, and no shim ran.  The control: a method replaced in the page
     is found."""
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page = live.page
     _play_then_pause(page, 5)
     assert page.evaluate(JS_PROTOTYPES_UNTOUCHED) == {"replaced": [], "shim": None}
     page.evaluate("""() => { const B = Bokeh.require("core/util/bitset").BitSet, f = B.prototype.select;
-      B.prototype.select = function (a) { window.__wg_x = 1; return f.call(this, a); }; }""")
-    assert page.evaluate(JS_PROTOTYPES_UNTOUCHED)["replaced"] == ["BitSet.select"]
-    assert not errors, errors
+      B.prototype.select = function (a) { window.__wg_x = 1; return f.call(this, a); }; window.__wg_select = f; }""")
+    try:
+        assert page.evaluate(JS_PROTOTYPES_UNTOUCHED)["replaced"] == ["BitSet.select"]
+    finally:   # the shared page runs BokehJS as shipped again
+        page.evaluate("() => { Bokeh.require('core/util/bitset').BitSet.prototype.select = window.__wg_select; }")
+    assert not live.errors(), live.errors()
 
 
-def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, errors, tmp_path):
+def test_live_trajectory_download_is_a_gsd_of_the_shown_run(live, tmp_path):
     """"download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
     (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""
     gsd_hoomd = pytest.importorskip("gsd.hoomd")
-    open_app(page, app_url)
-    _tab(page, "Live simulation")
-    page.wait_for_selector(".wg-frame", timeout=30_000)
+    page = live.page
     page.locator(".wg-play button").first.click()
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 12, False, timeout=30)
     page.locator(".wg-play button").first.click()
@@ -491,7 +532,7 @@ def test_live_trajectory_download_is_a_gsd_of_the_shown_run(page, app_url, error
         last = f[-1]
         assert last.particles.N == 500
         assert last.bonds.N > 0 and last.bonds.group.max() < 500
-    assert not errors, errors
+    assert not live.errors(), live.errors()
 
 
 def test_two_sessions_are_independent(browser, app_url):
@@ -604,7 +645,7 @@ def test_no_console_warnings_on_load(read_page):
     """No console warning or error from the load on, with every view drawn, in the first
     view and the live simulation's tab (and whatever the other tests of the shared page did
     before: they only read)."""
-    page, _, warnings = read_page
+    page, _, warnings, _ = read_page
     _tab(page, "Equation of state")
     page.wait_for_function(JS_CL_READY, timeout=90_000)
     page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)

@@ -62,13 +62,17 @@ BLOCKS = 4
 #: temperature at which a slab dissolves and so bound the top from above; a loose slab at the
 #: binodal point's target 0.3 and at the top's 0.45
 #: (N = 2048), to reach the dense branch from below; a homogeneous start at the two lowest
-#: targets (N = 2048), to see whether the fluid condenses where the slabs hold the longest
+#: targets (N = 2048), to see whether the fluid condenses where the slabs hold the longest; the
+#: hottest slab at N = 4096 as well, so that the upper end of the top is bounded at the largest size;
+#: homogeneous starts colder than every slab (targets 0.12 and 0.18, box T_x about 0.115 and 0.15:
+#: T_sum below and just above the paper's T_c = 0.273), to see whether the fluid condenses there
 T_GRID = (0.25, 0.3, 0.34, 0.38)
 T_TOP = (0.34, 0.38)
 T_ABOVE = 0.45
 T_HOT = (0.55, 0.7, 1.0)
 T_LOOSE = (0.3, 0.45)
 T_MIXED_LOW = (0.25, 0.3)
+T_MIXED_COLD = (0.12, 0.18)
 #: the loose start's dense slab [-] (the coexisting liquid is at 0.63-0.69 at targets 0.25-0.45)
 PHI_LOOSE = 0.58
 STATES = ([(2048, t, "slab", 0) for t in T_GRID]
@@ -78,7 +82,9 @@ STATES = ([(2048, t, "slab", 0) for t in T_GRID]
           + [(2048, T_ABOVE, "slab", 0), (2048, T_ABOVE, "mixed", 0)]
           + [(2048, t, "slab", 0) for t in T_HOT]
           + [(2048, t, "loose", 0) for t in T_LOOSE]
-          + [(2048, t, "mixed", 0) for t in T_MIXED_LOW])
+          + [(2048, t, "mixed", 0) for t in T_MIXED_LOW]
+          + [(4096, T_HOT[-1], "slab", 0)]
+          + [(2048, t, "mixed", 0) for t in T_MIXED_COLD])
 #: the pace of each size (a run is advanced when its age x pace is the smallest): N = 4096 costs
 #: twice as much per time unit, so it advances at half the pace
 PACE = {2048: 1.0, 4096: 2.0}
