@@ -109,3 +109,23 @@ def app_url(served_app):
     """The URL of :func:`served_app`, which shows MD results from the synthetic constant-force
     tables of test_ui_support."""
     return served_app.url
+
+
+@pytest.fixture(scope="session")
+def read_page(browser, app_url):
+    """(page, errors, warnings, requests): one page of the app at its default URL (1500 x 1100
+    px), opened once per test process for the tests that only read it (they change no widget:
+    tabs, downloads, the window size; test_ui_app, test_ui_valfigs); ``errors``: its console
+    errors from the load on, ``warnings``: its warnings and errors, ``requests``: the URL of
+    every request the page made."""
+    from test_ui_support import console_watch, open_app
+
+    ctx = browser.new_context(viewport={"width": 1500, "height": 1100})
+    page = ctx.new_page()
+    errors = console_watch(page, ("error",))
+    warnings = console_watch(page, ("warning", "error"))
+    requests = []
+    page.on("request", lambda r: requests.append(r.url))
+    open_app(page, app_url)
+    yield page, errors, warnings, requests
+    ctx.close()

@@ -39,23 +39,6 @@ def browser_context_args(browser_context_args):
     return {**browser_context_args, "viewport": {"width": 1500, "height": 1100}}
 
 
-@pytest.fixture(scope="module")
-def read_page(browser, app_url, browser_context_args):
-    """(page, errors, warnings, requests): one page of the app at its default URL, opened once
-    for the tests that only read it (they change no widget: tabs, downloads, the window size);
-    ``errors``: its console errors from the load on, ``warnings``: its warnings and errors,
-    ``requests``: the URL of every request the page made."""
-    ctx = browser.new_context(**browser_context_args)
-    page = ctx.new_page()
-    errors = console_watch(page, ("error",))
-    warnings = console_watch(page, ("warning", "error"))
-    requests = []
-    page.on("request", lambda r: requests.append(r.url))
-    open_app(page, app_url)
-    yield page, errors, warnings, requests
-    ctx.close()
-
-
 class LivePage:
     """A page of the app at its default URL with the live panel shown, opened once for the tests
     that only play and pause its simulation and read what it shows (each restores what else it

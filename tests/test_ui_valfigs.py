@@ -18,7 +18,7 @@ from wgdash import paths  # noqa: E402
 from wgdash import validation as v  # noqa: E402
 from wgdash import valfigs as vf  # noqa: E402
 
-from test_ui_support import ARTIFACTS, open_app, show_tab, write_synthetic_results  # noqa: E402
+from test_ui_support import ARTIFACTS, show_tab, write_synthetic_results  # noqa: E402
 
 #: K(T) rows of a synthetic s4 table (phi 0.75 from the study's fixed parameters):
 #: (T_sim, K_sim, stationary); one square-well row must be left out
@@ -143,32 +143,27 @@ def test_tab_shows_live_figures_in_place_of_their_images(results):
 
 
 @pytest.mark.ui
-def test_validation_tab_draws_the_live_figures_in_the_browser(browser, served_app):
-    url = served_app.url          # the shared server (tests/conftest.py) on the synthetic tables
-    ctx = browser.new_context(viewport={"width": 1400, "height": 1000})
-    try:
-        page = ctx.new_page()
-        errors = []
-        page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-        open_app(page, url)
-        show_tab(page, "Validation")
-        page.wait_for_function("() => ['val_iso_s5', 'val_phase'].every((n) => "
-                               "!!Bokeh.documents[0].get_model_by_name(n))", timeout=90_000)
-        hover = page.evaluate("""() => { const out = [];
-          for (const m of Bokeh.documents[0].all_models) {
-            if (m.type === 'HoverTool' || (m.constructor && m.constructor.__name__ === 'HoverTool')) {
-              const t = m.tooltips; if (Array.isArray(t)) out.push(...t.map((x) => x[0])); } }
-          return out; }""")
-        assert {"N", "thermostat rate", "seeds", "run length (age)", "stationary"} <= set(hover)
-        rows = page.evaluate("""() => { let n = 0;
-          for (const name of ['val_iso_s5', 'val_phase']) {
-            for (const r of Bokeh.documents[0].get_model_by_name(name).renderers) {
-              const d = r.data_source ? r.data_source.data : null; if (!d) continue;
-              const v = d instanceof Map ? d.get('stationarity') : d['stationarity'];
-              if (v && v.length) n += v.length; } }
-          return n; }""")
-        assert rows == 4 + 4          # the isotherm rows and the two separated runs' gas and dense points
-        page.screenshot(path=str(ARTIFACTS / "app-validation.png"), full_page=True)
-        assert not errors, errors
-    finally:
-        ctx.close()
+def test_validation_tab_draws_the_live_figures_in_the_browser(read_page):
+    """The Validation tab of the shared server's page (tests/conftest.py, on the synthetic
+    tables) draws its live figures with hover naming what each MD number needs."""
+    page, errors, _, _ = read_page
+    since = len(errors)
+    show_tab(page, "Validation")
+    page.wait_for_function("() => ['val_iso_s5', 'val_phase'].every((n) => "
+                           "!!Bokeh.documents[0].get_model_by_name(n))", timeout=90_000)
+    hover = page.evaluate("""() => { const out = [];
+      for (const m of Bokeh.documents[0].all_models) {
+        if (m.type === 'HoverTool' || (m.constructor && m.constructor.__name__ === 'HoverTool')) {
+          const t = m.tooltips; if (Array.isArray(t)) out.push(...t.map((x) => x[0])); } }
+      return out; }""")
+    assert {"N", "thermostat rate", "seeds", "run length (age)", "stationary"} <= set(hover)
+    rows = page.evaluate("""() => { let n = 0;
+      for (const name of ['val_iso_s5', 'val_phase']) {
+        for (const r of Bokeh.documents[0].get_model_by_name(name).renderers) {
+          const d = r.data_source ? r.data_source.data : null; if (!d) continue;
+          const v = d instanceof Map ? d.get('stationarity') : d['stationarity'];
+          if (v && v.length) n += v.length; } }
+      return n; }""")
+    assert rows == 4 + 4          # the isotherm rows and the two separated runs' gas and dense points
+    page.screenshot(path=str(ARTIFACTS / "app-validation.png"), full_page=True)
+    assert not errors[since:], errors[since:]
