@@ -60,6 +60,38 @@ class LivePage:
         return self._errors[self._since:]
 
 
+class StepPages:
+    """Pages of the app, one per URL query, each opened once for the parametrized tests that
+    move one slider a few steps and check what changed against the page just before it (so no
+    such test depends on where an earlier one left the sliders); ``open(query)`` gives
+    (page, errors), ``errors()`` the page's console errors since that call."""
+
+    def __init__(self, browser, url, context_args):
+        self._browser, self._url, self._args, self._pages = browser, url, context_args, {}
+
+    def open(self, query=""):
+        if query not in self._pages:
+            ctx = self._browser.new_context(**self._args)
+            page = ctx.new_page()
+            errors = console_watch(page, ("error",))
+            open_app(page, self._url, query)
+            self._pages[query] = (ctx, page, errors)
+        _, page, errors = self._pages[query]
+        since = len(errors)
+        return page, lambda: errors[since:]
+
+    def close(self):
+        for ctx, _, _ in self._pages.values():
+            ctx.close()
+
+
+@pytest.fixture(scope="module")
+def step_pages(browser, app_url, browser_context_args):
+    pages = StepPages(browser, app_url, browser_context_args)
+    yield pages
+    pages.close()
+
+
 @pytest.fixture(scope="module")
 def live_page_shared(browser, app_url, browser_context_args):
     ctx = browser.new_context(**browser_context_args)
@@ -160,9 +192,10 @@ def test_about_tab_typesets_its_math_with_katex_from_the_server(read_page, app_u
     ("wg-slider-phi", "PageDown", ["pd_state", "ks_T", "ratio_T", "gab", "ks_phi_state"], "phi"),
     ("wg-slider-s", "PageUp", ["iso_family", "iso_selected", "pd_spinodal", "ks_phi", "ks_T", "cl_state"], "s_crit"),
 ])
-def test_each_slider_changes_plots_and_readout(page, app_url, errors, slider, key, sources, readout_key):
+def test_each_slider_changes_plots_and_readout(step_pages, slider, key, sources, readout_key):
     # per-dof: the reading with a spinodal at s_crit = 0.07, so every listed source must move
-    open_app(page, app_url, "?convention=per-dof")
+    page, errors = step_pages.open("?convention=per-dof")
+    url0 = page.url
     before = {n: cds(page, n) for n in sources}
     ro0 = readout(page)
     press_slider(page, slider, key, times=3)
@@ -171,8 +204,8 @@ def test_each_slider_changes_plots_and_readout(page, app_url, errors, slider, ke
     wait_true(page, lambda: readout(page)[readout_key] != ro0[readout_key], what=readout_key)
     wait_true(page, lambda: readout(page)["pressure"] != ro0["pressure"], what="pressure")
     url_key = readout_key if readout_key != "temperature" else "T"
-    wait_true(page, lambda: f"{url_key}=" in page.url, what="URL")
-    assert not errors, errors
+    wait_true(page, lambda: f"{url_key}=" in page.url and page.url != url0, what="URL")
+    assert not errors(), errors()
 
 
 def test_convention_changes_phase_diagram(page, app_url, errors):
@@ -583,16 +616,17 @@ LAYOUT_PROPS = ["stylesheets", "css_classes", "width", "height", "min_width", "m
 
 
 @pytest.mark.parametrize("slider", ["wg-slider-T", "wg-slider-phi", "wg-slider-s"])
-def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
+def test_slider_step_changes_no_layout_property(step_pages, slider):
     """A slider step must only replace data, move marks and set text: a changed layout
     property (Panel's HTML pane re-sends its stylesheets, for one) re-lays-out the whole
     page, 25-45 ms per step (docs/performance-app.md)."""
-    open_app(page, app_url)
+    page, errors = step_pages.open()
     # the parts built after the first paint (live panel, close-up) first: their arrival lays out
     page.wait_for_function(JS_DEFERRED_BUILT, timeout=30_000)
     page.wait_for_timeout(1000)
-    page.evaluate("() => { window.__wgev = []; Bokeh.documents[0].on_change((e) => {"
-                  " if (e.model && e.attr) window.__wgev.push([e.model.type, e.attr]); }); }")
+    page.evaluate("() => { window.__wgev = []; if (!window.__wgev_on) { window.__wgev_on = true;"
+                  " Bokeh.documents[0].on_change((e) => {"
+                  " if (e.model && e.attr) window.__wgev.push([e.model.type, e.attr]); }); } }")
     ro0 = readout(page)
     press_slider(page, slider, "PageUp")
     wait_changed(page, lambda: readout(page), ro0)
@@ -602,7 +636,7 @@ def test_slider_step_changes_no_layout_property(page, app_url, errors, slider):
     # (a glyph renderer's `visible` is no layout property: renderers are not layout models)
     bad = [(t, a) for t, a in events if a in LAYOUT_PROPS and t != "GlyphRenderer"]
     assert not bad, bad
-    assert not errors, errors
+    assert not errors(), errors()
 
 
 def test_legend_entry_hides_its_curve(page, app_url, errors):
