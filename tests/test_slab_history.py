@@ -94,3 +94,30 @@ def test_short_windows_are_calibrated():
         assert np.mean(flags) < 0.13, (w, np.mean(flags))
     hit = [SlabHistory().compute(_rows(n=12, ramp=0.2, seed=s), 166.0).stationary is False for s in range(60)]
     assert np.mean(hit) > 0.8
+
+
+def test_profile_spread_is_the_profiles_standard_deviation():
+    """Exact references: a flat profile has spread 0; a box of which a fraction f is at phi_d and
+    the rest at phi_g has spread |phi_d - phi_g| sqrt(f (1 - f)) (a slab of contrast 0.6 filling
+    half the box: 0.3); the ';'-joined text of a chunk row reads the same as the numbers, and a
+    row without a profile has none.  Over a window, growing domains give a growing mean spread."""
+    from wetgran.md.slab_history import profile_spread
+    assert profile_spread([0.35] * 166) == pytest.approx(0.0, abs=1e-15)
+    slab = [0.65] * 83 + [0.05] * 83
+    assert profile_spread(slab) == pytest.approx(0.3, rel=1e-12)
+    quarter = [0.6] * 40 + [0.2] * 120
+    assert profile_spread(quarter) == pytest.approx(0.4 * math.sqrt(0.25 * 0.75), rel=1e-12)
+    assert profile_spread(";".join(f"{v:.4f}" for v in quarter)) == pytest.approx(profile_spread(quarter))
+    assert math.isnan(profile_spread(None)) and math.isnan(profile_spread(float("nan")))
+
+    def history(amplitudes):
+        rows = _rows(n=len(amplitudes), pg=0.35, pd=0.354)
+        for r, a in zip(rows, amplitudes):
+            r["profile"] = ";".join(f"{0.35 + a * np.sin(2 * np.pi * x / 83):.4f}" for x in range(166))
+        return SlabHistory().compute(rows, box_length=166.0).result
+
+    flat, grown = history([0.0] * 20), history([0.01 * k for k in range(20)])
+    assert flat["profile_spread"] == pytest.approx(0.0, abs=1e-4)
+    # the window holds the last 10 chunks, amplitudes 0.10-0.19: mean spread 0.145 / sqrt(2)
+    assert grown["profile_spread"] == pytest.approx(0.145 / math.sqrt(2), rel=0.01)
+    assert grown["profile_spread_err"] > 0

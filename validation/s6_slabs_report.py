@@ -20,6 +20,9 @@ no ``T_sum``).  ``dense_phase`` is
 (:class:`wetgran.md.analysis.Clusters`), i.e. of its state at its final age (empty when the
 checkpoint is missing or has another age): a slab is one bridge cluster holding most of the discs,
 a box of many clusters, each far smaller than the box, shows no slab even where it is dense in places.
+``profile_spread`` (with its honest error) is the window's mean spread of the profile over the box's
+length (:func:`wetgran.md.slab_history.profile_spread`): it grows in a box whose domains grow, with no
+single slab for the tanh fit to find.
 
     python -m validation.s6_slabs_report          # writes results/coexistence.csv
 """
@@ -44,7 +47,8 @@ COLUMNS = ("age", "window_start", "chunks", "separated", "contrast", "contrast_e
            "T_x", "T_x_err", "T_sum", "T_x_kind", "T_gas", "T_gas_err", "T_gas_sum", "T_box", "T_box_err",
            "T_dense", "T_dense_err", "T_dense_sum", "dense_phase", "P_xx", "P_xx_err",
            "psi6_dense", "dense_diffusion", "K", "phi_gas_drift_sigma", "phi_dense_drift_sigma",
-           "P_xx_drift_sigma", "T_gas_drift_sigma", "largest_cluster_final", "clusters_final")
+           "P_xx_drift_sigma", "T_gas_drift_sigma", "profile_spread", "profile_spread_err",
+           "largest_cluster_final", "clusters_final")
 
 
 def box_length(n: int, phi_mean: float, aspect: float = ASPECT, delta: float = 0.06) -> float:

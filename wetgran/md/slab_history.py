@@ -18,6 +18,13 @@ window (the second half of the run's age by default), three things apart:
   slab is so called non-stationary in about 7 % of windows of 6-10 chunks
   (tests/test_slab_history.py).
 
+Beside them, **profile_spread**: the standard deviation of a chunk's profile phi(x) over the
+box's length (its 1-d bins, the profile being that chunk's time average), averaged over the
+window [-].  A slab is read from the tanh fit; a box that breaks into domains narrower than
+the box, or several of them, has no single slab to fit, and its spread still grows as the
+domains grow and live longer than a chunk, while a homogeneous fluid's spread is the bins'
+noise averaged over the chunk.
+
 Results are read-only attributes after :meth:`SlabHistory.compute`.  Units: d = 1, E_cb = 1.
 """
 from __future__ import annotations
@@ -83,6 +90,8 @@ class SlabHistory:
                      "psi6_dense", "dense_diffusion", "K"):
             v = col(name)
             res[name], res[f"{name}_err"] = _mean(v), honest_error(v)
+        spread = np.array([profile_spread(r.get("profile")) for r in w], float)
+        res["profile_spread"], res["profile_spread_err"] = _mean(spread), honest_error(spread)
         st = stationarity(t, {k: col(k) for k in _SERIES})
         res.update(st)
         self._res = res
@@ -103,6 +112,18 @@ class SlabHistory:
     separated = property(lambda s: s._get("separated"))
     stationary = property(lambda s: s._get("stationary"))
     room = property(lambda s: s._get("room"))
+
+
+def profile_spread(profile) -> float:
+    """The standard deviation of a profile phi(x) over its bins [-]: ``profile`` a sequence of
+    packing fractions or their ';'-joined text (as a chunk row stores it); NaN without one."""
+    if profile is None or (isinstance(profile, float) and not math.isfinite(profile)):
+        return math.nan
+    if isinstance(profile, str):
+        profile = [float(x) for x in profile.split(";") if x.strip()]
+    v = np.asarray(profile, float)
+    v = v[np.isfinite(v)]
+    return float(v.std()) if v.size > 1 else math.nan
 
 
 def _mean(v) -> float:
