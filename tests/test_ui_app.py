@@ -87,6 +87,7 @@ class StepPages:
 
 @pytest.fixture(scope="module")
 def step_pages(browser, app_url, browser_context_args):
+    """The :class:`StepPages` of this module (one per test process)."""
     pages = StepPages(browser, app_url, browser_context_args)
     yield pages
     pages.close()
@@ -94,6 +95,7 @@ def step_pages(browser, app_url, browser_context_args):
 
 @pytest.fixture(scope="module")
 def live_page_shared(browser, app_url, browser_context_args):
+    """The :class:`LivePage` of this module (one per test process)."""
     ctx = browser.new_context(**browser_context_args)
     page = ctx.new_page()
     errors = console_watch(page, ("error",))
