@@ -196,6 +196,8 @@ def sections(root=None) -> dict:
             ("T_x (gas, or box)", lambda r: _pm(r.T_x, r.T_x_err, 3)), ("T_x dense", lambda r: _pm(r.T_dense, r.T_dense_err, 3)),
             ("phi gas", lambda r: _pm(r.phi_gas, r.phi_gas_err, 3)), ("phi dense", lambda r: _pm(r.phi_dense, r.phi_dense_err, 3)),
             ("D dense", lambda r: f"{r.dense_diffusion:.1e}" if np.isfinite(r.dense_diffusion) else "–"),
+            ("profile spread", lambda r: _pm(r.profile_spread, r.profile_spread_err, 3)
+             if np.isfinite(r.get("profile_spread", np.nan)) else "–"),
             ("largest bridge cluster at the end", lambda r: f"{r.largest_cluster_final:.2f}"
              if np.isfinite(r.get("largest_cluster_final", np.nan)) else "–"),
             ("binodal point", lambda r: "yes" if str(r.binodal_point) == "True" else "no"),
