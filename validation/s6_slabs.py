@@ -65,7 +65,7 @@ BLOCKS = 4
 #: targets (N = 2048), to see whether the fluid condenses where the slabs hold the longest; the
 #: hottest slab at N = 4096 as well, so that the upper end of the top is bounded at the largest size
 #: (run to age 9000, beyond AGE_MAX: it dissolved only by about 4600, docs/validation.md, study 6b);
-#: homogeneous starts colder than every slab (targets 0.12 and 0.18, box T_x about 0.115 and 0.15:
+#: homogeneous starts colder than every slab (targets 0.12 and 0.18, box T_x 0.117 and 0.161:
 #: T_sum below and just above the paper's T_c = 0.273), to see whether the fluid condenses there
 T_GRID = (0.25, 0.3, 0.34, 0.38)
 T_TOP = (0.34, 0.38)
