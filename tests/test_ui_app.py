@@ -39,31 +39,11 @@ def browser_context_args(browser_context_args):
     return {**browser_context_args, "viewport": {"width": 1500, "height": 1100}}
 
 
-class LivePage:
-    """A page of the app at its default URL with the live panel shown, opened once for the tests
-    that only play and pause its simulation and read what it shows (each restores what else it
-    changes: the colouring, the marked disc, the window size, a replaced method);
-    ``errors()``: the page's console errors since the current test began."""
-
-    def __init__(self, page, errors):
-        self.page, self._errors, self._since = page, errors, 0
-
-    def begin(self):
-        self._since = len(self._errors)
-        show_tab(self.page, "Live simulation")
-        self.page.wait_for_selector(".wg-frame", timeout=30_000)
-        play = self.page.locator(".wg-play button").first
-        assert (play.text_content() or "").strip() == "Play", "the shared live page is left playing"
-        return self.page
-
-    def errors(self):
-        return self._errors[self._since:]
-
-
-class StepPages:
-    """Pages of the app, one per URL query, each opened once for the parametrized tests that
-    move one slider a few steps and check what changed against the page just before it (so no
-    such test depends on where an earlier one left the sliders); ``open(query)`` gives
+class SharedPages:
+    """Pages of the app, one per URL query, each opened once per test process for tests that
+    leave nothing another could see: the parametrized slider tests, which compare each step with
+    the page just before it (``step_pages``), and the tests that only play, pause and read the
+    live panel, each restoring what else it changes (``live``).  ``open(query)`` gives
     (page, errors), ``errors()`` the page's console errors since that call."""
 
     def __init__(self, browser, url, context_args):
@@ -87,28 +67,31 @@ class StepPages:
 
 @pytest.fixture(scope="module")
 def step_pages(browser, app_url, browser_context_args):
-    """The :class:`StepPages` of this module (one per test process)."""
-    pages = StepPages(browser, app_url, browser_context_args)
+    """The slider tests' :class:`SharedPages` (one per test process)."""
+    pages = SharedPages(browser, app_url, browser_context_args)
     yield pages
     pages.close()
 
 
 @pytest.fixture(scope="module")
-def live_page_shared(browser, app_url, browser_context_args):
-    """The :class:`LivePage` of this module (one per test process)."""
-    ctx = browser.new_context(**browser_context_args)
-    page = ctx.new_page()
-    errors = console_watch(page, ("error",))
-    open_app(page, app_url)
-    yield LivePage(page, errors)
-    ctx.close()
+def live_pages(browser, app_url, browser_context_args):
+    """The live-panel tests' :class:`SharedPages` (apart from the slider tests' pages)."""
+    pages = SharedPages(browser, app_url, browser_context_args)
+    yield pages
+    pages.close()
 
 
 @pytest.fixture
-def live(live_page_shared):
-    """The shared :class:`LivePage`, its live panel shown and paused, its errors counted from now."""
-    live_page_shared.begin()
-    return live_page_shared
+def live(live_pages):
+    """(page, errors): the shared page at the default URL, its live panel shown and paused
+    (each test that uses it restores the colouring, the marked disc, the window size and any
+    replaced method); ``errors()``: its console errors from now on."""
+    page, errors = live_pages.open()
+    show_tab(page, "Live simulation")
+    page.wait_for_selector(".wg-frame", timeout=30_000)
+    play = page.locator(".wg-play button").first
+    assert (play.text_content() or "").strip() == "Play", "the shared live page is left playing"
+    return page, errors
 
 
 def _tab(page, name):
@@ -367,7 +350,7 @@ def test_every_pause_is_answered(live):
     within 10 s.  Before wgdash._compat.dispatch_orphaned_writes, Panel's patch writer left
     the reply to 1 pause in 10-40 queued until the next click (once in each of four
     24-40-cycle runs without it; 120 of 120 answered with it)."""
-    page = live.page
+    page, errors = live
     play = page.locator(".wg-play button").first
     for cycle in range(12):
         f0 = _frame(page)
@@ -377,7 +360,7 @@ def test_every_pause_is_answered(live):
         wait_true(page, lambda: "paused" in (text_of(page, ".wg-sim-state") or "")
                   and (play.text_content() or "").strip() == "Play", timeout=10.0,
                   what=f"pause {cycle + 1} answered")
-    assert not live.errors(), live.errors()
+    assert not errors(), errors()
 
 
 def test_live_frames_change_no_element_and_no_legend(live):
@@ -385,7 +368,7 @@ def test_live_frames_change_no_element_and_no_legend(live):
     canvases, their size or style) and no trace legend's items (legend proxies) change, each
     of which makes the browser recalculate the page's styles.  The control: a resize of the
     window does change the canvases."""
-    page = live.page
+    page, errors = live
     settle(page)                                # the tab's layout and first paint are done
     # a few frames first: the watched frames are those of a running picture whose canvases are
     # laid out (with two browser tests on 2 cores, its first frames can still set the canvases'
@@ -422,13 +405,13 @@ def test_live_frames_change_no_element_and_no_legend(live):
     page.evaluate("() => window.__wgmutobs.disconnect()")
     assert any(" canvas in " in k for k in seen), seen
     assert cause in ("after_layout", "resize", "area resized") and key.split()[3:] != ["1", "1"], (cause, key)
-    assert not live.errors(), live.errors()
+    assert not errors(), errors()
 
 
 def test_live_hover_and_click_identify_a_disc(live):
     """Hovering a disc of the live picture shows its number and bond count; a click keeps it
     marked (its text stays when the mouse leaves) until the next click on it."""
-    page = live.page
+    page, errors = live
     _play_then_pause(page, 10)
     box = page.evaluate(pagejs.SIM_CANVAS_BOX)
     k = page.evaluate("() => window.__wg_live.px_per_d / (window.devicePixelRatio || 1)")
@@ -448,7 +431,7 @@ def test_live_hover_and_click_identify_a_disc(live):
     page.mouse.click(at[0], at[1])
     page.mouse.move(0, 0)
     wait_true(page, lambda: not tip.is_visible(), what="tooltip gone")
-    assert not live.errors(), live.errors()
+    assert not errors(), errors()
 
 
 def test_live_canvas_shows_the_discs_bridges_and_colours(live):
@@ -458,7 +441,7 @@ def test_live_canvas_shows_the_discs_bridges_and_colours(live):
     without a bridge) stay far below.  While the simulation plays, the bridges and the
     colours are sent again as they change, and the bond colours match the bridges the
     picture holds."""
-    page = live.page
+    page, errors = live
     wait_true(page, lambda: page.evaluate(JS_LIVE_N) == 500, what="500 discs in the picture")
     updates = "() => [window.__wg_live.bond_updates, window.__wg_live.colour_updates]"
     u0 = page.evaluate(updates)
@@ -489,7 +472,7 @@ def test_live_canvas_shows_the_discs_bridges_and_colours(live):
     (ARTIFACTS / "app-live-discs-bonds.png").write_bytes(png)
     page.locator(".wg-colour button", has_text="cluster").first.click()      # the shared page's colouring
     wait_true(page, lambda: page.evaluate("() => window.__wg_live.palette.length") != 8, what="cluster colours")
-    assert not live.errors(), live.errors()
+    assert not errors(), errors()
 
 
 #: BokehJS classes whose methods a page-side shim would replace: every own method and
@@ -518,7 +501,7 @@ def test_no_bokehjs_prototype_is_replaced_in_the_page(live):
     """The page runs BokehJS as shipped: no method of the classes a paint shim would replace
     holds the dashboard's code, and no shim ran.  The control: a method replaced in the page
     is found."""
-    page = live.page
+    page, errors = live
     _play_then_pause(page, 5)
     assert page.evaluate(JS_PROTOTYPES_UNTOUCHED) == {"replaced": [], "shim": None}
     page.evaluate("""() => { const B = Bokeh.require("core/util/bitset").BitSet, f = B.prototype.select;
@@ -527,14 +510,14 @@ def test_no_bokehjs_prototype_is_replaced_in_the_page(live):
         assert page.evaluate(JS_PROTOTYPES_UNTOUCHED)["replaced"] == ["BitSet.select"]
     finally:   # the shared page runs BokehJS as shipped again
         page.evaluate("() => { Bokeh.require('core/util/bitset').BitSet.prototype.select = window.__wg_select; }")
-    assert not live.errors(), live.errors()
+    assert not errors(), errors()
 
 
 def test_live_trajectory_download_is_a_gsd_of_the_shown_run(live, tmp_path):
     """"download trajectory (GSD)" in the live panel; the file opens with gsd.hoomd
     (the reference reader) and holds N = 500 discs, frames in time order, bridges as bonds."""
     gsd_hoomd = pytest.importorskip("gsd.hoomd")
-    page = live.page
+    page, errors = live
     page.locator(".wg-play button").first.click()
     wait_changed(page, lambda: _frame(page) is not None and _frame(page) >= 12, False, timeout=30)
     page.locator(".wg-play button").first.click()
@@ -550,7 +533,7 @@ def test_live_trajectory_download_is_a_gsd_of_the_shown_run(live, tmp_path):
         last = f[-1]
         assert last.particles.N == 500
         assert last.bonds.N > 0 and last.bonds.group.max() < 500
-    assert not live.errors(), live.errors()
+    assert not errors(), errors()
 
 
 def test_two_sessions_are_independent(browser, app_url):
